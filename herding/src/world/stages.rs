@@ -1,0 +1,265 @@
+//! The stages of one step, as pure functions, in the order of SPEC.md §9:
+//!
+//! ```text
+//! observe -> each defender: rate a_i, estimate θ_i(k) out, θ_i(k+1) = negotiate, slot p_i*(k+1)
+//!         -> controller: u_i = u_f + u_a + u_c -> plant: defenders move, attackers react
+//!         -> outcome check
+//! ```
+//!
+//! The in-process [`World`](super::World) and the constellation's processes call these
+//! same functions in the same order, so a lockstep constellation reproduces the
+//! in-process trajectory exactly.
+
+use std::f64::consts::PI;
+
+use crate::attackers::{AttackerInputs, AttackerParams, attacker_commands};
+use crate::connectivity::ProtectedGraph;
+use crate::control::{ControlInputs, ControlTerms, control_terms};
+use crate::dynamics::{Limits, Robot, integrate_all};
+use crate::formation::slots::{layer_offset, slots};
+use crate::formation::transfer::deploy;
+use crate::formation::{Deployment, Formation, FormationRate};
+use crate::geometry::{Disk, segments_intersect};
+use crate::guiding::{guiding_velocity, loop_radius};
+use crate::math::{Real, Vec2, clip_norm, rotate};
+use crate::negotiation::{EstimateMessage, negotiate, neighbours_within};
+use crate::outcome::{breached, surrounded};
+use crate::params::ModelParams;
+use crate::sensing::SwarmEstimate;
+use crate::strings::Strings;
+
+use super::phase::Phase;
+
+/// What the navigation system broadcasts at step k (SPEC.md §4): exact defender
+/// states, the swarm estimate, and the "surrounded" flag evaluated from the estimates.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Observation {
+    pub step: u32,
+    pub defenders: Vec<Robot>,
+    pub swarm: SwarmEstimate,
+    /// Closed loop of the actual defenders with every *estimated* attacker inside.
+    pub surrounded: bool,
+    /// The team phase after this step's flag.
+    pub phase: Phase,
+}
+
+/// The fixed facts of a mission a strategy may use.
+#[derive(Clone, Debug, PartialEq)]
+pub struct MissionContext {
+    pub team_size: usize,
+    pub protected: Disk,
+    pub safe: Disk,
+    pub obstacles: Vec<Disk>,
+    pub model: ModelParams,
+    pub defender_limits: Limits,
+    pub attacker_limits: Limits,
+}
+
+/// What the defenders decide: per defender, from the shared observation and its own
+/// estimate θ_i, the action a_i = dθ/dt (SPEC.md §9). A strategy may keep state per
+/// defender; `reset` starts a new mission.
+pub trait DefenderStrategy {
+    /// Starts a new mission.
+    fn reset(&mut self, context: &MissionContext);
+    /// a_i for defender `defender` (0-based). The World clips it to the action box.
+    fn decide(&mut self, defender: usize, observation: &Observation, own: &Formation) -> FormationRate;
+}
+
+/// Whether the estimate sent on the link `from -> to` at `step` arrives.
+pub trait LinkDelivery {
+    fn delivered(&mut self, step: u32, from: usize, to: usize) -> bool;
+}
+
+/// Every message arrives.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct PerfectLinks;
+
+impl LinkDelivery for PerfectLinks {
+    fn delivered(&mut self, _step: u32, _from: usize, _to: usize) -> bool {
+        true
+    }
+}
+
+/// The "surrounded" flag of the navigation system, or the true test when given true states.
+pub fn surrounded_flag(defenders: &[Robot], attackers: &[Vec2], model: &ModelParams) -> bool {
+    let positions: Vec<Vec2> = defenders.iter().map(|d| d.position).collect();
+    let strings = Strings::of(&positions, model.effective_barrier());
+    surrounded(&positions, &strings, attackers)
+}
+
+/// The closed-polygon opening 2π(N − 1)/N.
+pub fn closed_opening(team_size: usize) -> Real {
+    2.0 * PI * (team_size as Real - 1.0) / team_size as Real
+}
+
+/// One defender's own knowledge beyond θ_i: what it froze when guiding started.
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub struct GuidingShape {
+    /// The swarm radius used by the transfer, frozen at the switch (m).
+    pub swarm_radius: Real,
+}
+
+/// The deployment of θ_i: the transfer of SPEC.md §9, and in the guiding phase the
+/// swarm radius frozen at the switch and β' never below the closed value.
+pub fn deployment_of(
+    theta: &Formation,
+    swarm_radius: Real,
+    guiding: Option<&GuidingShape>,
+    team_size: usize,
+    model: &ModelParams,
+) -> Deployment {
+    let ctx = model.transfer_context(team_size);
+    match guiding {
+        None => deploy(theta, swarm_radius, &ctx, &model.transfer),
+        Some(shape) => {
+            let mut d = deploy(theta, shape.swarm_radius, &ctx, &model.transfer);
+            d.opening = d.opening.max(closed_opening(team_size));
+            d
+        }
+    }
+}
+
+/// The guiding-phase rate of defender i (SPEC.md §9): π_i = (R(−φ_i) v_VO, 0, 0, 0).
+pub fn guiding_rate(
+    own: &Formation,
+    deployment: &Deployment,
+    swarm: &SwarmEstimate,
+    ctx: &MissionContext,
+) -> FormationRate {
+    let n = ctx.team_size;
+    let model = &ctx.model;
+    let offset = layer_offset(deployment.chord, deployment.opening, n, model.slot_spacing);
+    let radius = loop_radius(deployment.chord, offset, n, model.guiding.loop_margin);
+    let speed = model.guiding.speed_factor * ctx.attacker_limits.v_max.min(ctx.defender_limits.v_max);
+    let v = guiding_velocity(
+        own.centroid,
+        radius,
+        swarm.centre,
+        &ctx.safe,
+        &ctx.protected,
+        &ctx.obstacles,
+        speed,
+        &model.guiding,
+    );
+    FormationRate { centroid_velocity: rotate(v, -own.heading), ..FormationRate::default() }
+}
+
+/// The defender's decision stage after its rate is known: the message it sends.
+pub fn estimate_message(sender: usize, theta: &Formation, defenders: &[Robot], comm_radius: Real) -> EstimateMessage {
+    let positions: Vec<Vec2> = defenders.iter().map(|d| d.position).collect();
+    EstimateMessage { sender, theta: *theta, neighbour_count: neighbours_within(sender, &positions, comm_radius).len() }
+}
+
+/// θ_i(k+1) from θ_i(k), its rate and the messages that arrived (negotiation, SPEC.md §9).
+pub fn next_estimate(
+    own: &Formation,
+    rate: &FormationRate,
+    own_neighbour_count: usize,
+    received: &[EstimateMessage],
+    ctx: &MissionContext,
+) -> Formation {
+    let m = &ctx.model;
+    negotiate(own, rate, own_neighbour_count, received, m.dt, &m.negotiation, &m.formation_bounds, ctx.protected.centre)
+}
+
+/// Defender i's slot p_i*(k+1) and slot velocity v_i* = (p_i*(k+1) − p_i*(k))/dt,
+/// norm-clipped to v_d (SPEC.md §9), both from its own estimates.
+pub fn slot_target(
+    i: usize,
+    before: &Deployment,
+    after: &Deployment,
+    ctx: &MissionContext,
+) -> (Vec2, Vec2) {
+    let n = ctx.team_size;
+    let spacing = ctx.model.slot_spacing;
+    let p_before = slots(before, n, spacing)[i];
+    let p_after = slots(after, n, spacing)[i];
+    let v = clip_norm((p_after - p_before) / ctx.model.dt, ctx.defender_limits.v_max);
+    (p_after, v)
+}
+
+/// The controller stage: u_i for every defender (SPEC.md §9, Appendix A); updates the
+/// protected graph.
+pub fn control_commands(
+    defenders: &[Robot],
+    slot_positions: &[Vec2],
+    slot_velocities: &[Vec2],
+    graph: &mut ProtectedGraph,
+    ctx: &MissionContext,
+) -> Vec<ControlTerms> {
+    let positions: Vec<Vec2> = defenders.iter().map(|d| d.position).collect();
+    let m = &ctx.model;
+    graph.update(&positions, m.comm_radius, m.control.protected_enter_fraction);
+    let inputs = ControlInputs {
+        defenders,
+        slots: slot_positions,
+        slot_velocities,
+        obstacles: &ctx.obstacles,
+        graph,
+        comm_radius: m.comm_radius,
+        max_command: ctx.defender_limits.u_max,
+    };
+    (0..defenders.len()).map(|i| control_terms(i, &inputs, &m.control)).collect()
+}
+
+/// What the plant reports about one step.
+#[derive(Clone, Debug, PartialEq, Default)]
+pub struct PlantReport {
+    /// Strings after the defenders moved (what the attackers saw).
+    pub strings: Strings,
+    /// Attacker step segments that crossed a string this step.
+    pub barrier_crossings: u32,
+    /// Robots inside an obstacle after this step.
+    pub obstacle_penetrations: u32,
+}
+
+/// The plant stage: defenders move with their commands, then the attackers react to the
+/// new defender positions and strings (SPEC.md §9).
+pub fn plant_step(
+    defenders: &mut [Robot],
+    attackers: &mut [Robot],
+    commands: &[Vec2],
+    attacker_params: &AttackerParams,
+    ctx: &MissionContext,
+) -> PlantReport {
+    let m = &ctx.model;
+    integrate_all(&ctx.defender_limits, m.dt, defenders, commands);
+    let positions: Vec<Vec2> = defenders.iter().map(|d| d.position).collect();
+    let strings = Strings::of(&positions, m.effective_barrier());
+    let inputs = AttackerInputs {
+        attackers,
+        defenders: &positions,
+        strings: &strings,
+        protected_centre: ctx.protected.centre,
+        obstacles: &ctx.obstacles,
+        avoid_obstacles: m.attackers_avoid_obstacles,
+    };
+    let attacker_u = attacker_commands(&inputs, attacker_params);
+    let before: Vec<Vec2> = attackers.iter().map(|a| a.position).collect();
+    integrate_all(&ctx.attacker_limits, m.dt, attackers, &attacker_u);
+    let mut barrier_crossings = 0;
+    for (a, from) in attackers.iter().zip(&before) {
+        if strings.segments(&positions).any(|(p, q)| segments_intersect(*from, a.position, p, q)) {
+            barrier_crossings += 1;
+        }
+    }
+    let inside = |p: Vec2| ctx.obstacles.iter().any(|o| (p - o.centre).norm() < o.radius);
+    let obstacle_penetrations = defenders.iter().chain(attackers.iter()).filter(|r| inside(r.position)).count() as u32;
+    PlantReport { strings, barrier_crossings, obstacle_penetrations }
+}
+
+/// The outcome check on the true state after the plant moved (SPEC.md §6).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct TrueOutcome {
+    pub breach: bool,
+    pub surrounded: bool,
+}
+
+/// Breach and surrounded from the true state.
+pub fn check_outcome(defenders: &[Robot], attackers: &[Robot], ctx: &MissionContext) -> TrueOutcome {
+    let attacker_positions: Vec<Vec2> = attackers.iter().map(|a| a.position).collect();
+    TrueOutcome {
+        breach: breached(&attacker_positions, &ctx.protected),
+        surrounded: surrounded_flag(defenders, &attacker_positions, &ctx.model),
+    }
+}

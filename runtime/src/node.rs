@@ -1,0 +1,184 @@
+//! One process's iceoryx2 node, named under the run's prefix.
+//!
+//! Every service and node of one run lives under `herd/<run-id>/`, so two
+//! constellations on one host never collide and the supervisor can tell the
+//! run's nodes (and their leftovers) from everybody else's.
+
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::time::Duration;
+
+use iceoryx2::node::NodeWaitFailure;
+use iceoryx2::prelude::*;
+
+use crate::shutdown;
+
+/// The root under which all runs are named.
+pub const PREFIX_ROOT: &str = "herd";
+
+/// The per-run name prefix `herd/<run-id>`; services are `herd/<run-id>/<topic>`
+/// and nodes `herd/<run-id>/<process-name>`.
+#[derive(Debug, Clone, PartialEq, Eq, Hash)]
+pub struct RunPrefix {
+    run_id: String,
+}
+
+/// Why a run id or a name under it is not acceptable.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum NameError {
+    /// The run id is empty or holds characters other than `[A-Za-z0-9_.-]`.
+    #[error("run id {0:?} must be non-empty and use only [A-Za-z0-9_.-]")]
+    BadRunId(String),
+    /// The full name is longer than iceoryx2 accepts.
+    #[error("name {name:?} has {len} bytes, iceoryx2 accepts at most {max}")]
+    TooLong {
+        /// The offending name.
+        name: String,
+        /// Its length in bytes.
+        len: usize,
+        /// The limit.
+        max: usize,
+    },
+}
+
+impl RunPrefix {
+    /// A prefix for run `run_id` (characters `[A-Za-z0-9_.-]`).
+    pub fn new(run_id: &str) -> Result<Self, NameError> {
+        let valid = !run_id.is_empty()
+            && run_id
+                .chars()
+                .all(|c| c.is_ascii_alphanumeric() || matches!(c, '_' | '.' | '-'));
+        if !valid {
+            return Err(NameError::BadRunId(run_id.to_owned()));
+        }
+        Ok(Self { run_id: run_id.to_owned() })
+    }
+
+    /// A prefix no other live process uses: `<tag>-<pid>-<counter>`.
+    /// Meant for tests and ad-hoc runs; `tag` is sanitised to `[A-Za-z0-9_.-]`.
+    pub fn unique(tag: &str) -> Self {
+        static COUNTER: AtomicU64 = AtomicU64::new(0);
+        let n = COUNTER.fetch_add(1, Ordering::Relaxed);
+        let tag: String = tag
+            .chars()
+            .map(|c| if c.is_ascii_alphanumeric() || matches!(c, '_' | '.' | '-') { c } else { '_' })
+            .collect();
+        Self { run_id: format!("{tag}-{}-{n}", std::process::id()) }
+    }
+
+    /// The run id alone.
+    pub fn run_id(&self) -> &str {
+        &self.run_id
+    }
+
+    /// The prefix as text, `herd/<run-id>`.
+    pub fn as_path(&self) -> String {
+        format!("{PREFIX_ROOT}/{}", self.run_id)
+    }
+
+    /// The full service name of `topic`: `herd/<run-id>/<topic>`.
+    pub fn service_name(&self, topic: &str) -> String {
+        format!("{PREFIX_ROOT}/{}/{topic}", self.run_id)
+    }
+
+    /// Whether a service or node name belongs to this run.
+    pub fn owns(&self, name: &str) -> bool {
+        name.strip_prefix(&self.as_path())
+            .is_some_and(|rest| rest.starts_with('/'))
+    }
+
+    /// A stable 64-bit id of the run (FNV-1a of the run id), for message headers.
+    pub fn numeric_id(&self) -> u64 {
+        self.run_id.bytes().fold(0xcbf2_9ce4_8422_2325_u64, |h, b| {
+            (h ^ u64::from(b)).wrapping_mul(0x0000_0100_0000_01b3)
+        })
+    }
+}
+
+impl std::fmt::Display for RunPrefix {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.as_path())
+    }
+}
+
+/// Errors of node creation.
+#[derive(Debug, thiserror::Error)]
+pub enum NodeError {
+    /// The node name is not acceptable.
+    #[error(transparent)]
+    Name(#[from] NameError),
+    /// iceoryx2 refused to create the node.
+    #[error("cannot create iceoryx2 node {name:?}: {reason}")]
+    Create {
+        /// The node's full name.
+        name: String,
+        /// iceoryx2's reason.
+        reason: String,
+    },
+}
+
+/// A process's iceoryx2 node, named `herd/<run-id>/<process-name>`.
+///
+/// Creating one silences iceoryx2's config warning (log level Error) and
+/// installs the SIGINT/SIGTERM handlers; dropping it removes its resources.
+#[derive(Debug)]
+pub struct RuntimeNode {
+    node: Node<ipc::Service>,
+    prefix: RunPrefix,
+    process_name: String,
+}
+
+/// Sets iceoryx2's log level to Error (silences "No config file was loaded").
+pub fn quiet_iceoryx2_logs() {
+    set_log_level(LogLevel::Error);
+}
+
+impl RuntimeNode {
+    /// Creates the node `herd/<run-id>/<process_name>`.
+    pub fn create(prefix: &RunPrefix, process_name: &str) -> Result<Self, NodeError> {
+        quiet_iceoryx2_logs();
+        shutdown::install_handlers();
+        let full = prefix.service_name(process_name);
+        let name = NodeName::new(&full).map_err(|_| NameError::TooLong {
+            len: full.len(),
+            max: iceoryx2::constants::MAX_NODE_NAME_LENGTH,
+            name: full.clone(),
+        })?;
+        let node = NodeBuilder::new()
+            .name(&name)
+            .create::<ipc::Service>()
+            .map_err(|e| NodeError::Create { name: full.clone(), reason: format!("{e:?}") })?;
+        Ok(Self { node, prefix: prefix.clone(), process_name: process_name.to_owned() })
+    }
+
+    /// The run prefix.
+    pub fn prefix(&self) -> &RunPrefix {
+        &self.prefix
+    }
+
+    /// The process name given at creation.
+    pub fn process_name(&self) -> &str {
+        &self.process_name
+    }
+
+    /// The underlying iceoryx2 node (for services this crate does not wrap).
+    pub fn iceoryx2(&self) -> &Node<ipc::Service> {
+        &self.node
+    }
+
+    /// Sleeps `cycle` (use `Duration::ZERO` for a check) and returns `false`
+    /// once SIGINT/SIGTERM was received: `while node.wait(period) { .. }`.
+    pub fn wait(&self, cycle: Duration) -> bool {
+        if shutdown::termination_requested() {
+            return false;
+        }
+        match self.node.wait(cycle) {
+            Ok(()) => true,
+            Err(NodeWaitFailure::TerminationRequest) => {
+                shutdown::request_termination();
+                false
+            }
+            // Some signal cut the sleep short; it may be SIGINT/SIGTERM.
+            Err(NodeWaitFailure::Interrupt) => !shutdown::termination_requested(),
+        }
+    }
+}

@@ -1,0 +1,306 @@
+//! The receiving side of a topic: wait (event-driven) for the message of step k.
+//!
+//! Samples are copied out of shared memory at once (iceoryx2 lends only a
+//! few at a time) into a small queue ordered by arrival. Asking for step k
+//! discards queued messages of earlier steps (counted in
+//! [`TopicSubscriber::stale_discarded`]) and keeps those of later steps.
+
+use std::collections::VecDeque;
+use std::time::Duration;
+
+use iceoryx2::port::listener::Listener;
+use iceoryx2::port::subscriber::Subscriber;
+use iceoryx2::prelude::*;
+use iceoryx2::waitset::WaitSetRunResult;
+
+use super::{Message, MessageHeader, Stamped, Topic, TopicError};
+use crate::clock::MonotonicTime;
+use crate::shutdown;
+
+/// Messages of future steps kept at most; the oldest is dropped beyond it.
+const PENDING_LIMIT: usize = 1024;
+/// Busy-poll iterations between two checks for SIGINT/SIGTERM.
+const POLLS_PER_SIGNAL_CHECK: u32 = 4096;
+
+/// How a subscriber waits for data.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum WaitMode {
+    /// Sleep in an iceoryx2 `WaitSet` until the publisher's notification
+    /// (no CPU while waiting; ~40 µs wake-up per hop on a VM).
+    #[default]
+    Block,
+    /// Poll for up to the given time, then sleep as in `Block`.
+    SpinThenBlock(Duration),
+    /// Poll until data or deadline (one core at 100 %; lowest latency).
+    BusyPoll,
+}
+
+/// The result of waiting for one message.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Receive<T> {
+    /// The awaited message.
+    Message(Stamped<T>),
+    /// The deadline passed first.
+    TimedOut,
+    /// SIGINT or SIGTERM arrived; the caller should wind down.
+    Terminated,
+}
+
+/// Why collecting the messages of one step ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum CollectEnd {
+    /// All expected sources delivered.
+    Complete,
+    /// The deadline passed with some sources missing.
+    TimedOut,
+    /// SIGINT or SIGTERM arrived.
+    Terminated,
+}
+
+/// The messages of one step from several sources.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Collected<T> {
+    /// One message per source that delivered, in arrival order.
+    pub messages: Vec<Stamped<T>>,
+    /// Why collection ended.
+    pub end: CollectEnd,
+}
+
+enum Woken {
+    Maybe,
+    TimedOut,
+    Terminated,
+}
+
+/// Receives `T` from one topic.
+#[derive(Debug)]
+pub struct TopicSubscriber<T: Message> {
+    topic: String,
+    subscriber: Subscriber<ipc::Service, T, MessageHeader>,
+    listener: Listener<ipc::Service>,
+    waitset: WaitSet<ipc::Service>,
+    pending: VecDeque<Stamped<T>>,
+    mode: WaitMode,
+    stale_discarded: u64,
+}
+
+impl<T: Message> TopicSubscriber<T> {
+    pub(super) fn create(topic: &Topic<T>) -> Result<Self, TopicError> {
+        let port_err = |port: &'static str, e: &dyn std::fmt::Debug| TopicError::Port {
+            topic: topic.name.clone(),
+            port,
+            reason: format!("{e:?}"),
+        };
+        let subscriber = topic
+            .pubsub
+            .subscriber_builder()
+            .create()
+            .map_err(|e| port_err("subscriber", &e))?;
+        let listener = topic
+            .event
+            .listener_builder()
+            .create()
+            .map_err(|e| port_err("listener", &e))?;
+        let waitset = WaitSetBuilder::new()
+            .create::<ipc::Service>()
+            .map_err(|e| port_err("waitset", &e))?;
+        Ok(Self {
+            topic: topic.name.clone(),
+            subscriber,
+            listener,
+            waitset,
+            pending: VecDeque::new(),
+            mode: WaitMode::Block,
+            stale_discarded: 0,
+        })
+    }
+
+    /// Chooses how to wait (default [`WaitMode::Block`]).
+    pub fn set_wait_mode(&mut self, mode: WaitMode) {
+        self.mode = mode;
+    }
+
+    /// Messages discarded because a later step was asked for first.
+    pub fn stale_discarded(&self) -> u64 {
+        self.stale_discarded
+    }
+
+    /// The next message in arrival order, without waiting.
+    pub fn try_receive(&mut self) -> Result<Option<Stamped<T>>, TopicError> {
+        self.drain()?;
+        Ok(self.pending.pop_front())
+    }
+
+    /// The newest message available now (older ones are dropped), without waiting.
+    pub fn receive_latest(&mut self) -> Result<Option<Stamped<T>>, TopicError> {
+        self.drain()?;
+        let latest = self.pending.pop_back();
+        self.pending.clear();
+        Ok(latest)
+    }
+
+    /// Waits until the message of step `step` arrives or `deadline` passes.
+    /// Messages of earlier steps are discarded, later ones kept.
+    pub fn receive_step(&mut self, step: u64, deadline: MonotonicTime) -> Result<Receive<T>, TopicError> {
+        loop {
+            self.drain()?;
+            self.discard_before(step);
+            if let Some(i) = self.pending.iter().position(|m| m.header.step == step) {
+                let message = self.pending.remove(i).expect("index from position");
+                return Ok(Receive::Message(message));
+            }
+            match self.wait(deadline)? {
+                Woken::Maybe => {}
+                Woken::TimedOut => {
+                    self.drain()?;
+                    if let Some(i) = self.pending.iter().position(|m| m.header.step == step) {
+                        let message = self.pending.remove(i).expect("index from position");
+                        return Ok(Receive::Message(message));
+                    }
+                    return Ok(Receive::TimedOut);
+                }
+                Woken::Terminated => return Ok(Receive::Terminated),
+            }
+        }
+    }
+
+    /// [`receive_step`](Self::receive_step) with a relative timeout.
+    pub fn receive_step_within(&mut self, step: u64, timeout: Duration) -> Result<Receive<T>, TopicError> {
+        self.receive_step(step, MonotonicTime::now() + timeout)
+    }
+
+    /// Waits until every source in `sources` delivered its message of step
+    /// `step`, or `deadline` passes; returns the first message per source.
+    /// Duplicates and messages from other sources of that step are dropped.
+    pub fn collect_step(
+        &mut self,
+        step: u64,
+        sources: &[u32],
+        deadline: MonotonicTime,
+    ) -> Result<Collected<T>, TopicError> {
+        let mut messages: Vec<Stamped<T>> = Vec::with_capacity(sources.len());
+        loop {
+            self.drain()?;
+            self.discard_before(step);
+            let mut i = 0;
+            while i < self.pending.len() {
+                let header = self.pending[i].header;
+                if header.step == step {
+                    let message = self.pending.remove(i).expect("index in range");
+                    let wanted = sources.contains(&header.source);
+                    if wanted && !messages.iter().any(|m| m.header.source == header.source) {
+                        messages.push(message);
+                    }
+                } else {
+                    i += 1;
+                }
+            }
+            if sources.iter().all(|s| messages.iter().any(|m| m.header.source == *s)) {
+                return Ok(Collected { messages, end: CollectEnd::Complete });
+            }
+            match self.wait(deadline)? {
+                Woken::Maybe => {}
+                Woken::TimedOut if self.subscriber_has_samples()? => {}
+                Woken::TimedOut => return Ok(Collected { messages, end: CollectEnd::TimedOut }),
+                Woken::Terminated => return Ok(Collected { messages, end: CollectEnd::Terminated }),
+            }
+        }
+    }
+
+    fn discard_before(&mut self, step: u64) {
+        let before = self.pending.len();
+        self.pending.retain(|m| m.header.step >= step);
+        self.stale_discarded += (before - self.pending.len()) as u64;
+    }
+
+    fn io_err(&self, op: &'static str, e: &dyn std::fmt::Debug) -> TopicError {
+        TopicError::Io { topic: self.topic.clone(), op, reason: format!("{e:?}") }
+    }
+
+    fn subscriber_has_samples(&self) -> Result<bool, TopicError> {
+        self.subscriber.has_samples().map_err(|e| self.io_err("has_samples", &e))
+    }
+
+    /// Copies every available sample into the pending queue.
+    fn drain(&mut self) -> Result<(), TopicError> {
+        while let Some(sample) = self.subscriber.receive().map_err(|e| self.io_err("receive", &e))? {
+            if self.pending.len() == PENDING_LIMIT {
+                self.pending.pop_front();
+                self.stale_discarded += 1;
+            }
+            self.pending.push_back(Stamped { header: *sample.user_header(), payload: *sample.payload() });
+        }
+        Ok(())
+    }
+
+    /// Waits until data may be there, the deadline passes, or termination.
+    fn wait(&mut self, deadline: MonotonicTime) -> Result<Woken, TopicError> {
+        match self.mode {
+            WaitMode::Block => self.block(deadline),
+            WaitMode::BusyPoll => self.spin(deadline),
+            WaitMode::SpinThenBlock(spin) => {
+                let spin_end = (MonotonicTime::now() + spin).min(deadline);
+                match self.spin(spin_end)? {
+                    Woken::TimedOut if !deadline.has_passed() => self.block(deadline),
+                    other => Ok(other),
+                }
+            }
+        }
+    }
+
+    fn spin(&mut self, until: MonotonicTime) -> Result<Woken, TopicError> {
+        let mut polls = 0_u32;
+        loop {
+            if self.subscriber_has_samples()? {
+                return Ok(Woken::Maybe);
+            }
+            if until.has_passed() {
+                return Ok(Woken::TimedOut);
+            }
+            polls += 1;
+            if polls % POLLS_PER_SIGNAL_CHECK == 0 && shutdown::termination_requested() {
+                return Ok(Woken::Terminated);
+            }
+            std::hint::spin_loop();
+        }
+    }
+
+    fn block(&mut self, deadline: MonotonicTime) -> Result<Woken, TopicError> {
+        if shutdown::termination_requested() {
+            return Ok(Woken::Terminated);
+        }
+        let remaining = deadline.remaining();
+        if remaining.is_zero() {
+            return Ok(Woken::TimedOut);
+        }
+        if self.subscriber_has_samples()? {
+            return Ok(Woken::Maybe);
+        }
+        let listener = &self.listener;
+        let guard = self
+            .waitset
+            .attach_notification(listener)
+            .map_err(|e| TopicError::Io { topic: self.topic.clone(), op: "attach", reason: format!("{e:?}") })?;
+        let result = self.waitset.wait_and_process_once_with_timeout(
+            |id| {
+                if id.has_event_from(&guard) {
+                    // Drain the notifications, or the WaitSet would wake again at once.
+                    let _ = listener.try_wait(|_| {});
+                }
+                CallbackProgression::Continue
+            },
+            remaining,
+        );
+        drop(guard);
+        match result {
+            Ok(WaitSetRunResult::TerminationRequest) => {
+                shutdown::request_termination();
+                Ok(Woken::Terminated)
+            }
+            Ok(WaitSetRunResult::Interrupt) if shutdown::termination_requested() => Ok(Woken::Terminated),
+            Ok(_) if deadline.has_passed() => Ok(Woken::TimedOut),
+            Ok(_) => Ok(Woken::Maybe),
+            Err(e) => Err(TopicError::Io { topic: self.topic.clone(), op: "wait", reason: format!("{e:?}") }),
+        }
+    }
+}
