@@ -1,1 +1,220 @@
-//! placeholder
+//! A hand-written formation strategy on the same five parameters as the learned policy:
+//! the non-learned reference for every comparison (notes/feasibility.md §2, "floor" variant).
+//!
+//! ```text
+//! HOLD   a deep concave arc (ζ 2.8, β π) whose bottom stands L = 4 m from p_p on the
+//!        protected-to-swarm line; the field funnels the swarm into the pocket.
+//! CLOSE  once every attacker is in the pocket and the swarm has settled: ζ -> 2.7,
+//!        β -> β_max (past the closed polygon), the ring's far side 1 m beyond the
+//!        rearmost attacker, and never closer to p_p than L + R_c (the floor).
+//! RETRY  the loop closed with an attacker outside for 10 steps: back to HOLD.
+//! ```
+//!
+//! Every rate is a proportional law clipped to the action box by the World:
+//! φ̇ = 2 wrap(θ_u − φ), ζ̇ = 2 (ζ_t − ζ), β̇ = 3 (β_t − β), ṗ_c = (p_c,t − p_c) clipped to 1.5 m/s.
+//! Each defender runs its own copy on its own θ_i, so the strategy is distributed.
+
+use std::f64::consts::PI;
+
+use serde::{Deserialize, Serialize};
+
+use crate::formation::arc::ArcGeometry;
+use crate::formation::{Formation, FormationRate};
+use crate::geometry::inside_polygon;
+use crate::math::{Real, Vec2, bearing, clip_norm, heading_vector, rotate, unit, wrap_angle};
+use crate::strings::Strings;
+use crate::world::stages::deployment_of;
+use crate::world::{DefenderStrategy, MissionContext, Observation};
+
+/// The script's constants (defaults from notes/feasibility.md §2).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ScriptedConfig {
+    /// ζ while holding, m (2.8).
+    pub hold_chord: Real,
+    /// β while holding, rad (π).
+    pub hold_opening: Real,
+    /// Standoff of the arc bottom from p_p while holding, m (4); also the floor of the closing ring.
+    pub standoff: Real,
+    /// ζ while closing, m (2.7, a 14 % margin to the 3.15 m string threshold).
+    pub close_chord: Real,
+    /// The ring's far side passes this far beyond the rearmost attacker, m (1.0).
+    pub cover_margin: Real,
+    /// Pocket test margins: radial (m, 0.5) and angular (rad, 0.15).
+    pub pocket_radial_margin: Real,
+    pub pocket_angular_margin: Real,
+    /// The swarm counts as settled below this mean speed, m/s (0.6).
+    pub settled_speed: Real,
+    /// Steps with the loop closed and an attacker outside before re-opening (10).
+    pub retry_after_steps: u32,
+    /// Gains of the proportional laws: φ (2), ζ (2), β (3), p_c (1).
+    pub heading_gain: Real,
+    pub chord_gain: Real,
+    pub opening_gain: Real,
+    pub centroid_gain: Real,
+}
+
+impl Default for ScriptedConfig {
+    fn default() -> Self {
+        Self {
+            hold_chord: 2.8,
+            hold_opening: PI,
+            standoff: 4.0,
+            close_chord: 2.7,
+            cover_margin: 1.0,
+            pocket_radial_margin: 0.5,
+            pocket_angular_margin: 0.15,
+            settled_speed: 0.6,
+            retry_after_steps: 10,
+            heading_gain: 2.0,
+            chord_gain: 2.0,
+            opening_gain: 3.0,
+            centroid_gain: 1.0,
+        }
+    }
+}
+
+/// The script's mode for one defender.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ScriptMode {
+    Hold,
+    Close,
+}
+
+/// The scripted strategy (one mode and retry counter per defender).
+#[derive(Clone, Debug)]
+pub struct ScriptedStrategy {
+    pub config: ScriptedConfig,
+    context: Option<MissionContext>,
+    modes: Vec<ScriptMode>,
+    missed_closures: Vec<u32>,
+    /// Closures that missed and were re-opened, summed over defenders' copies / N.
+    pub retries: u32,
+}
+
+impl ScriptedStrategy {
+    pub fn new(config: ScriptedConfig) -> Self {
+        Self { config, context: None, modes: Vec::new(), missed_closures: Vec::new(), retries: 0 }
+    }
+
+    /// The mode of defender `i`'s copy.
+    pub fn mode(&self, i: usize) -> Option<ScriptMode> {
+        self.modes.get(i).copied()
+    }
+}
+
+impl Default for ScriptedStrategy {
+    fn default() -> Self {
+        Self::new(ScriptedConfig::default())
+    }
+}
+
+impl DefenderStrategy for ScriptedStrategy {
+    fn reset(&mut self, context: &MissionContext) {
+        self.modes = vec![ScriptMode::Hold; context.team_size];
+        self.missed_closures = vec![0; context.team_size];
+        self.retries = 0;
+        self.context = Some(context.clone());
+    }
+
+    fn decide(&mut self, defender: usize, observation: &Observation, own: &Formation) -> FormationRate {
+        let ctx = self.context.as_ref().expect("ScriptedStrategy::decide before reset");
+        let cfg = &self.config;
+        let n = ctx.team_size;
+        let model = &ctx.model;
+        let swarm = &observation.swarm;
+        let protected = ctx.protected.centre;
+        let toward_swarm = unit(swarm.centre - protected);
+
+        let deployment = deployment_of(own, swarm.radius, None, n, model);
+        let arc = ArcGeometry::of(&deployment, n);
+        let facing = heading_vector(own.heading);
+        let estimated: Vec<Vec2> = swarm.attackers.iter().map(|a| a.position).collect();
+
+        // Mode switches.
+        match self.modes[defender] {
+            ScriptMode::Hold => {
+                if swarm_in_pocket(&estimated, &arc, facing, deployment.opening, cfg)
+                    && mean_speed(&swarm.attackers) < cfg.settled_speed
+                {
+                    self.modes[defender] = ScriptMode::Close;
+                    self.missed_closures[defender] = 0;
+                }
+            }
+            ScriptMode::Close => {
+                let positions: Vec<Vec2> = observation.defenders.iter().map(|d| d.position).collect();
+                let closed = Strings::of(&positions, model.effective_barrier()).closed_loop();
+                let all_inside = estimated.iter().all(|&a| inside_polygon(a, &positions));
+                if closed && !all_inside {
+                    self.missed_closures[defender] += 1;
+                    if self.missed_closures[defender] >= cfg.retry_after_steps {
+                        self.modes[defender] = ScriptMode::Hold;
+                        self.missed_closures[defender] = 0;
+                        if defender == 0 {
+                            self.retries += 1;
+                        }
+                    }
+                } else {
+                    self.missed_closures[defender] = 0;
+                }
+            }
+        }
+
+        // Targets of the mode.
+        let (chord_target, opening_target, centroid_target) = match self.modes[defender] {
+            ScriptMode::Hold => {
+                let bottom = protected + toward_swarm * cfg.standoff;
+                let target = bottom + facing * (arc.radius * (1.0 - arc.shape_factor));
+                (cfg.hold_chord, cfg.hold_opening, target)
+            }
+            ScriptMode::Close => {
+                let closed_radius = cfg.close_chord / (2.0 * (PI / n as Real).sin());
+                // Formation frame: origin p_p, x along φ.
+                let local: Vec<Vec2> = estimated.iter().map(|&a| rotate(a - protected, -own.heading)).collect();
+                let (x_min, x_max) = min_max(local.iter().map(|p| p.x));
+                let (y_min, y_max) = min_max(local.iter().map(|p| p.y));
+                let x_mid = 0.5 * (x_min + x_max);
+                let cover = x_max - (closed_radius - cfg.cover_margin);
+                let floor = cfg.standoff + closed_radius;
+                let x_c = x_mid.max(cover).max(floor);
+                let y_c = 0.5 * (y_min + y_max);
+                let ring_centre = protected + rotate(Vec2::new(x_c, y_c), own.heading);
+                let target = ring_centre - facing * (arc.radius * arc.shape_factor);
+                (cfg.close_chord, model.formation_bounds.opening_max, target)
+            }
+        };
+
+        let centroid_velocity =
+            clip_norm((centroid_target - own.centroid) * cfg.centroid_gain, model.action_bounds.centroid_speed);
+        FormationRate {
+            centroid_velocity: rotate(centroid_velocity, -own.heading),
+            heading_rate: cfg.heading_gain * wrap_angle(bearing(toward_swarm) - own.heading),
+            chord_rate: cfg.chord_gain * (chord_target - own.chord),
+            opening_rate: cfg.opening_gain * (opening_target - own.opening),
+        }
+    }
+}
+
+/// Every attacker is in the pocket: within R − margin of the arc centre, and at an
+/// angle about the centre, measured from −e(φ), below β/2 − margin.
+fn swarm_in_pocket(attackers: &[Vec2], arc: &ArcGeometry, facing: Vec2, opening: Real, cfg: &ScriptedConfig) -> bool {
+    let back = -facing;
+    attackers.iter().all(|&a| {
+        let rel = a - arc.centre;
+        let r = rel.norm();
+        let angle = if r < 1e-9 { 0.0 } else { (rel.dot(&back) / r).clamp(-1.0, 1.0).acos() };
+        r < arc.radius - cfg.pocket_radial_margin && angle < opening / 2.0 - cfg.pocket_angular_margin
+    })
+}
+
+/// Mean of the estimated attacker speeds, m/s.
+fn mean_speed(attackers: &[crate::dynamics::Robot]) -> Real {
+    if attackers.is_empty() {
+        return 0.0;
+    }
+    attackers.iter().map(|a| a.velocity.norm()).sum::<Real>() / attackers.len() as Real
+}
+
+fn min_max(values: impl Iterator<Item = Real>) -> (Real, Real) {
+    values.fold((Real::INFINITY, Real::NEG_INFINITY), |(lo, hi), v| (lo.min(v), hi.max(v)))
+}
