@@ -1,11 +1,30 @@
 //! Robot-level control law u_i = u_f + u_a + u_c (SPEC.md §9, paper Appendix A). OWNER: helper H2.
+//!
+//! ```text
+//! u_f = k_p (p_i* − p_i) + k_v (v_i* − v_i)
+//! u_a = k_a Σ_{j: r_ij <= r_com} |g'(r_ij; r_lo, r_hi)| n_ij + k_a Σ_obstacles |g'(d_o; r_lo, r_hi)| n_o
+//! u_c = −k_c Σ_{C ∈ Q_i, |C| >= 2} dg(λ2(G_C); δ1, δ2)/dλ2 · dλ2(G_C)/dp_i
+//! ```
+//! n_ij is the unit vector from j to i (e(2π i/N) when r_ij < 1e-6); for an obstacle d_o is
+//! the distance to its surface and n_o its outward normal at the nearest surface point;
+//! Q_i are the maximal cliques of the protected graph containing i. |u_a| and |u_c| are each
+//! saturated at u_d. A clique whose λ2 provably reaches δ2 (λ2 >= |C| min a_ij for a complete
+//! weighted graph) contributes exactly zero and skips its eigen-solve.
 
 use serde::{Deserialize, Serialize};
 
-use crate::connectivity::ProtectedGraph;
+use std::f64::consts::PI;
+
+use crate::attackers::kernel_derivative;
+use crate::connectivity::cliques::maximal_cliques_containing;
+use crate::connectivity::fiedler::{clique_algebraic_connectivity_gradient, edge_weight};
+use crate::connectivity::{ProtectedGraph, barrier_derivative};
 use crate::dynamics::Robot;
 use crate::geometry::Disk;
-use crate::math::{Real, Vec2};
+use crate::math::{Real, Vec2, clip_norm, heading_vector};
+
+/// Below this distance a repulsion has no direction and uses e(2π i/N) (SPEC.md §9).
+const COINCIDENT: Real = 1e-6;
 
 /// Gains and thresholds of the control law (defaults from SPEC.md §9).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -50,12 +69,16 @@ impl Default for ControlGains {
 /// The three terms of one defender's command, for logging.
 #[derive(Clone, Copy, Debug, PartialEq, Default)]
 pub struct ControlTerms {
+    /// u_f, m/s².
     pub formation: Vec2,
+    /// u_a, m/s², saturated at u_d.
     pub avoidance: Vec2,
+    /// u_c, m/s², saturated at u_d.
     pub connectivity: Vec2,
 }
 
 impl ControlTerms {
+    /// u_i = u_f + u_a + u_c (the plant clips it to u_max).
     pub fn total(&self) -> Vec2 {
         self.formation + self.avoidance + self.connectivity
     }
@@ -64,13 +87,17 @@ impl ControlTerms {
 /// Per-step inputs shared by every defender's control law.
 #[derive(Clone, Copy, Debug)]
 pub struct ControlInputs<'a> {
+    /// True defender states.
     pub defenders: &'a [Robot],
     /// p_i*(k+1) per defender (each from its own θ_i).
     pub slots: &'a [Vec2],
     /// v_i* per defender, already norm-clipped to v_d.
     pub slot_velocities: &'a [Vec2],
+    /// Circular obstacles.
     pub obstacles: &'a [Disk],
+    /// The protected graph, already updated for this step.
     pub graph: &'a ProtectedGraph,
+    /// r_com, m.
     pub comm_radius: Real,
     /// u_d: |u_a| and |u_c| are each saturated at this.
     pub max_command: Real,
@@ -78,6 +105,257 @@ pub struct ControlInputs<'a> {
 
 /// u_f, u_a and u_c for defender `i`.
 pub fn control_terms(i: usize, inputs: &ControlInputs<'_>, gains: &ControlGains) -> ControlTerms {
-    let _ = (i, inputs, gains);
-    todo!("H2")
+    let me = &inputs.defenders[i];
+    let formation = gains.k_p * (inputs.slots[i] - me.position) + gains.k_v * (inputs.slot_velocities[i] - me.velocity);
+    ControlTerms {
+        formation,
+        avoidance: clip_norm(avoidance_term(i, inputs, gains), inputs.max_command),
+        connectivity: clip_norm(connectivity_term(i, inputs, gains), inputs.max_command),
+    }
+}
+
+/// u_a before saturation.
+fn avoidance_term(i: usize, inputs: &ControlInputs<'_>, gains: &ControlGains) -> Vec2 {
+    let me = inputs.defenders[i].position;
+    let fallback = heading_vector(2.0 * PI * i as Real / inputs.defenders.len() as Real);
+    let repulsion = |distance: Real| kernel_derivative(distance, gains.avoid_inner, gains.avoid_outer).abs();
+    let mut total = Vec2::zeros();
+    for (j, other) in inputs.defenders.iter().enumerate() {
+        if j == i {
+            continue;
+        }
+        let away = me - other.position;
+        let r = away.norm();
+        if r > inputs.comm_radius {
+            continue;
+        }
+        let direction = if r < COINCIDENT { fallback } else { away / r };
+        total += repulsion(r) * direction;
+    }
+    for obstacle in inputs.obstacles {
+        let away = me - obstacle.centre;
+        let from_centre = away.norm();
+        // Outward normal at the nearest surface point (inside the disk too, so the
+        // repulsion pushes out; there the distance is negative and g' sits on its plateau).
+        let direction = if from_centre < COINCIDENT { fallback } else { away / from_centre };
+        total += repulsion(from_centre - obstacle.radius) * direction;
+    }
+    gains.k_a * total
+}
+
+/// u_c before saturation.
+fn connectivity_term(i: usize, inputs: &ControlInputs<'_>, gains: &ControlGains) -> Vec2 {
+    if gains.k_c == 0.0 || i >= inputs.graph.adjacency.len() {
+        return Vec2::zeros();
+    }
+    let mut total = Vec2::zeros();
+    let mut points: Vec<Vec2> = Vec::new();
+    for clique in maximal_cliques_containing(i, &inputs.graph.adjacency) {
+        if clique.count_ones() < 2 {
+            continue;
+        }
+        points.clear();
+        let mut local = 0;
+        let mut bits = clique;
+        while bits != 0 {
+            let j = bits.trailing_zeros() as usize;
+            if j == i {
+                local = points.len();
+            }
+            points.push(inputs.defenders[j].position);
+            bits &= bits - 1;
+        }
+        if lambda2_lower_bound(&points, inputs.comm_radius) >= gains.connectivity_ceiling {
+            continue;
+        }
+        let (lambda2, gradient) = clique_algebraic_connectivity_gradient(&points, inputs.comm_radius, local);
+        let slope = barrier_derivative(lambda2, gains.connectivity_floor, gains.connectivity_ceiling);
+        total -= gains.k_c * slope * gradient;
+    }
+    total
+}
+
+/// |C| min_ij a_ij <= λ2 of the complete weighted graph on `points` (L >= min a · L(K_n),
+/// and λ2(K_n) = n). h is decreasing on [0, r_com], so min a = h(max r_ij).
+fn lambda2_lower_bound(points: &[Vec2], comm_radius: Real) -> Real {
+    let mut widest_squared: Real = 0.0;
+    for (k, p) in points.iter().enumerate() {
+        for q in &points[k + 1..] {
+            widest_squared = widest_squared.max((p - q).norm_squared());
+        }
+    }
+    points.len() as Real * edge_weight(widest_squared.sqrt(), comm_radius)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::connectivity::fiedler::clique_algebraic_connectivity;
+    use crate::formation::bounds::integrate as integrate_formation;
+    use crate::formation::slots::slots;
+    use crate::formation::{ActionBounds, Deployment, Formation, FormationBounds, FormationRate};
+    use crate::math::vec2;
+    use rand::{Rng, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+
+    const R_COM: Real = 5.0;
+
+    struct Team {
+        robots: Vec<Robot>,
+        slots: Vec<Vec2>,
+        slot_velocities: Vec<Vec2>,
+        obstacles: Vec<Disk>,
+        graph: ProtectedGraph,
+    }
+
+    impl Team {
+        /// Defenders at rest on their slots, the protected graph built from scratch.
+        fn at(positions: &[Vec2]) -> Self {
+            let mut graph = ProtectedGraph::default();
+            graph.update(positions, R_COM, 0.8);
+            Self {
+                robots: positions.iter().map(|&p| Robot::at_rest(p)).collect(),
+                slots: positions.to_vec(),
+                slot_velocities: vec![Vec2::zeros(); positions.len()],
+                obstacles: Vec::new(),
+                graph,
+            }
+        }
+
+        fn terms(&self, i: usize, max_command: Real) -> ControlTerms {
+            let inputs = ControlInputs {
+                defenders: &self.robots,
+                slots: &self.slots,
+                slot_velocities: &self.slot_velocities,
+                obstacles: &self.obstacles,
+                graph: &self.graph,
+                comm_radius: R_COM,
+                max_command,
+            };
+            control_terms(i, &inputs, &ControlGains::default())
+        }
+    }
+
+    /// |g'(0.6; 0.4, 0.8)|: x = 0.2, a x = π/2, so (π/2 + 1)/0.04.
+    const SLOPE_AT_0_6: Real = (std::f64::consts::FRAC_PI_2 + 1.0) / 0.04;
+
+    #[test]
+    fn formation_term_is_a_pd_on_the_slot() {
+        let mut team = Team::at(&[vec2(0.0, 0.0), vec2(3.0, 0.0)]);
+        team.slots[0] = vec2(1.0, 2.0);
+        team.slot_velocities[0] = vec2(0.5, 0.0);
+        team.robots[0].velocity = vec2(0.0, 1.0);
+        let u = team.terms(0, 15.0);
+        assert!((u.formation - vec2(2.0 + 1.0, 4.0 - 2.0)).norm() < 1e-12);
+        assert_eq!(u.avoidance, Vec2::zeros(), "3 m is beyond r_hi");
+        assert_eq!(u.total(), u.formation + u.avoidance + u.connectivity);
+    }
+
+    #[test]
+    fn avoidance_repels_a_close_neighbour() {
+        let team = Team::at(&[vec2(0.0, 0.0), vec2(0.6, 0.0)]);
+        let u = team.terms(0, 1e6);
+        assert!((u.avoidance - vec2(-SLOPE_AT_0_6, 0.0)).norm() < 1e-9, "{}", u.avoidance);
+        let v = team.terms(1, 1e6);
+        assert!((v.avoidance + u.avoidance).norm() < 1e-9, "symmetric");
+        // Saturated at u_d, direction kept.
+        let u = team.terms(0, 15.0);
+        assert!((u.avoidance - vec2(-15.0, 0.0)).norm() < 1e-9);
+    }
+
+    #[test]
+    fn coincident_defenders_separate_along_their_own_headings() {
+        let team = Team::at(&[vec2(1.0, 1.0), vec2(1.0, 1.0), vec2(4.0, 4.0), vec2(-4.0, 4.0)]);
+        let u0 = team.terms(0, 15.0).avoidance;
+        let u1 = team.terms(1, 15.0).avoidance;
+        // e(2π·0/4) = +x and e(2π·1/4) = +y, saturated.
+        assert!((u0 - vec2(15.0, 0.0)).norm() < 1e-9, "{u0}");
+        assert!((u1 - vec2(0.0, 15.0)).norm() < 1e-9, "{u1}");
+    }
+
+    #[test]
+    fn avoidance_pushes_out_of_an_obstacle_surface() {
+        let mut team = Team::at(&[vec2(1.6, 0.0), vec2(10.0, 0.0)]);
+        team.obstacles.push(Disk { centre: vec2(0.0, 0.0), radius: 1.0 });
+        let u = team.terms(0, 1e6);
+        assert!((u.avoidance - vec2(SLOPE_AT_0_6, 0.0)).norm() < 1e-9, "{}", u.avoidance);
+        // Inside the disk the push is still outward.
+        team.robots[0].position = vec2(0.0, 0.5);
+        assert!(team.terms(0, 15.0).avoidance.y > 14.9);
+    }
+
+    #[test]
+    fn connectivity_is_off_for_a_well_connected_team() {
+        let team = Team::at(&[vec2(0.0, 0.0), vec2(2.0, 0.0), vec2(2.0, 2.0), vec2(0.0, 2.0)]);
+        for i in 0..4 {
+            assert_eq!(team.terms(i, 15.0).connectivity, Vec2::zeros());
+        }
+    }
+
+    #[test]
+    fn connectivity_pulls_a_stretched_protected_edge_back() {
+        let mut team = Team::at(&[vec2(0.0, 0.0), vec2(3.0, 0.0)]);
+        // The edge entered at 3 m; at 4.5 m it is kept, λ2 = 2h(4.5) ≈ 0.024 < δ2.
+        team.robots[1].position = vec2(4.5, 0.0);
+        team.graph.update(&[vec2(0.0, 0.0), vec2(4.5, 0.0)], R_COM, 0.8);
+        let lambda2 = clique_algebraic_connectivity(&[vec2(0.0, 0.0), vec2(4.5, 0.0)], R_COM);
+        assert!(lambda2 < 0.08 && lambda2 > 0.02);
+        let u0 = team.terms(0, 1e6).connectivity;
+        let u1 = team.terms(1, 1e6).connectivity;
+        assert!(u0.x > 0.0 && u0.y.abs() < 1e-12, "{u0}");
+        assert!((u0 + u1).norm() < 1e-9 * u0.norm());
+        // −k_c g'(λ2) · 2 h'(4.5)(p_0 − p_1)/4.5, with (p_0 − p_1)/4.5 = (−1, 0).
+        let h_slope = -std::f64::consts::PI / 10.0 * (0.9 * std::f64::consts::PI).sin();
+        let expected = barrier_derivative(lambda2, 0.02, 0.08) * 2.0 * h_slope;
+        assert!((u0.x - expected).abs() < 1e-9 * expected, "{} vs {expected}", u0.x);
+        // A fresh graph would not protect the 4.5 m edge at all.
+        assert_eq!(Team::at(&[vec2(0.0, 0.0), vec2(4.5, 0.0)]).terms(0, 1e6).connectivity, Vec2::zeros());
+    }
+
+    #[test]
+    fn lambda2_lower_bound_never_exceeds_lambda2() {
+        let mut rng = ChaCha8Rng::seed_from_u64(5);
+        for trial in 0..500 {
+            let n = 2 + trial % 7;
+            let points: Vec<Vec2> = (0..n).map(|_| vec2(rng.random_range(0.0..4.0), rng.random_range(0.0..4.0))).collect();
+            assert!(lambda2_lower_bound(&points, R_COM) <= clique_algebraic_connectivity(&points, R_COM) + 1e-12);
+        }
+    }
+
+    /// SPEC.md §9: with perfect slot tracking over random θ in the policy box, u_c = 0 in
+    /// at least 99% of configurations. θ follows random walks with random rates (so the
+    /// protected graph's hysteresis is exercised), for N = 8, 20, 50.
+    #[test]
+    fn connectivity_term_is_silent_under_perfect_tracking() {
+        let mut rng = ChaCha8Rng::seed_from_u64(99);
+        let rates = ActionBounds::default();
+        let (mut configurations, mut active) = (0usize, 0usize);
+        for &n in &[8usize, 20, 50] {
+            let bounds = FormationBounds::for_team(n);
+            for _ in 0..4 {
+                let mut theta = Formation {
+                    centroid: Vec2::zeros(),
+                    heading: rng.random_range(-3.0..3.0),
+                    chord: rng.random_range(bounds.chord_min..bounds.chord_max),
+                    opening: rng.random_range(bounds.opening_min..bounds.opening_max),
+                };
+                let mut graph = ProtectedGraph::default();
+                for _ in 0..60 {
+                    let rate = FormationRate::from_array(std::array::from_fn(|c| rng.random_range(-1.0..1.0) * rates.scale()[c]));
+                    theta = integrate_formation(&theta, &rates.clip(rate), 0.1, &bounds, Vec2::zeros());
+                    let deployment =
+                        Deployment { centroid: theta.centroid, heading: theta.heading, chord: theta.chord, opening: theta.opening };
+                    let positions = slots(&deployment, n, 1.0);
+                    graph.update(&positions, R_COM, 0.8);
+                    let mut team = Team::at(&positions);
+                    team.graph = graph.clone();
+                    configurations += 1;
+                    if (0..n).any(|i| team.terms(i, 15.0).connectivity != Vec2::zeros()) {
+                        active += 1;
+                    }
+                }
+            }
+        }
+        assert!((active as Real) <= 0.01 * configurations as Real, "{active} of {configurations}");
+    }
 }

@@ -68,7 +68,8 @@ mod tests {
     #[test]
     fn a_radius_test_would_differ_from_containment() {
         // A long thin loop: the point is within 3 m of the centroid but outside the polygon.
-        let d = vec![vec2(-3.0, 0.0), vec2(-1.0, -0.5), vec2(1.0, -0.5), vec2(3.0, 0.0), vec2(1.0, 0.5), vec2(-1.0, 0.5)];
+        let d =
+            vec![vec2(-3.0, 0.0), vec2(-1.0, -0.5), vec2(1.0, -0.5), vec2(3.0, 0.0), vec2(1.0, 0.5), vec2(-1.0, 0.5)];
         let s = Strings::of(&d, 3.15);
         assert!(s.closed_loop());
         assert!(!surrounded(&d, &s, &[vec2(0.0, 1.0)]));

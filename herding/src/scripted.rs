@@ -43,7 +43,9 @@ pub struct ScriptedConfig {
     /// Pocket test margins: radial (m, 0.5) and angular (rad, 0.15).
     pub pocket_radial_margin: Real,
     pub pocket_angular_margin: Real,
-    /// The swarm counts as settled below this mean speed, m/s (0.6).
+    /// The swarm counts as settled when its mean velocity |v_att| is below this, m/s (0.6).
+    /// (Individual attackers keep circulating inside the pocket: Eq. 1 has no damping, so
+    /// the mean of their speeds stays near 2 m/s for minutes; their mean velocity settles.)
     pub settled_speed: Real,
     /// Steps with the loop closed and an attacker outside before re-opening (10).
     pub retry_after_steps: u32,
@@ -127,7 +129,7 @@ impl DefenderStrategy for ScriptedStrategy {
         let toward_swarm = unit(swarm.centre - protected);
 
         let deployment = deployment_of(own, swarm.radius, None, n, model);
-        let arc = ArcGeometry::of(&deployment, n);
+        let arc = ArcGeometry::of(&crate::formation::slots::realised(&deployment, n, model.slot_spacing), n);
         let facing = heading_vector(own.heading);
         let estimated: Vec<Vec2> = swarm.attackers.iter().map(|a| a.position).collect();
 
@@ -135,7 +137,7 @@ impl DefenderStrategy for ScriptedStrategy {
         match self.modes[defender] {
             ScriptMode::Hold => {
                 if swarm_in_pocket(&estimated, &arc, facing, deployment.opening, cfg)
-                    && mean_speed(&swarm.attackers) < cfg.settled_speed
+                    && swarm.velocity.norm() < cfg.settled_speed
                 {
                     self.modes[defender] = ScriptMode::Close;
                     self.missed_closures[defender] = 0;
@@ -205,14 +207,6 @@ fn swarm_in_pocket(attackers: &[Vec2], arc: &ArcGeometry, facing: Vec2, opening:
         let angle = if r < 1e-9 { 0.0 } else { (rel.dot(&back) / r).clamp(-1.0, 1.0).acos() };
         r < arc.radius - cfg.pocket_radial_margin && angle < opening / 2.0 - cfg.pocket_angular_margin
     })
-}
-
-/// Mean of the estimated attacker speeds, m/s.
-fn mean_speed(attackers: &[crate::dynamics::Robot]) -> Real {
-    if attackers.is_empty() {
-        return 0.0;
-    }
-    attackers.iter().map(|a| a.velocity.norm()).sum::<Real>() / attackers.len() as Real
 }
 
 fn min_max(values: impl Iterator<Item = Real>) -> (Real, Real) {

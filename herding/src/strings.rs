@@ -38,11 +38,7 @@ impl Strings {
     /// The existing segments as (a, b) endpoint pairs.
     pub fn segments<'a>(&'a self, positions: &'a [Vec2]) -> impl Iterator<Item = (Vec2, Vec2)> + 'a {
         let n = positions.len();
-        self.present
-            .iter()
-            .enumerate()
-            .filter(|(_, p)| **p)
-            .map(move |(i, _)| (positions[i], positions[(i + 1) % n]))
+        self.present.iter().enumerate().filter(|(_, p)| **p).map(move |(i, _)| (positions[i], positions[(i + 1) % n]))
     }
 }
 

@@ -15,23 +15,31 @@ pub fn maximal_cliques_containing(vertex: usize, adjacency: &[u64]) -> Vec<u64> 
     if vertex >= adjacency.len() || vertex >= 64 {
         return cliques;
     }
-    let seed = 1u64 << vertex;
-    let graph = Neighbourhoods { adjacency };
-    graph.expand(seed, graph.neighbours(vertex), 0, &mut cliques);
+    let graph = Neighbourhoods::of(adjacency);
+    graph.expand(1u64 << vertex, graph.neighbours(vertex), 0, &mut cliques);
     cliques
 }
 
-/// The adjacency bitsets, with self-loops masked out.
-struct Neighbourhoods<'a> {
-    adjacency: &'a [u64],
+/// The adjacency bitsets with self-loops and vertices outside the graph masked out.
+struct Neighbourhoods {
+    masked: [u64; 64],
 }
 
-impl Neighbourhoods<'_> {
-    /// N(v) without v itself, restricted to vertices that exist.
+impl Neighbourhoods {
+    fn of(adjacency: &[u64]) -> Self {
+        let n = adjacency.len().min(64);
+        let existing = if n == 64 { u64::MAX } else { (1u64 << n) - 1 };
+        let mut masked = [0u64; 64];
+        for (v, (slot, row)) in masked.iter_mut().zip(adjacency).enumerate() {
+            *slot = row & !(1u64 << v) & existing;
+        }
+        Self { masked }
+    }
+
+    /// N(v) without v itself.
     #[inline]
     fn neighbours(&self, v: usize) -> u64 {
-        let existing = if self.adjacency.len() >= 64 { u64::MAX } else { (1u64 << self.adjacency.len()) - 1 };
-        self.adjacency[v] & !(1u64 << v) & existing
+        self.masked[v]
     }
 
     /// One Bron–Kerbosch call: R the clique so far, P the candidates, X the excluded.

@@ -3,12 +3,19 @@
 //! - [`ProtectedGraph`]: the graph whose cliques are protected, with hysteresis
 //!   (an edge enters at r <= 0.8 r_com and leaves at r > r_com);
 //! - [`cliques`]: maximal cliques containing a vertex, Bron–Kerbosch with pivoting on u64 bitsets;
-//! - [`fiedler`]: λ2 of a weighted clique and its gradient from the Fiedler vector.
+//! - [`fiedler`]: λ2 of a weighted clique and its gradient from the Fiedler vector;
+//! - [`barrier_derivative`]: dg(λ2; δ1, δ2)/dλ2 of the barrier of notes/connectivity.md §8.3.
 
 pub mod cliques;
 pub mod fiedler;
 
+use std::collections::VecDeque;
+use std::f64::consts::PI;
+
 use crate::math::{Real, Vec2};
+
+/// The most defenders a [`ProtectedGraph`] holds: one bit of a u64 per defender.
+pub const MAX_GRAPH_SIZE: usize = 64;
 
 /// Adjacency as one u64 bitset per defender (N <= 64), kept between steps for hysteresis.
 #[derive(Clone, Debug, Default, PartialEq, Eq)]
@@ -19,14 +26,157 @@ pub struct ProtectedGraph {
 impl ProtectedGraph {
     /// Updates the edges from the current positions: (i, j) enters when r_ij <= enter_fraction·r_com
     /// and leaves when r_ij > r_com.
+    ///
+    /// Between the two radii an edge keeps its previous state. When the team size changes
+    /// the graph starts afresh (no edges kept). Defenders beyond [`MAX_GRAPH_SIZE`] get no edges.
     pub fn update(&mut self, positions: &[Vec2], comm_radius: Real, enter_fraction: Real) {
-        let _ = (positions, comm_radius, enter_fraction);
-        todo!("H2")
+        let n = positions.len().min(MAX_GRAPH_SIZE);
+        if self.adjacency.len() != n {
+            self.adjacency = vec![0; n];
+        }
+        let enter_radius = enter_fraction * comm_radius;
+        for i in 0..n {
+            for j in (i + 1)..n {
+                let r = (positions[i] - positions[j]).norm();
+                let edge = self.adjacency[i] & (1 << j) != 0;
+                let keep = if r > comm_radius { false } else { edge || r <= enter_radius };
+                if keep {
+                    self.adjacency[i] |= 1 << j;
+                    self.adjacency[j] |= 1 << i;
+                } else {
+                    self.adjacency[i] &= !(1 << j);
+                    self.adjacency[j] &= !(1 << i);
+                }
+            }
+        }
+    }
+
+    /// Whether (i, j) is an edge.
+    pub fn has_edge(&self, i: usize, j: usize) -> bool {
+        i != j && j < MAX_GRAPH_SIZE && self.adjacency.get(i).is_some_and(|row| row & (1 << j) != 0)
     }
 }
 
 /// Whether the plain communication graph (edges r_ij <= r_com) is connected.
+///
+/// A team of zero or one defender is connected.
 pub fn communication_graph_connected(positions: &[Vec2], comm_radius: Real) -> bool {
-    let _ = (positions, comm_radius);
-    todo!("H2")
+    let n = positions.len();
+    if n <= 1 {
+        return true;
+    }
+    let mut reached = vec![false; n];
+    let mut queue = VecDeque::from([0usize]);
+    reached[0] = true;
+    let mut count = 1;
+    while let Some(i) = queue.pop_front() {
+        for j in 0..n {
+            if !reached[j] && (positions[i] - positions[j]).norm() <= comm_radius {
+                reached[j] = true;
+                count += 1;
+                queue.push_back(j);
+            }
+        }
+    }
+    count == n
+}
+
+/// dg(λ; δ1, δ2)/dλ of the barrier of notes/connectivity.md §8.3, taken at
+/// max(λ, δ1 + 0.01(δ2 − δ1)) (SPEC.md §9):
+///
+/// ```text
+/// s = λ − δ1,  Δ = δ2 − δ1
+/// dg/dλ = −(1 + cos(π s/Δ))/s² − (π/Δ) sin(π s/Δ)/s   for 0 < s <= Δ,   0 for s > Δ
+/// ```
+/// Always <= 0; zero from λ = δ2 on. A non-positive Δ switches the barrier off (0).
+pub fn barrier_derivative(lambda2: Real, floor: Real, ceiling: Real) -> Real {
+    let width = ceiling - floor;
+    if width <= 0.0 {
+        return 0.0;
+    }
+    let s = (lambda2 - floor).max(0.01 * width);
+    if s >= width {
+        return 0.0;
+    }
+    let phase = PI * s / width;
+    -(1.0 + phase.cos()) / (s * s) - (PI / width) * phase.sin() / s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::math::vec2;
+
+    fn line(spacings: &[Real]) -> Vec<Vec2> {
+        let mut x = 0.0;
+        let mut points = vec![vec2(0.0, 0.0)];
+        for s in spacings {
+            x += s;
+            points.push(vec2(x, 0.0));
+        }
+        points
+    }
+
+    #[test]
+    fn edges_enter_at_the_inner_radius_and_leave_beyond_the_outer() {
+        let mut graph = ProtectedGraph::default();
+        graph.update(&line(&[4.5]), 5.0, 0.8);
+        assert!(!graph.has_edge(0, 1), "4.5 m > 4 m: no entry");
+        graph.update(&line(&[3.9]), 5.0, 0.8);
+        assert!(graph.has_edge(0, 1) && graph.has_edge(1, 0));
+        graph.update(&line(&[4.9]), 5.0, 0.8);
+        assert!(graph.has_edge(0, 1), "inside r_com: kept");
+        graph.update(&line(&[5.1]), 5.0, 0.8);
+        assert!(!graph.has_edge(0, 1));
+        graph.update(&line(&[4.9]), 5.0, 0.8);
+        assert!(!graph.has_edge(0, 1), "re-entry needs 4 m again");
+    }
+
+    #[test]
+    fn team_size_change_resets_the_graph() {
+        let mut graph = ProtectedGraph::default();
+        graph.update(&line(&[1.0, 1.0]), 5.0, 0.8);
+        assert_eq!(graph.adjacency, vec![0b110, 0b101, 0b011]);
+        graph.update(&line(&[4.5]), 5.0, 0.8);
+        assert_eq!(graph.adjacency, vec![0, 0]);
+    }
+
+    #[test]
+    fn communication_graph_connectivity_on_lines() {
+        assert!(communication_graph_connected(&line(&[5.0, 4.0, 5.0]), 5.0));
+        assert!(!communication_graph_connected(&line(&[5.0, 5.01, 1.0]), 5.0));
+        assert!(communication_graph_connected(&[], 5.0));
+        assert!(communication_graph_connected(&[vec2(1.0, 1.0)], 5.0));
+        // A star: connected through the centre only.
+        let star = [vec2(0.0, 0.0), vec2(4.0, 0.0), vec2(-4.0, 0.0), vec2(0.0, 4.0)];
+        assert!(communication_graph_connected(&star, 5.0));
+        assert!(!communication_graph_connected(&star[1..], 5.0));
+    }
+
+    #[test]
+    fn barrier_derivative_is_zero_above_the_ceiling_and_steep_near_the_floor() {
+        assert_eq!(barrier_derivative(0.08, 0.02, 0.08), 0.0);
+        assert_eq!(barrier_derivative(0.5, 0.02, 0.08), 0.0);
+        // s = Δ/2: −(1 + 0)/s² − (π/Δ)(1)/s with Δ = 0.06, s = 0.03.
+        let expected = -1.0 / 0.0009 - (PI / 0.06) / 0.03;
+        assert!((barrier_derivative(0.05, 0.02, 0.08) - expected).abs() < 1e-9);
+        // Below the clamp the value is frozen at s = 0.01 Δ.
+        assert_eq!(barrier_derivative(0.0, 0.02, 0.08), barrier_derivative(0.0206, 0.02, 0.08));
+        assert!(barrier_derivative(0.021, 0.02, 0.08) < barrier_derivative(0.03, 0.02, 0.08));
+    }
+
+    #[test]
+    fn barrier_derivative_matches_finite_differences_of_the_barrier() {
+        // g(λ) = (1 + cos(π s/Δ))/s, the barrier whose derivative §8.3 gives.
+        let barrier = |l: Real| {
+            let s: Real = l - 0.02;
+            (1.0 + (PI * s / 0.06).cos()) / s
+        };
+        for &l in &[0.025, 0.04, 0.06, 0.075] {
+            let h = 1e-7;
+            let numeric = (barrier(l + h) - barrier(l - h)) / (2.0 * h);
+            let analytic = barrier_derivative(l, 0.02, 0.08);
+            assert!((numeric - analytic).abs() < 1e-4 * analytic.abs(), "{numeric} vs {analytic}");
+        }
+    }
 }

@@ -10,7 +10,7 @@ use crate::math::{Real, clip_norm, rotate, wrap_angle};
 
 /// Bounds of θ at policy scale (SPEC.md §5), for a policy trained on `N_π` defenders.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(deny_unknown_fields, default)]
 pub struct FormationBounds {
     /// ζ lower bound, m (default 0.8).
     pub chord_min: Real,
@@ -59,7 +59,7 @@ impl Default for FormationBounds {
 
 /// Bounds of the action a = dθ/dt (SPEC.md §5).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(deny_unknown_fields, default)]
 pub struct ActionBounds {
     /// |(vx, vy)| bound, a norm, m/s (default 1.5).
     pub centroid_speed: Real,

@@ -1,10 +1,28 @@
 //! Scale-adaptive transfer and barrier correction (SPEC.md §9, Appendices D, E). OWNER: helper H1.
 //! Turns θ at policy scale into the deployment values ζ', β' the slots use.
+//!
+//! ```text
+//! ρ_g  = max(N/N_π, 1)
+//! β'   = clip(κ_β β, π/4, 2π(N − 0.5)/N),   κ_β = ((N − 1)/N) / ((N_π − 1)/N_π)
+//! paper:      z = f χ (N_π/N) ζ,  χ = max(r_att/r_att_ref, 1),  f = 1.1 if N > 2N_π else 1
+//! consistent: z = κ (N_π/N) ζ,    κ = max(r_att/r_att_ref, 1)
+//! C(z) = z                                   if z <= λ_str r_str   (correction on)
+//!      = min(z/(ρ_g λ_str), λ_str r_str)     otherwise
+//! C(z) = min(z, r_str)                                             (correction off)
+//! ζ'   = max(r_d1/2, C(z))
+//! ```
+//! At N = N_π the transfer is the identity (χ = 1, z = ζ, β' = β); the barrier
+//! correction and the r_d1/2 floor still apply, and are the identity too for
+//! λ_str = 1 and ζ in the policy box. Worked number: N = 50, ζ = 2, r_att = 7 m gives
+//! χ = 2, z = 1.1 · 2 · 0.16 · 2 = 0.704 m, and the closed β = 2π·7/8 maps to the
+//! closed β' = 2π·49/50.
+
+use std::f64::consts::PI;
 
 use serde::{Deserialize, Serialize};
 
-use crate::math::{Real, Vec2};
 use super::Formation;
+use crate::math::{Real, Vec2};
 
 /// θ as deployed: the same centroid and heading, deployment chord ζ' and opening β'.
 #[derive(Clone, Copy, Debug, PartialEq, Default)]
@@ -23,8 +41,11 @@ pub struct Deployment {
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum TransferMode {
+    /// z = f χ (N_π/N) ζ and r_att_π = (N_π/N) r_att, as the paper.
     #[default]
     Paper,
+    /// z = κ (N_π/N) ζ and r_att_π = r_att/κ, κ = max(r_att/r_att_ref, 1): the
+    /// ring-to-swarm ratio the policy sees is the physical one.
     Consistent,
 }
 
@@ -66,13 +87,180 @@ pub struct TransferContext {
 /// The deployment of θ (SPEC.md §9): β' = clip(κ_β β, π/4, 2π(N−0.5)/N), ζ' = max(r_d1/2, C(z)).
 /// At N = N_π there is no transfer: ζ' = ζ, β' = β. `swarm_radius` is r_att from the estimates.
 pub fn deploy(theta: &Formation, swarm_radius: Real, ctx: &TransferContext, cfg: &TransferConfig) -> Deployment {
-    let _ = (theta, swarm_radius, ctx, cfg);
-    todo!("H1")
+    let (scaled_chord, opening) = if ctx.team_size == ctx.trained_team_size {
+        (theta.chord, theta.opening)
+    } else {
+        (transferred_chord(theta.chord, swarm_radius, ctx, cfg), transferred_opening(theta.opening, ctx))
+    };
+    let corrected = if cfg.barrier_correction {
+        barrier_correction(scaled_chord, ctx)
+    } else {
+        scaled_chord.min(ctx.barrier_threshold)
+    };
+    Deployment {
+        centroid: theta.centroid,
+        heading: theta.heading,
+        chord: corrected.max(ctx.slot_spacing / 2.0),
+        opening,
+    }
+}
+
+/// κ_β = ((N − 1)/N) / ((N_π − 1)/N_π): maps the closed opening of N_π onto that of N.
+pub fn opening_factor(ctx: &TransferContext) -> Real {
+    let n = ctx.team_size as Real;
+    let n_pi = ctx.trained_team_size as Real;
+    ((n - 1.0) / n) / ((n_pi - 1.0) / n_pi)
+}
+
+/// β' = clip(κ_β β, π/4, 2π(N − 0.5)/N) (N ≠ N_π).
+fn transferred_opening(opening: Real, ctx: &TransferContext) -> Real {
+    let n = ctx.team_size as Real;
+    (opening_factor(ctx) * opening).clamp(PI / 4.0, 2.0 * PI * (n - 0.5) / n)
+}
+
+/// max(r_att/r_att_ref, 1): χ of the paper mode, κ of the consistent mode.
+fn swarm_enlargement(swarm_radius: Real, ctx: &TransferContext) -> Real {
+    (swarm_radius / ctx.reference_swarm_radius).max(1.0)
+}
+
+/// z before the barrier correction (N ≠ N_π).
+fn transferred_chord(chord: Real, swarm_radius: Real, ctx: &TransferContext, cfg: &TransferConfig) -> Real {
+    let size_ratio = ctx.trained_team_size as Real / ctx.team_size as Real;
+    let enlargement = swarm_enlargement(swarm_radius, ctx);
+    match cfg.mode {
+        TransferMode::Paper => {
+            let large_scale = if ctx.team_size > 2 * ctx.trained_team_size { cfg.large_scale_factor } else { 1.0 };
+            large_scale * enlargement * size_ratio * chord
+        }
+        TransferMode::Consistent => enlargement * size_ratio * chord,
+    }
+}
+
+/// C(z) of Appendix E: z when within the effective threshold λ_str r_str, else
+/// min(z/(ρ_g λ_str), λ_str r_str) with ρ_g = max(N/N_π, 1).
+pub fn barrier_correction(z: Real, ctx: &TransferContext) -> Real {
+    let effective = ctx.barrier_coefficient * ctx.barrier_threshold;
+    if z <= effective {
+        return z;
+    }
+    let group_advantage = (ctx.team_size as Real / ctx.trained_team_size as Real).max(1.0);
+    (z / (group_advantage * ctx.barrier_coefficient)).min(effective)
 }
 
 /// r_att_π: the swarm radius as the policy sees it ((N_π/N) r_att in `paper`, r_att/κ in `consistent`;
 /// r_att itself at N = N_π).
 pub fn policy_swarm_radius(swarm_radius: Real, ctx: &TransferContext, cfg: &TransferConfig) -> Real {
-    let _ = (swarm_radius, ctx, cfg);
-    todo!("H1")
+    if ctx.team_size == ctx.trained_team_size {
+        return swarm_radius;
+    }
+    match cfg.mode {
+        TransferMode::Paper => ctx.trained_team_size as Real / ctx.team_size as Real * swarm_radius,
+        TransferMode::Consistent => swarm_radius / swarm_enlargement(swarm_radius, ctx),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::math::vec2;
+
+    fn ctx(team_size: usize, barrier_coefficient: Real) -> TransferContext {
+        TransferContext {
+            team_size,
+            trained_team_size: 8,
+            reference_swarm_radius: 3.5,
+            barrier_coefficient,
+            barrier_threshold: 3.0,
+            slot_spacing: 1.0,
+        }
+    }
+
+    fn theta(chord: Real, opening: Real) -> Formation {
+        Formation { centroid: vec2(4.0, -1.0), heading: 0.7, chord, opening }
+    }
+
+    fn close(a: Real, b: Real) -> bool {
+        (a - b).abs() < 1e-12
+    }
+
+    #[test]
+    fn trained_team_size_deploys_theta_unchanged() {
+        let cfg = TransferConfig::default();
+        for (chord, opening, radius) in [(0.8, PI / 4.0, 1.0), (3.0, 2.0 * PI * 7.5 / 8.0, 9.0), (1.7, 2.0, 3.5)] {
+            let t = theta(chord, opening);
+            let d = deploy(&t, radius, &ctx(8, 1.0), &cfg);
+            assert_eq!((d.centroid, d.heading, d.chord, d.opening), (t.centroid, t.heading, chord, opening));
+            assert_eq!(policy_swarm_radius(radius, &ctx(8, 1.0), &cfg), radius);
+            let consistent = TransferConfig { mode: TransferMode::Consistent, ..cfg };
+            assert_eq!(deploy(&t, radius, &ctx(8, 1.0), &consistent).chord, chord);
+        }
+    }
+
+    #[test]
+    fn fifty_defenders_map_the_closed_opening_to_their_own_closed_opening() {
+        let k = opening_factor(&ctx(50, 1.0));
+        assert!(close(k, 0.98 / 0.875)); // 1.12
+        let d = deploy(&theta(2.0, 2.0 * PI * 7.0 / 8.0), 7.0, &ctx(50, 1.0), &TransferConfig::default());
+        assert!(close(d.opening, 2.0 * PI * 49.0 / 50.0));
+        // π/3 · 1.12 = 1.1729
+        let d = deploy(&theta(2.0, PI / 3.0), 7.0, &ctx(50, 1.0), &TransferConfig::default());
+        assert!(close(d.opening, 1.12 * PI / 3.0));
+        // Clipped: π/4 · (N=4: (3/4)/(7/8) = 6/7) is below π/4.
+        let d = deploy(&theta(2.0, PI / 4.0), 7.0, &ctx(4, 1.0), &TransferConfig::default());
+        assert!(close(d.opening, PI / 4.0));
+        // Clipped above: 2π·7.5/8 · 1.12 = 2.1π > 2π·49.5/50 = 1.98π.
+        let d = deploy(&theta(2.0, 2.0 * PI * 7.5 / 8.0), 7.0, &ctx(50, 1.0), &TransferConfig::default());
+        assert!(close(d.opening, 2.0 * PI * 49.5 / 50.0));
+    }
+
+    #[test]
+    fn fifty_defenders_scale_the_chord_by_swarm_size_team_size_and_large_scale_factor() {
+        // χ = 7/3.5 = 2, f = 1.1: z = 1.1 · 2 · (8/50) · 2 = 0.704 m.
+        let cfg = TransferConfig::default();
+        let d = deploy(&theta(2.0, 2.0), 7.0, &ctx(50, 1.0), &cfg);
+        assert!(close(d.chord, 0.704), "{}", d.chord);
+        assert!(close(policy_swarm_radius(7.0, &ctx(50, 1.0), &cfg), 1.12));
+        // A small swarm: χ = 1, z = 1.1 · 0.16 · 2 = 0.352 → floored at r_d1/2 = 0.5.
+        assert!(close(deploy(&theta(2.0, 2.0), 2.0, &ctx(50, 1.0), &cfg).chord, 0.5));
+        // Consistent: z = 2 · 0.16 · 2 = 0.64, r_att_π = 7/2 = 3.5.
+        let consistent = TransferConfig { mode: TransferMode::Consistent, ..cfg };
+        assert!(close(deploy(&theta(2.0, 2.0), 7.0, &ctx(50, 1.0), &consistent).chord, 0.64));
+        assert!(close(policy_swarm_radius(7.0, &ctx(50, 1.0), &consistent), 3.5));
+        assert!(close(policy_swarm_radius(2.0, &ctx(50, 1.0), &consistent), 2.0));
+    }
+
+    #[test]
+    fn large_scale_factor_applies_only_beyond_twice_the_trained_size() {
+        let cfg = TransferConfig::default();
+        // N = 16 = 2N_π: f = 1; z = 2 · 0.5 · 3 = 3.0 → C = 3.0 (not > λ r_str).
+        assert!(close(deploy(&theta(3.0, 2.0), 7.0, &ctx(16, 1.0), &cfg).chord, 3.0));
+        // N = 17: f = 1.1; z = 1.1 · 2 · (8/17) · 3 = 3.1059 > 3 → min(3.1059/(17/8), 3) = 1.4616.
+        let z: Real = 1.1 * 2.0 * 8.0 / 17.0 * 3.0;
+        let d = deploy(&theta(3.0, 2.0), 7.0, &ctx(17, 1.0), &cfg);
+        assert!(close(d.chord, z / (17.0 / 8.0)), "{}", d.chord);
+    }
+
+    #[test]
+    fn barrier_correction_shrinks_chords_beyond_the_effective_threshold() {
+        // N = 50, λ = 0.2: z = 0.704 > 0.6 → min(0.704/(6.25 · 0.2), 0.6) = 0.5632.
+        let cfg = TransferConfig::default();
+        let d = deploy(&theta(2.0, 2.0), 7.0, &ctx(50, 0.2), &cfg);
+        assert!(close(d.chord, 0.5632), "{}", d.chord);
+        // Without correction: min(z, r_str) = 0.704.
+        let off = TransferConfig { barrier_correction: false, ..cfg };
+        assert!(close(deploy(&theta(2.0, 2.0), 7.0, &ctx(50, 0.2), &off).chord, 0.704));
+        // N = 50, λ = 0.5: z = 0.704 <= 1.5, untouched.
+        assert!(close(deploy(&theta(2.0, 2.0), 7.0, &ctx(50, 0.5), &cfg).chord, 0.704));
+    }
+
+    #[test]
+    fn barrier_correction_also_acts_at_the_trained_team_size() {
+        // N = 8, λ = 0.5, ζ = 2 > 1.5: ρ_g = 1, min(2/0.5, 1.5) = 1.5; β unchanged.
+        let d = deploy(&theta(2.0, 2.0), 3.0, &ctx(8, 0.5), &TransferConfig::default());
+        assert!(close(d.chord, 1.5));
+        assert_eq!(d.opening, 2.0);
+        // No correction: min(2, 3) = 2.
+        let off = TransferConfig { barrier_correction: false, ..TransferConfig::default() };
+        assert_eq!(deploy(&theta(2.0, 2.0), 3.0, &ctx(8, 0.5), &off).chord, 2.0);
+    }
 }

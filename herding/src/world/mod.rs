@@ -7,8 +7,10 @@
 //! while world.outcome.is_none() { world.step(&mut strategy, &mut PerfectLinks); }
 //! ```
 
+pub mod defender;
 pub mod phase;
 pub mod record;
+pub mod sensing_stage;
 pub mod stages;
 
 use rand::{Rng, SeedableRng};
@@ -23,9 +25,11 @@ use crate::geometry::Disk;
 use crate::math::Vec2;
 use crate::negotiation::EstimateMessage;
 use crate::scenario::{InitialState, Scenario};
-use crate::sensing::{Navigation, SwarmEstimate};
+use crate::sensing::SwarmEstimate;
 
+pub use defender::{DefenderDecision, DefenderStage, received_by};
 pub use phase::{Phase, PhaseEvent, PhaseTracker};
+pub use sensing_stage::SensingStage;
 pub use record::{MissionSummary, StepRecord};
 pub use stages::{DefenderStrategy, GuidingShape, LinkDelivery, MissionContext, Observation, PerfectLinks};
 
@@ -98,15 +102,16 @@ pub struct SafetyTotals {
 pub struct World {
     pub context: MissionContext,
     pub attacker_params: AttackerParams,
+    /// True defender states.
     pub defenders: Vec<Robot>,
+    /// True attacker states.
     pub attackers: Vec<Robot>,
-    /// θ_i per defender (policy scale).
-    pub estimates: Vec<Formation>,
-    /// What each defender froze when guiding started.
-    pub guiding_shapes: Vec<Option<GuidingShape>>,
-    pub navigation: Navigation,
+    /// Each defender's decision state (θ_i, guiding shape).
+    pub defender_stages: Vec<DefenderStage>,
+    /// The navigation system and the team phase.
+    pub sensing: SensingStage,
+    /// The controller's protected graph.
     pub graph: ProtectedGraph,
-    pub tracker: PhaseTracker,
     /// Steps taken so far.
     pub step: u32,
     pub outcome: Option<Outcome>,
@@ -116,42 +121,19 @@ pub struct World {
     pub options: WorldOptions,
     /// The latest step's record (None before the first step).
     pub last: Option<StepRecord>,
-    rng: ChaCha8Rng,
 }
 
 impl World {
     /// A world at the start `start` of `scenario`; `seed` seeds the sensing noise.
     pub fn new(scenario: &Scenario, start: InitialState, seed: u64, options: WorldOptions) -> Self {
-        let model = scenario.model.clone();
-        let n = start.defenders.len();
-        let context = MissionContext {
-            team_size: n,
-            protected: scenario.protected,
-            safe: start.safe,
-            obstacles: start.obstacles.clone(),
-            model,
-            defender_limits: scenario.defender_limits,
-            attacker_limits: scenario.attacker_limits,
-        };
-        let navigation = Navigation::new(
-            context.model.sensing,
-            context.model.env_scale,
-            context.protected.centre,
-            context.model.dt,
-            start.attackers.len(),
-        );
-        let mut estimates = vec![start.formation; n];
-        if let Some(fraction) = options.perturb_estimates {
-            perturb(&mut estimates, fraction, &context, &mut mission_rng(seed, PERTURB_STREAM));
-        }
+        let context = MissionContext::of(scenario, &start);
+        let estimates = initial_estimates(&start, seed, &options, &context);
         Self {
-            tracker: PhaseTracker::new(context.model.guiding.reopen_after_steps),
+            sensing: SensingStage::new(&context, start.attackers.len(), seed),
             attacker_params: start.attacker_params,
             defenders: start.defenders,
             attackers: start.attackers,
-            estimates,
-            guiding_shapes: vec![None; n],
-            navigation,
+            defender_stages: estimates.into_iter().enumerate().map(|(i, t)| DefenderStage::new(i, t)).collect(),
             graph: ProtectedGraph::default(),
             step: 0,
             outcome: None,
@@ -159,84 +141,44 @@ impl World {
             totals: SafetyTotals { min_defender_distance: f64::INFINITY, ..SafetyTotals::default() },
             options,
             last: None,
-            rng: mission_rng(seed, SENSING_STREAM),
             context,
         }
     }
 
-    /// The observation stage: measure, filter, evaluate the flag, update the phase.
-    pub fn observe(&mut self) -> (Observation, PhaseEvent) {
-        let swarm = self.navigation.observe(&mut self.rng, &self.attackers);
-        let estimated: Vec<Vec2> = swarm.attackers.iter().map(|a| a.position).collect();
-        let flag = stages::surrounded_flag(&self.defenders, &estimated, &self.context.model);
-        let event = self.tracker.update(flag);
-        let observation = Observation {
-            step: self.step,
-            defenders: self.defenders.clone(),
-            swarm,
-            surrounded: flag,
-            phase: self.tracker.phase,
-        };
-        (observation, event)
+    /// θ_i per defender.
+    pub fn estimates(&self) -> Vec<Formation> {
+        self.defender_stages.iter().map(|d| d.theta).collect()
+    }
+
+    /// The team's phase tracker.
+    pub fn tracker(&self) -> &PhaseTracker {
+        &self.sensing.tracker
     }
 
     /// One step in the order of SPEC.md §9; sets [`World::outcome`] when the mission ends.
     pub fn step(&mut self, strategy: &mut dyn DefenderStrategy, links: &mut dyn LinkDelivery) -> &StepRecord {
         debug_assert!(self.outcome.is_none(), "stepping a finished mission");
         let ctx = &self.context;
-        let n = ctx.team_size;
-        let (observation, event) = self.observe();
-        let ctx = &self.context;
+        let (observation, _event) = self.sensing.observe(self.step, &self.defenders, &self.attackers, ctx);
 
-        // Each defender: phase bookkeeping, rate, deployment before the update.
-        match event {
-            PhaseEvent::StartGuiding => {
-                let shape = GuidingShape { swarm_radius: observation.swarm.radius };
-                self.guiding_shapes.iter_mut().for_each(|s| *s = Some(shape));
-            }
-            PhaseEvent::Reopen => self.guiding_shapes.iter_mut().for_each(|s| *s = None),
-            PhaseEvent::Stay => {}
-        }
-        let radius = observation.swarm.radius;
-        let before: Vec<_> = (0..n)
-            .map(|i| stages::deployment_of(&self.estimates[i], radius, self.guiding_shapes[i].as_ref(), n, &ctx.model))
-            .collect();
-        let rates: Vec<_> = (0..n)
-            .map(|i| match observation.phase {
-                Phase::Defending => {
-                    ctx.model.action_bounds.clip(strategy.decide(i, &observation, &self.estimates[i]))
-                }
-                Phase::Guiding => stages::guiding_rate(&self.estimates[i], &before[i], &observation.swarm, ctx),
+        // Every defender decides and sends θ_i(k); then each negotiates with what arrived.
+        let messages: Vec<EstimateMessage> =
+            self.defender_stages.iter_mut().map(|d| d.decide(&observation, strategy, ctx)).collect();
+        let step = self.step;
+        let decisions: Vec<DefenderDecision> = self
+            .defender_stages
+            .iter_mut()
+            .map(|d| {
+                let i = d.index;
+                let received = received_by(i, &messages, &observation, ctx.model.comm_radius, |from| {
+                    links.delivered(step, from, i)
+                });
+                d.negotiate(&received, ctx)
             })
             .collect();
-
-        // Negotiation: θ_j(k) exchanged over the links that deliver, then θ_i(k+1).
-        let messages: Vec<EstimateMessage> = (0..n)
-            .map(|j| stages::estimate_message(j, &self.estimates[j], &self.defenders, ctx.model.comm_radius))
-            .collect();
-        let positions: Vec<Vec2> = self.defenders.iter().map(|d| d.position).collect();
-        let mut next = Vec::with_capacity(n);
-        for i in 0..n {
-            let received: Vec<EstimateMessage> = messages
-                .iter()
-                .filter(|m| m.sender != i)
-                .filter(|m| (positions[m.sender] - positions[i]).norm() <= ctx.model.comm_radius)
-                .filter(|m| links.delivered(self.step, m.sender, i))
-                .copied()
-                .collect();
-            next.push(stages::next_estimate(&self.estimates[i], &rates[i], messages[i].neighbour_count, &received, ctx));
-        }
-
-        // Slots from each defender's own θ_i(k) and θ_i(k+1).
-        let mut slot_positions = Vec::with_capacity(n);
-        let mut slot_velocities = Vec::with_capacity(n);
-        for i in 0..n {
-            let after = stages::deployment_of(&next[i], radius, self.guiding_shapes[i].as_ref(), n, &ctx.model);
-            let (p, v) = stages::slot_target(i, &before[i], &after, ctx);
-            slot_positions.push(p);
-            slot_velocities.push(v);
-        }
-        self.estimates = next;
+        let slot_positions: Vec<Vec2> = decisions.iter().map(|d| d.slot).collect();
+        let slot_velocities: Vec<Vec2> = decisions.iter().map(|d| d.slot_velocity).collect();
+        let rates: Vec<_> = decisions.iter().map(|d| d.rate).collect();
 
         // Controller, then plant, then the outcome on the true state.
         let terms = stages::control_commands(&self.defenders, &slot_positions, &slot_velocities, &mut self.graph, ctx);
@@ -250,7 +192,16 @@ impl World {
         }
         let record = record::StepRecord::measure(self, &observation, &rates, &slot_positions, &report, &truth);
         self.accumulate(&record, &report);
-        self.outcome = self.decide_outcome(&truth, &record);
+        let tracker = self.sensing.tracker;
+        self.outcome = stages::decide_outcome(
+            &truth,
+            tracker.phase,
+            tracker.defending_steps,
+            self.step,
+            record.true_swarm_centre,
+            self.options.end_on_surround,
+            &self.context,
+        );
         self.last = Some(record);
         self.last.as_ref().expect("just set")
     }
@@ -268,27 +219,8 @@ impl World {
         self.totals.barrier_crossings += report.barrier_crossings;
         self.totals.obstacle_penetrations += report.obstacle_penetrations;
         self.totals.min_defender_distance = self.totals.min_defender_distance.min(record.min_defender_distance);
-        let positions: Vec<Vec2> = self.defenders.iter().map(|d| d.position).collect();
-        if communication_graph_connected(&positions, self.context.model.comm_radius) {
+        if communication_graph_connected(&record.defenders, self.context.model.comm_radius) {
             self.totals.connected_steps += 1;
-        }
-    }
-
-    fn decide_outcome(&self, truth: &stages::TrueOutcome, record: &StepRecord) -> Option<Outcome> {
-        let model = &self.context.model;
-        if truth.breach {
-            Some(Outcome::Breach)
-        } else if truth.surrounded && self.options.end_on_surround {
-            Some(Outcome::Surrounded)
-        } else if truth.surrounded
-            && self.tracker.phase == Phase::Guiding
-            && (record.true_swarm_centre - self.context.safe.centre).norm() <= self.context.safe.radius
-        {
-            Some(Outcome::Delivered)
-        } else if self.tracker.defending_steps >= model.defending_limit || self.step >= model.mission_limit {
-            Some(Outcome::Timeout)
-        } else {
-            None
         }
     }
 
@@ -316,6 +248,31 @@ impl World {
     pub fn protected(&self) -> &Disk {
         &self.context.protected
     }
+}
+
+impl MissionContext {
+    /// The mission facts of `scenario` started at `start`.
+    pub fn of(scenario: &Scenario, start: &InitialState) -> Self {
+        MissionContext {
+            team_size: start.defenders.len(),
+            protected: scenario.protected,
+            safe: start.safe,
+            obstacles: start.obstacles.clone(),
+            model: scenario.model.clone(),
+            defender_limits: scenario.defender_limits,
+            attacker_limits: scenario.attacker_limits,
+        }
+    }
+}
+
+/// θ_i(0) per defender: the start formation for all, or the "without negotiation"
+/// perturbation when [`WorldOptions::perturb_estimates`] is set.
+pub fn initial_estimates(start: &InitialState, seed: u64, options: &WorldOptions, ctx: &MissionContext) -> Vec<Formation> {
+    let mut estimates = vec![start.formation; start.defenders.len()];
+    if let Some(fraction) = options.perturb_estimates {
+        perturb(&mut estimates, fraction, ctx, &mut mission_rng(seed, PERTURB_STREAM));
+    }
+    estimates
 }
 
 /// SPEC.md §9 "without negotiation": p_c equal, φ, ζ, β perturbed by ± `fraction` of their ranges.

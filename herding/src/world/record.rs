@@ -63,25 +63,35 @@ impl StepRecord {
         let defenders = world.defender_positions();
         let attackers = world.attacker_positions();
         let true_swarm = world.true_swarm();
-        let mean = mean_formation(&world.estimates);
-        let deployment = deployment_of(&mean, true_swarm.radius, None, ctx.team_size, &ctx.model);
-        let nea = non_escape_angle(&NonEscapeInputs {
-            swarm_centre: true_swarm.centre,
-            swarm_radius: true_swarm.radius,
-            defenders: &defenders,
-            deployment: &deployment,
-            barrier_threshold: ctx.model.barrier_threshold,
-        });
+        let estimates = world.estimates();
+        let mean = mean_formation(&estimates);
+        let deployment = if ctx.team_size >= 3 {
+            deployment_of(&mean, true_swarm.radius, None, ctx.team_size, &ctx.model)
+        } else {
+            crate::formation::Deployment::default()
+        };
+        // A team too small to form an arc blocks nothing.
+        let nea = if ctx.team_size < 3 {
+            0.0
+        } else {
+            non_escape_angle(&NonEscapeInputs {
+                swarm_centre: true_swarm.centre,
+                swarm_radius: true_swarm.radius,
+                defenders: &defenders,
+                deployment: &crate::formation::slots::realised(&deployment, ctx.team_size, ctx.model.slot_spacing),
+                barrier_threshold: ctx.model.barrier_threshold,
+            })
+        };
         Self {
             step: world.step,
             phase: observation.phase,
             distance_to_protected: distance_to_protected(&attackers, &ctx.protected),
             distance_to_safe: distance_to_safe(true_swarm.centre, &ctx.safe),
-            consensus_error: consensus_error(&world.estimates),
+            consensus_error: consensus_error(&estimates),
             min_defender_distance: min_pairwise_distance(&defenders),
             tracking_error: tracking_error(&defenders, slots),
             estimated_attackers: observation.swarm.attackers.iter().map(|a| a.position).collect(),
-            estimates: world.estimates.clone(),
+            estimates,
             rates: rates.to_vec(),
             slots: slots.to_vec(),
             strings: report.strings.present.clone(),
@@ -123,9 +133,9 @@ impl MissionSummary {
         Self {
             outcome: world.outcome.map(Outcome::name).unwrap_or("running").to_string(),
             steps: world.step,
-            defending_steps: world.tracker.defending_steps,
+            defending_steps: world.tracker().defending_steps,
             first_surround_step: world.first_surround_step,
-            reopen_count: world.tracker.reopen_count,
+            reopen_count: world.tracker().reopen_count,
             min_defender_distance: world.totals.min_defender_distance,
             barrier_crossings: world.totals.barrier_crossings,
             obstacle_penetrations: world.totals.obstacle_penetrations,

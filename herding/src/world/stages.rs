@@ -16,13 +16,13 @@ use crate::attackers::{AttackerInputs, AttackerParams, attacker_commands};
 use crate::connectivity::ProtectedGraph;
 use crate::control::{ControlInputs, ControlTerms, control_terms};
 use crate::dynamics::{Limits, Robot, integrate_all};
-use crate::formation::slots::{layer_offset, slots};
+use crate::formation::slots::{layer_offset, slot};
 use crate::formation::transfer::deploy;
 use crate::formation::{Deployment, Formation, FormationRate};
 use crate::geometry::{Disk, segments_intersect};
 use crate::guiding::{guiding_velocity, loop_radius};
 use crate::math::{Real, Vec2, clip_norm, rotate};
-use crate::negotiation::{EstimateMessage, negotiate, neighbours_within};
+use crate::negotiation::{EstimateMessage, negotiate};
 use crate::outcome::{breached, surrounded};
 use crate::params::ModelParams;
 use crate::sensing::SwarmEstimate;
@@ -146,8 +146,13 @@ pub fn guiding_rate(
 
 /// The defender's decision stage after its rate is known: the message it sends.
 pub fn estimate_message(sender: usize, theta: &Formation, defenders: &[Robot], comm_radius: Real) -> EstimateMessage {
-    let positions: Vec<Vec2> = defenders.iter().map(|d| d.position).collect();
-    EstimateMessage { sender, theta: *theta, neighbour_count: neighbours_within(sender, &positions, comm_radius).len() }
+    let me = defenders[sender].position;
+    let neighbour_count = defenders
+        .iter()
+        .enumerate()
+        .filter(|&(j, d)| j != sender && (d.position - me).norm() <= comm_radius)
+        .count();
+    EstimateMessage { sender, theta: *theta, neighbour_count }
 }
 
 /// θ_i(k+1) from θ_i(k), its rate and the messages that arrived (negotiation, SPEC.md §9).
@@ -172,8 +177,8 @@ pub fn slot_target(
 ) -> (Vec2, Vec2) {
     let n = ctx.team_size;
     let spacing = ctx.model.slot_spacing;
-    let p_before = slots(before, n, spacing)[i];
-    let p_after = slots(after, n, spacing)[i];
+    let p_before = slot(before, n, i, spacing);
+    let p_after = slot(after, n, i, spacing);
     let v = clip_norm((p_after - p_before) / ctx.model.dt, ctx.defender_limits.v_max);
     (p_after, v)
 }
@@ -262,4 +267,42 @@ pub fn check_outcome(defenders: &[Robot], attackers: &[Robot], ctx: &MissionCont
         breach: breached(&attacker_positions, &ctx.protected),
         surrounded: surrounded_flag(defenders, &attacker_positions, &ctx.model),
     }
+}
+
+/// The mission's outcome after the outcome check of step `step` (SPEC.md §6): breach wins;
+/// with `end_on_surround` a true surround ends it; delivered needs the guiding phase, a
+/// true surround and the true swarm centre within ρ_s of p_s; then the time limits.
+pub fn decide_outcome(
+    truth: &TrueOutcome,
+    phase: Phase,
+    defending_steps: u32,
+    step: u32,
+    true_swarm_centre: Vec2,
+    end_on_surround: bool,
+    ctx: &MissionContext,
+) -> Option<super::Outcome> {
+    use super::Outcome;
+    let model = &ctx.model;
+    if truth.breach {
+        Some(Outcome::Breach)
+    } else if truth.surrounded && end_on_surround {
+        Some(Outcome::Surrounded)
+    } else if truth.surrounded
+        && phase == Phase::Guiding
+        && (true_swarm_centre - ctx.safe.centre).norm() <= ctx.safe.radius
+    {
+        Some(Outcome::Delivered)
+    } else if defending_steps >= model.defending_limit || step >= model.mission_limit {
+        Some(Outcome::Timeout)
+    } else {
+        None
+    }
+}
+
+/// The true swarm centre (mean attacker position).
+pub fn swarm_centre(attackers: &[Robot]) -> Vec2 {
+    if attackers.is_empty() {
+        return Vec2::zeros();
+    }
+    attackers.iter().map(|a| a.position).sum::<Vec2>() / attackers.len() as Real
 }

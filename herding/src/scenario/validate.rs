@@ -1,0 +1,307 @@
+//! `ScenarioFile` → [`Scenario`]: every value is checked against its domain, and a failure
+//! names the origin, the dotted field, the value and the reason
+//! ([`ScenarioError::Invalid`]). Degrees become radians here.
+
+use std::fmt::Debug;
+
+use super::file::{ExplicitFile, ObstacleFile, PlacementFile, SafeFile, ScenarioFile, StartFile};
+use super::{
+    ExplicitStart, MAX_ATTACKERS, MAX_DEFENDERS, ObstaclePlacement, ObstacleSpec, SafePlacement, Scenario,
+    ScenarioError, StartDistribution,
+};
+use crate::attackers::{AttackerParams, HiddenRanges};
+use crate::dynamics::{Limits, Robot};
+use crate::formation::Formation;
+use crate::geometry::Disk;
+use crate::math::{Real, Vec2, vec2};
+use crate::params::ModelParams;
+
+/// The kernel needs r2 above the plateau's start 1.01 r1 (SPEC.md §3).
+const PLATEAU_FACTOR: Real = 1.01;
+
+/// The validated scenario of `file`.
+pub(super) fn validate(file: ScenarioFile, origin: &str) -> Result<Scenario, ScenarioError> {
+    let c = Checker { origin };
+    if file.name.trim().is_empty() {
+        return Err(c.invalid("name", "\"\"", "a scenario needs a name"));
+    }
+    let defender_count = c.count("defenders.count", file.defenders.count, 3, MAX_DEFENDERS, "defenders")?;
+    let attacker_count = c.count("attackers.count", file.attackers.count, 1, MAX_ATTACKERS, "attackers")?;
+    let defender_limits = Limits {
+        v_max: c.positive("defenders.v_max", file.defenders.v_max)?,
+        u_max: c.positive("defenders.u_max", file.defenders.u_max)?,
+    };
+    let attacker_limits = Limits {
+        v_max: c.positive("attackers.v_max", file.attackers.v_max)?,
+        u_max: c.positive("attackers.u_max", file.attackers.u_max)?,
+    };
+    let hidden_ranges = c.ranges(file.attackers.ranges.into())?;
+    let fixed_params = c.fixed(file.attackers.fixed.into())?;
+    let protected = Disk {
+        centre: c.point("protected.centre", file.protected.centre)?,
+        radius: c.positive("protected.radius", file.protected.radius)?,
+    };
+    let safe = c.safe(&file.safe)?;
+    let start = c.start(&file.start)?;
+    let explicit = match &file.start.explicit {
+        Some(e) => Some(c.explicit(e, defender_count, attacker_count)?),
+        None => None,
+    };
+    let obstacles = file.obstacles.iter().enumerate().map(|(i, o)| c.obstacle(i, o)).collect::<Result<_, _>>()?;
+    let model = c.model(file.model)?;
+    Ok(Scenario {
+        name: file.name,
+        description: file.description,
+        model,
+        defender_count,
+        defender_limits,
+        attacker_count,
+        attacker_limits,
+        hidden: file.attackers.hidden,
+        hidden_ranges,
+        fixed_params,
+        protected,
+        init: file.start.init,
+        start,
+        safe,
+        obstacles,
+        explicit,
+    })
+}
+
+/// The checks, each naming its field.
+struct Checker<'a> {
+    origin: &'a str,
+}
+
+impl Checker<'_> {
+    fn invalid(&self, field: &str, value: impl Debug, reason: &str) -> ScenarioError {
+        ScenarioError::Invalid {
+            origin: self.origin.to_string(),
+            field: field.to_string(),
+            value: format!("{value:?}"),
+            reason: reason.to_string(),
+        }
+    }
+
+    fn count(&self, field: &str, n: usize, min: usize, max: usize, what: &str) -> Result<usize, ScenarioError> {
+        if n < min {
+            Err(self.invalid(field, n, &format!("a team needs at least {min} {what}")))
+        } else if n > max {
+            Err(self.invalid(field, n, &format!("at most {max} {what} fit the fixed-size messages")))
+        } else {
+            Ok(n)
+        }
+    }
+
+    fn finite(&self, field: &str, x: Real) -> Result<Real, ScenarioError> {
+        if x.is_finite() { Ok(x) } else { Err(self.invalid(field, x, "must be a finite number")) }
+    }
+
+    fn positive(&self, field: &str, x: Real) -> Result<Real, ScenarioError> {
+        if self.finite(field, x)? > 0.0 { Ok(x) } else { Err(self.invalid(field, x, "must be positive")) }
+    }
+
+    fn non_negative(&self, field: &str, x: Real) -> Result<Real, ScenarioError> {
+        if self.finite(field, x)? >= 0.0 { Ok(x) } else { Err(self.invalid(field, x, "must not be negative")) }
+    }
+
+    fn point(&self, field: &str, p: [Real; 2]) -> Result<Vec2, ScenarioError> {
+        if p.iter().all(|x| x.is_finite()) { Ok(vec2(p[0], p[1])) } else { Err(self.invalid(field, p, "must be finite")) }
+    }
+
+    /// A finite, ordered [lo, hi].
+    fn range(&self, field: &str, r: [Real; 2]) -> Result<[Real; 2], ScenarioError> {
+        if !r.iter().all(|x| x.is_finite()) {
+            Err(self.invalid(field, r, "must be finite"))
+        } else if r[0] > r[1] {
+            Err(self.invalid(field, r, "inconsistent range: lo > hi"))
+        } else {
+            Ok(r)
+        }
+    }
+
+    fn non_negative_range(&self, field: &str, r: [Real; 2]) -> Result<[Real; 2], ScenarioError> {
+        let r = self.range(field, r)?;
+        if r[0] < 0.0 { Err(self.invalid(field, r, "must not be negative")) } else { Ok(r) }
+    }
+
+    fn positive_range(&self, field: &str, r: [Real; 2]) -> Result<[Real; 2], ScenarioError> {
+        let r = self.range(field, r)?;
+        if r[0] <= 0.0 { Err(self.invalid(field, r, "must be positive")) } else { Ok(r) }
+    }
+
+    fn ranges(&self, r: HiddenRanges) -> Result<HiddenRanges, ScenarioError> {
+        let f = |name: &str| format!("attackers.ranges.{name}");
+        let checked = HiddenRanges {
+            k_ad: self.non_negative_range(&f("k_ad"), r.k_ad)?,
+            k_ap: self.non_negative_range(&f("k_ap"), r.k_ap)?,
+            k_aa: self.non_negative_range(&f("k_aa"), r.k_aa)?,
+            r_aa_safe: self.positive_range(&f("r_aa_safe"), r.r_aa_safe)?,
+            r_aa_avo: self.positive_range(&f("r_aa_avo"), r.r_aa_avo)?,
+            r_ad_safe: self.positive_range(&f("r_ad_safe"), r.r_ad_safe)?,
+            r_ad_avo: self.positive_range(&f("r_ad_avo"), r.r_ad_avo)?,
+        };
+        if checked.r_aa_avo[1] < checked.r_aa_safe[1] + 0.5 {
+            return Err(self.invalid(&f("r_aa_avo"), r.r_aa_avo, "hi must be at least r_aa_safe hi + 0.5 (r2 > r1)"));
+        }
+        if checked.r_ad_avo[0] <= PLATEAU_FACTOR * checked.r_ad_safe[1] {
+            return Err(self.invalid(&f("r_ad_avo"), r.r_ad_avo, "lo must exceed 1.01 × r_ad_safe hi (r2 > r1)"));
+        }
+        Ok(checked)
+    }
+
+    fn fixed(&self, p: AttackerParams) -> Result<AttackerParams, ScenarioError> {
+        let f = |name: &str| format!("attackers.fixed.{name}");
+        self.non_negative(&f("k_ad"), p.k_ad)?;
+        self.non_negative(&f("k_ap"), p.k_ap)?;
+        self.non_negative(&f("k_aa"), p.k_aa)?;
+        for (safe, avo, r1, r2) in [("r_aa_safe", "r_aa_avo", p.r_aa_safe, p.r_aa_avo), ("r_ad_safe", "r_ad_avo", p.r_ad_safe, p.r_ad_avo)] {
+            self.positive(&f(safe), r1)?;
+            if self.finite(&f(avo), r2)? <= PLATEAU_FACTOR * r1 {
+                return Err(self.invalid(&f(avo), r2, &format!("must exceed 1.01 × {safe} (r2 > r1)")));
+            }
+        }
+        Ok(p)
+    }
+
+    fn safe(&self, s: &SafeFile) -> Result<SafePlacement, ScenarioError> {
+        let radius = self.positive("safe.radius", s.radius)?;
+        if let Some(centre) = s.centre {
+            if s.distance.is_some() || s.bearing_spread_deg.is_some() {
+                return Err(self.invalid("safe.centre", centre, "give either centre or distance/bearing_spread_deg"));
+            }
+            return Ok(SafePlacement::Fixed(Disk { centre: self.point("safe.centre", centre)?, radius }));
+        }
+        let distance = self.non_negative_range("safe.distance", s.distance.unwrap_or([30.0, 40.0]))?;
+        let spread = self.non_negative("safe.bearing_spread_deg", s.bearing_spread_deg.unwrap_or(20.0))?;
+        Ok(SafePlacement::AlongBearing { distance, bearing_spread: spread.to_radians(), radius })
+    }
+
+    fn start(&self, s: &StartFile) -> Result<StartDistribution, ScenarioError> {
+        let bearing = self.range("start.bearing_deg", s.bearing_deg)?;
+        let opening = self.positive_range("start.opening_pi", s.opening_pi)?;
+        if opening[1] >= 2.0 {
+            return Err(self.invalid("start.opening_pi", s.opening_pi, "β must stay below 2π"));
+        }
+        if s.max_attempts == 0 {
+            return Err(self.invalid("start.max_attempts", s.max_attempts, "must be at least 1"));
+        }
+        Ok(StartDistribution {
+            bearing: [bearing[0].to_radians(), bearing[1].to_radians()],
+            swarm_distance: self.non_negative_range("start.swarm_distance", s.swarm_distance)?,
+            swarm_square_side: self.non_negative("start.swarm_square_side", s.swarm_square_side)?,
+            front_distance: self.non_negative_range("start.front_distance", s.front_distance)?,
+            behind_distance: self.non_negative_range("start.behind_distance", s.behind_distance)?,
+            lateral: self.non_negative("start.lateral", s.lateral)?,
+            heading_jitter: self.non_negative("start.heading_jitter_deg", s.heading_jitter_deg)?.to_radians(),
+            chord: self.positive_range("start.chord", s.chord)?,
+            opening: [opening[0] * std::f64::consts::PI, opening[1] * std::f64::consts::PI],
+            slot_jitter: self.non_negative("start.slot_jitter", s.slot_jitter)?,
+            defender_separation: self.non_negative("start.defender_separation", s.defender_separation)?,
+            max_attempts: s.max_attempts,
+        })
+    }
+
+    fn explicit(&self, e: &ExplicitFile, n: usize, m: usize) -> Result<ExplicitStart, ScenarioError> {
+        if !e.formation.iter().all(|x| x.is_finite()) {
+            return Err(self.invalid("start.explicit.formation", e.formation, "must be finite"));
+        }
+        let formation = Formation::from_array(e.formation);
+        self.positive("start.explicit.formation[3] (ζ)", formation.chord)?;
+        self.positive("start.explicit.formation[4] (β)", formation.opening)?;
+        let defenders = self.robots("start.explicit.defenders", &e.defenders, n, "defenders.count")?;
+        let attackers = self.robots("start.explicit.attackers", &e.attackers, m, "attackers.count")?;
+        Ok(ExplicitStart { formation, defenders, attackers })
+    }
+
+    fn robots(&self, field: &str, rows: &[Vec<Real>], expected: usize, count_field: &str) -> Result<Vec<Robot>, ScenarioError> {
+        if rows.len() != expected {
+            return Err(self.invalid(field, rows.len(), &format!("needs one row per robot ({count_field} = {expected})")));
+        }
+        rows.iter()
+            .enumerate()
+            .map(|(i, row)| {
+                let name = format!("{field}[{i}]");
+                if !row.iter().all(|x| x.is_finite()) {
+                    return Err(self.invalid(&name, row, "must be finite"));
+                }
+                match row.as_slice() {
+                    [x, y] => Ok(Robot::at_rest(vec2(*x, *y))),
+                    [x, y, vx, vy] => Ok(Robot { position: vec2(*x, *y), velocity: vec2(*vx, *vy) }),
+                    _ => Err(self.invalid(&name, row, "a row is [x, y] or [x, y, vx, vy]")),
+                }
+            })
+            .collect()
+    }
+
+    fn obstacle(&self, i: usize, o: &ObstacleFile) -> Result<ObstacleSpec, ScenarioError> {
+        let f = |name: &str| format!("obstacles[{i}].{name}");
+        let radius = self.positive(&f("radius"), o.radius)?;
+        let needs = |present: bool, key: &str| {
+            if present { Ok(()) } else { Err(self.invalid(&f("placement"), o.placement, &format!("this placement needs `{key}`"))) }
+        };
+        let forbids = |present: bool, key: &str| {
+            if present { Err(self.invalid(&f(key), o.placement, "not used by this placement")) } else { Ok(()) }
+        };
+        let placement = match o.placement {
+            PlacementFile::World => {
+                needs(o.centre.is_some(), "centre")?;
+                forbids(o.offset.is_some(), "offset")?;
+                forbids(o.fraction.is_some() || o.clearance.is_some(), "fraction")?;
+                ObstaclePlacement::World(self.point(&f("centre"), o.centre.unwrap_or_default())?)
+            }
+            PlacementFile::AttackFrame => {
+                needs(o.offset.is_some(), "offset")?;
+                forbids(o.centre.is_some(), "centre")?;
+                forbids(o.fraction.is_some() || o.clearance.is_some(), "fraction")?;
+                let p = self.point(&f("offset"), o.offset.unwrap_or_default())?;
+                ObstaclePlacement::AttackFrame { along: p.x, across: p.y }
+            }
+            PlacementFile::BetweenSwarmAndSafe => {
+                forbids(o.centre.is_some(), "centre")?;
+                forbids(o.offset.is_some(), "offset")?;
+                let fraction = self.non_negative_range(&f("fraction"), o.fraction.unwrap_or([0.4, 0.6]))?;
+                if fraction[1] > 1.0 {
+                    return Err(self.invalid(&f("fraction"), fraction, "must lie in [0, 1]"));
+                }
+                let clearance = self.non_negative(&f("clearance"), o.clearance.unwrap_or(1.0))?;
+                ObstaclePlacement::BetweenSwarmAndSafe { fraction, clearance }
+            }
+        };
+        Ok(ObstacleSpec { radius, placement })
+    }
+
+    fn model(&self, m: ModelParams) -> Result<ModelParams, ScenarioError> {
+        self.positive("model.dt", m.dt)?;
+        self.positive("model.env_scale", m.env_scale)?;
+        self.positive("model.barrier_threshold", m.barrier_threshold)?;
+        self.positive("model.string_tolerance", m.string_tolerance)?;
+        self.positive("model.barrier_coefficient", m.barrier_coefficient)?;
+        self.positive("model.comm_radius", m.comm_radius)?;
+        self.positive("model.slot_spacing", m.slot_spacing)?;
+        self.positive("model.reference_swarm_radius", m.reference_swarm_radius)?;
+        if m.trained_team_size < 3 {
+            return Err(self.invalid("model.trained_team_size", m.trained_team_size, "a team needs at least 3 defenders"));
+        }
+        if m.defending_limit == 0 {
+            return Err(self.invalid("model.defending_limit", m.defending_limit, "must be at least 1 step"));
+        }
+        if m.mission_limit < m.defending_limit {
+            return Err(self.invalid("model.mission_limit", m.mission_limit, "must be at least model.defending_limit"));
+        }
+        self.non_negative("model.sensing.position_sigma_max", m.sensing.position_sigma_max)?;
+        self.non_negative("model.sensing.velocity_sigma_max", m.sensing.velocity_sigma_max)?;
+        self.non_negative("model.sensing.process_acceleration_sigma", m.sensing.process_acceleration_sigma)?;
+        let a = &m.action_bounds;
+        self.positive("model.action_bounds.centroid_speed", a.centroid_speed)?;
+        self.non_negative("model.action_bounds.heading_rate", a.heading_rate)?;
+        self.non_negative("model.action_bounds.chord_rate", a.chord_rate)?;
+        self.non_negative("model.action_bounds.opening_rate", a.opening_rate)?;
+        let b = &m.formation_bounds;
+        self.positive_range("model.formation_bounds.chord_min/chord_max", [b.chord_min, b.chord_max])?;
+        self.positive_range("model.formation_bounds.opening_min/opening_max", [b.opening_min, b.opening_max])?;
+        self.positive("model.formation_bounds.centroid_box", b.centroid_box)?;
+        Ok(m)
+    }
+}

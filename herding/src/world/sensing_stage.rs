@@ -1,0 +1,50 @@
+//! The navigation system as a stage object (SPEC.md §4, §6): measure with noise, filter,
+//! evaluate the "surrounded" flag from the estimates and track the team phase. The
+//! in-process World and the constellation's sensing process run this same object.
+
+use rand_chacha::ChaCha8Rng;
+
+use crate::dynamics::Robot;
+use crate::math::Vec2;
+use crate::sensing::Navigation;
+
+use super::phase::{PhaseEvent, PhaseTracker};
+use super::stages::{MissionContext, Observation, surrounded_flag};
+use super::{SENSING_STREAM, mission_rng};
+
+/// Navigation filter, its noise generator and the phase tracker.
+#[derive(Clone, Debug)]
+pub struct SensingStage {
+    pub navigation: Navigation,
+    pub tracker: PhaseTracker,
+    rng: ChaCha8Rng,
+}
+
+impl SensingStage {
+    /// The sensing of a mission seeded with `seed` for `attackers` attackers.
+    pub fn new(ctx: &MissionContext, attackers: usize, seed: u64) -> Self {
+        let m = &ctx.model;
+        Self {
+            navigation: Navigation::new(m.sensing, m.env_scale, ctx.protected.centre, m.dt, attackers),
+            tracker: PhaseTracker::new(m.guiding.reopen_after_steps),
+            rng: mission_rng(seed, SENSING_STREAM),
+        }
+    }
+
+    /// Observation(k) of the true state at step `step`, and what the phase did.
+    pub fn observe(
+        &mut self,
+        step: u32,
+        defenders: &[Robot],
+        attackers: &[Robot],
+        ctx: &MissionContext,
+    ) -> (Observation, PhaseEvent) {
+        let swarm = self.navigation.observe(&mut self.rng, attackers);
+        let estimated: Vec<Vec2> = swarm.attackers.iter().map(|a| a.position).collect();
+        let flag = surrounded_flag(defenders, &estimated, &ctx.model);
+        let event = self.tracker.update(flag);
+        let observation =
+            Observation { step, defenders: defenders.to_vec(), swarm, surrounded: flag, phase: self.tracker.phase };
+        (observation, event)
+    }
+}
