@@ -50,7 +50,9 @@ impl RunPrefix {
         if !valid {
             return Err(NameError::BadRunId(run_id.to_owned()));
         }
-        Ok(Self { run_id: run_id.to_owned() })
+        Ok(Self {
+            run_id: run_id.to_owned(),
+        })
     }
 
     /// A prefix no other live process uses: `<tag>-<pid>-<counter>`.
@@ -60,9 +62,17 @@ impl RunPrefix {
         let n = COUNTER.fetch_add(1, Ordering::Relaxed);
         let tag: String = tag
             .chars()
-            .map(|c| if c.is_ascii_alphanumeric() || matches!(c, '_' | '.' | '-') { c } else { '_' })
+            .map(|c| {
+                if c.is_ascii_alphanumeric() || matches!(c, '_' | '.' | '-') {
+                    c
+                } else {
+                    '_'
+                }
+            })
             .collect();
-        Self { run_id: format!("{tag}-{}-{n}", std::process::id()) }
+        Self {
+            run_id: format!("{tag}-{}-{n}", std::process::id()),
+        }
     }
 
     /// The run id alone.
@@ -146,8 +156,15 @@ impl RuntimeNode {
         let node = NodeBuilder::new()
             .name(&name)
             .create::<ipc::Service>()
-            .map_err(|e| NodeError::Create { name: full.clone(), reason: format!("{e:?}") })?;
-        Ok(Self { node, prefix: prefix.clone(), process_name: process_name.to_owned() })
+            .map_err(|e| NodeError::Create {
+                name: full.clone(),
+                reason: format!("{e:?}"),
+            })?;
+        Ok(Self {
+            node,
+            prefix: prefix.clone(),
+            process_name: process_name.to_owned(),
+        })
     }
 
     /// The run prefix.

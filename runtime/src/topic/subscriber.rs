@@ -1,7 +1,8 @@
 //! The receiving side of a topic: wait (event-driven) for the message of step k.
 //!
 //! Samples are copied out of shared memory at once (iceoryx2 lends only a
-//! few at a time) into a small queue ordered by arrival. Asking for step k
+//! few at a time) into a small queue in the order received (each
+//! publisher's samples in order; across publishers the order is unspecified). Asking for step k
 //! discards queued messages of earlier steps (counted in
 //! [`TopicSubscriber::stale_discarded`]) and keeps those of later steps.
 
@@ -60,7 +61,8 @@ pub enum CollectEnd {
 /// The messages of one step from several sources.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Collected<T> {
-    /// One message per source that delivered, in arrival order.
+    /// One message per source that delivered, in the order received (each
+    /// publisher's messages in order; the order across publishers is unspecified).
     pub messages: Vec<Stamped<T>>,
     /// Why collection ended.
     pub end: CollectEnd,
@@ -139,9 +141,34 @@ impl<T: Message> TopicSubscriber<T> {
         Ok(latest)
     }
 
+    /// Waits for the next message in arrival order, until `deadline`.
+    pub fn receive_next(&mut self, deadline: MonotonicTime) -> Result<Receive<T>, TopicError> {
+        loop {
+            self.drain()?;
+            if let Some(message) = self.pending.pop_front() {
+                return Ok(Receive::Message(message));
+            }
+            match self.wait(deadline)? {
+                Woken::Maybe => {}
+                Woken::TimedOut => {
+                    self.drain()?;
+                    return Ok(self
+                        .pending
+                        .pop_front()
+                        .map_or(Receive::TimedOut, Receive::Message));
+                }
+                Woken::Terminated => return Ok(Receive::Terminated),
+            }
+        }
+    }
+
     /// Waits until the message of step `step` arrives or `deadline` passes.
     /// Messages of earlier steps are discarded, later ones kept.
-    pub fn receive_step(&mut self, step: u64, deadline: MonotonicTime) -> Result<Receive<T>, TopicError> {
+    pub fn receive_step(
+        &mut self,
+        step: u64,
+        deadline: MonotonicTime,
+    ) -> Result<Receive<T>, TopicError> {
         loop {
             self.drain()?;
             self.discard_before(step);
@@ -165,7 +192,11 @@ impl<T: Message> TopicSubscriber<T> {
     }
 
     /// [`receive_step`](Self::receive_step) with a relative timeout.
-    pub fn receive_step_within(&mut self, step: u64, timeout: Duration) -> Result<Receive<T>, TopicError> {
+    pub fn receive_step_within(
+        &mut self,
+        step: u64,
+        timeout: Duration,
+    ) -> Result<Receive<T>, TopicError> {
         self.receive_step(step, MonotonicTime::now() + timeout)
     }
 
@@ -195,14 +226,30 @@ impl<T: Message> TopicSubscriber<T> {
                     i += 1;
                 }
             }
-            if sources.iter().all(|s| messages.iter().any(|m| m.header.source == *s)) {
-                return Ok(Collected { messages, end: CollectEnd::Complete });
+            if sources
+                .iter()
+                .all(|s| messages.iter().any(|m| m.header.source == *s))
+            {
+                return Ok(Collected {
+                    messages,
+                    end: CollectEnd::Complete,
+                });
             }
             match self.wait(deadline)? {
                 Woken::Maybe => {}
                 Woken::TimedOut if self.subscriber_has_samples()? => {}
-                Woken::TimedOut => return Ok(Collected { messages, end: CollectEnd::TimedOut }),
-                Woken::Terminated => return Ok(Collected { messages, end: CollectEnd::Terminated }),
+                Woken::TimedOut => {
+                    return Ok(Collected {
+                        messages,
+                        end: CollectEnd::TimedOut,
+                    });
+                }
+                Woken::Terminated => {
+                    return Ok(Collected {
+                        messages,
+                        end: CollectEnd::Terminated,
+                    });
+                }
             }
         }
     }
@@ -214,21 +261,34 @@ impl<T: Message> TopicSubscriber<T> {
     }
 
     fn io_err(&self, op: &'static str, e: &dyn std::fmt::Debug) -> TopicError {
-        TopicError::Io { topic: self.topic.clone(), op, reason: format!("{e:?}") }
+        TopicError::Io {
+            topic: self.topic.clone(),
+            op,
+            reason: format!("{e:?}"),
+        }
     }
 
     fn subscriber_has_samples(&self) -> Result<bool, TopicError> {
-        self.subscriber.has_samples().map_err(|e| self.io_err("has_samples", &e))
+        self.subscriber
+            .has_samples()
+            .map_err(|e| self.io_err("has_samples", &e))
     }
 
     /// Copies every available sample into the pending queue.
     fn drain(&mut self) -> Result<(), TopicError> {
-        while let Some(sample) = self.subscriber.receive().map_err(|e| self.io_err("receive", &e))? {
+        while let Some(sample) = self
+            .subscriber
+            .receive()
+            .map_err(|e| self.io_err("receive", &e))?
+        {
             if self.pending.len() == PENDING_LIMIT {
                 self.pending.pop_front();
                 self.stale_discarded += 1;
             }
-            self.pending.push_back(Stamped { header: *sample.user_header(), payload: *sample.payload() });
+            self.pending.push_back(Stamped {
+                header: *sample.user_header(),
+                payload: *sample.payload(),
+            });
         }
         Ok(())
     }
@@ -249,7 +309,7 @@ impl<T: Message> TopicSubscriber<T> {
     }
 
     fn spin(&mut self, until: MonotonicTime) -> Result<Woken, TopicError> {
-        let mut polls = 0_u32;
+        let mut polls_to_signal_check = POLLS_PER_SIGNAL_CHECK;
         loop {
             if self.subscriber_has_samples()? {
                 return Ok(Woken::Maybe);
@@ -257,9 +317,12 @@ impl<T: Message> TopicSubscriber<T> {
             if until.has_passed() {
                 return Ok(Woken::TimedOut);
             }
-            polls += 1;
-            if polls % POLLS_PER_SIGNAL_CHECK == 0 && shutdown::termination_requested() {
-                return Ok(Woken::Terminated);
+            polls_to_signal_check -= 1;
+            if polls_to_signal_check == 0 {
+                if shutdown::termination_requested() {
+                    return Ok(Woken::Terminated);
+                }
+                polls_to_signal_check = POLLS_PER_SIGNAL_CHECK;
             }
             std::hint::spin_loop();
         }
@@ -280,7 +343,11 @@ impl<T: Message> TopicSubscriber<T> {
         let guard = self
             .waitset
             .attach_notification(listener)
-            .map_err(|e| TopicError::Io { topic: self.topic.clone(), op: "attach", reason: format!("{e:?}") })?;
+            .map_err(|e| TopicError::Io {
+                topic: self.topic.clone(),
+                op: "attach",
+                reason: format!("{e:?}"),
+            })?;
         let result = self.waitset.wait_and_process_once_with_timeout(
             |id| {
                 if id.has_event_from(&guard) {
@@ -297,10 +364,16 @@ impl<T: Message> TopicSubscriber<T> {
                 shutdown::request_termination();
                 Ok(Woken::Terminated)
             }
-            Ok(WaitSetRunResult::Interrupt) if shutdown::termination_requested() => Ok(Woken::Terminated),
+            Ok(WaitSetRunResult::Interrupt) if shutdown::termination_requested() => {
+                Ok(Woken::Terminated)
+            }
             Ok(_) if deadline.has_passed() => Ok(Woken::TimedOut),
             Ok(_) => Ok(Woken::Maybe),
-            Err(e) => Err(TopicError::Io { topic: self.topic.clone(), op: "wait", reason: format!("{e:?}") }),
+            Err(e) => Err(TopicError::Io {
+                topic: self.topic.clone(),
+                op: "wait",
+                reason: format!("{e:?}"),
+            }),
         }
     }
 }

@@ -1,0 +1,284 @@
+//! Fault specifications as written in a constellation file, and the
+//! validated plan a run consults step by step.
+//!
+//! ```toml
+//! [[fault]]
+//! packet_loss = { model = "gilbert-elliott", p = 0.1, r = 0.5, seed = 7 }
+//! [[fault]]
+//! kill = { process = "defender-3", step = 120 }
+//! [[fault]]
+//! delay = { process = "sensing", step = 40, delay_ms = 100 }
+//! [[fault]]
+//! sensor_dropout = { start_step = 200, end_step = 230 }
+//! ```
+
+use std::time::Duration;
+
+use serde::{Deserialize, Serialize};
+
+use super::link_loss::{LinkLoss, LossModel, StepWindow};
+
+/// One fault of a constellation file.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case", deny_unknown_fields)]
+pub enum FaultSpec {
+    /// Packet loss on the peer-to-peer links, decided at the receiver.
+    PacketLoss(PacketLossSpec),
+    /// SIGKILL a process when the run reaches a step.
+    Kill(KillSpec),
+    /// Stall a process for a while at a step.
+    Delay(DelaySpec),
+    /// No sensor data during a window of steps.
+    SensorDropout(SensorDropoutSpec),
+}
+
+/// Which loss process.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum LossModelKind {
+    /// Independent losses with probability `p`.
+    Bernoulli,
+    /// Bursts: `p` = P(Good -> Bad), `r` = P(Bad -> Good).
+    GilbertElliott,
+}
+
+/// `packet_loss = { model, p, r, loss_good, loss_bad, seed, start_step, end_step }`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PacketLossSpec {
+    /// `"bernoulli"` or `"gilbert-elliott"`.
+    pub model: LossModelKind,
+    /// Bernoulli: the loss rate; Gilbert-Elliott: P(Good -> Bad) per step.
+    pub p: f64,
+    /// Gilbert-Elliott only: P(Bad -> Good) per step (required there).
+    #[serde(default)]
+    pub r: Option<f64>,
+    /// Gilbert-Elliott only: loss probability in Good (default 0).
+    #[serde(default)]
+    pub loss_good: Option<f64>,
+    /// Gilbert-Elliott only: loss probability in Bad (default 1).
+    #[serde(default)]
+    pub loss_bad: Option<f64>,
+    /// Base seed; each link derives its own stream from it (default 0).
+    #[serde(default)]
+    pub seed: u64,
+    /// First step with losses (default 0).
+    #[serde(default)]
+    pub start_step: u64,
+    /// First step without losses again (default: none).
+    #[serde(default)]
+    pub end_step: Option<u64>,
+}
+
+/// `kill = { process, step }`.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct KillSpec {
+    /// Process name, e.g. `"defender-3"`.
+    pub process: String,
+    /// Step at which it is killed.
+    pub step: u64,
+}
+
+/// `delay = { process, step, delay_ms }`.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DelaySpec {
+    /// Process name.
+    pub process: String,
+    /// Step during which it stalls.
+    pub step: u64,
+    /// Stall in milliseconds.
+    pub delay_ms: u64,
+}
+
+/// `sensor_dropout = { start_step, end_step }`: steps [start, end).
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SensorDropoutSpec {
+    /// First step without sensor data.
+    pub start_step: u64,
+    /// First step with sensor data again.
+    pub end_step: u64,
+}
+
+/// Why a fault list is not acceptable.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum FaultSpecError {
+    /// A probability lies outside [0, 1] or is not finite.
+    #[error("packet_loss `{field}` = {value}: must be a probability in [0, 1]")]
+    NotAProbability {
+        /// The key.
+        field: &'static str,
+        /// The value.
+        value: f64,
+    },
+    /// Gilbert-Elliott needs `r`.
+    #[error("packet_loss with model gilbert-elliott needs `r` (P(Bad -> Good))")]
+    MissingR,
+    /// `r`, `loss_good` or `loss_bad` given for Bernoulli.
+    #[error("packet_loss with model bernoulli takes only `p`, but `{0}` is given")]
+    NotForBernoulli(&'static str),
+    /// More than one packet_loss entry.
+    #[error("at most one packet_loss fault, but {0} are given")]
+    SeveralPacketLosses(usize),
+    /// A window ends before it starts.
+    #[error("{what}: end step {end} is before start step {start}")]
+    EmptyWindow {
+        /// Which fault.
+        what: &'static str,
+        /// Start step.
+        start: u64,
+        /// End step.
+        end: u64,
+    },
+}
+
+fn probability(field: &'static str, value: f64) -> Result<f64, FaultSpecError> {
+    if value.is_finite() && (0.0..=1.0).contains(&value) {
+        Ok(value)
+    } else {
+        Err(FaultSpecError::NotAProbability { field, value })
+    }
+}
+
+impl PacketLossSpec {
+    /// The validated loss model, seed and window.
+    pub fn to_link_loss(&self) -> Result<LinkLoss, FaultSpecError> {
+        let model = match self.model {
+            LossModelKind::Bernoulli => {
+                for (name, v) in [
+                    ("r", self.r),
+                    ("loss_good", self.loss_good),
+                    ("loss_bad", self.loss_bad),
+                ] {
+                    if v.is_some() {
+                        return Err(FaultSpecError::NotForBernoulli(name));
+                    }
+                }
+                LossModel::Bernoulli {
+                    rate: probability("p", self.p)?,
+                }
+            }
+            LossModelKind::GilbertElliott => LossModel::GilbertElliott {
+                good_to_bad: probability("p", self.p)?,
+                bad_to_good: probability("r", self.r.ok_or(FaultSpecError::MissingR)?)?,
+                loss_in_good: probability("loss_good", self.loss_good.unwrap_or(0.0))?,
+                loss_in_bad: probability("loss_bad", self.loss_bad.unwrap_or(1.0))?,
+            },
+        };
+        if let Some(end) = self.end_step.filter(|end| *end < self.start_step) {
+            return Err(FaultSpecError::EmptyWindow {
+                what: "packet_loss",
+                start: self.start_step,
+                end,
+            });
+        }
+        Ok(LinkLoss::new(
+            model,
+            self.seed,
+            StepWindow {
+                start: self.start_step,
+                end: self.end_step,
+            },
+        ))
+    }
+}
+
+/// The validated faults of one run, asked step by step.
+#[derive(Debug, Clone)]
+pub struct FaultPlan {
+    link_loss: LinkLoss,
+    kills: Vec<KillSpec>,
+    delays: Vec<DelaySpec>,
+    dropouts: Vec<SensorDropoutSpec>,
+}
+
+impl Default for FaultPlan {
+    fn default() -> Self {
+        Self {
+            link_loss: LinkLoss::lossless(),
+            kills: vec![],
+            delays: vec![],
+            dropouts: vec![],
+        }
+    }
+}
+
+impl FaultPlan {
+    /// Validates `specs` (at most one packet_loss; probabilities in [0, 1]).
+    pub fn new(specs: &[FaultSpec]) -> Result<Self, FaultSpecError> {
+        let losses: Vec<&PacketLossSpec> = specs
+            .iter()
+            .filter_map(|s| {
+                if let FaultSpec::PacketLoss(p) = s {
+                    Some(p)
+                } else {
+                    None
+                }
+            })
+            .collect();
+        if losses.len() > 1 {
+            return Err(FaultSpecError::SeveralPacketLosses(losses.len()));
+        }
+        let mut plan = FaultPlan::default();
+        if let Some(loss) = losses.first() {
+            plan.link_loss = loss.to_link_loss()?;
+        }
+        for spec in specs {
+            match spec {
+                FaultSpec::PacketLoss(_) => {}
+                FaultSpec::Kill(k) => plan.kills.push(k.clone()),
+                FaultSpec::Delay(d) => plan.delays.push(d.clone()),
+                FaultSpec::SensorDropout(s) => {
+                    if s.end_step < s.start_step {
+                        return Err(FaultSpecError::EmptyWindow {
+                            what: "sensor_dropout",
+                            start: s.start_step,
+                            end: s.end_step,
+                        });
+                    }
+                    plan.dropouts.push(s.clone());
+                }
+            }
+        }
+        Ok(plan)
+    }
+
+    /// The packet-loss model (lossless when none is configured). Clone it
+    /// into every receiver: decisions do not depend on who asks.
+    pub fn link_loss(&self) -> &LinkLoss {
+        &self.link_loss
+    }
+
+    /// The processes to kill at exactly `step`.
+    pub fn kills_at(&self, step: u64) -> impl Iterator<Item = &str> {
+        self.kills
+            .iter()
+            .filter(move |k| k.step == step)
+            .map(|k| k.process.as_str())
+    }
+
+    /// All kill faults.
+    pub fn kills(&self) -> &[KillSpec] {
+        &self.kills
+    }
+
+    /// How long `process` must stall at `step` (summed when several apply).
+    pub fn delay_at(&self, process: &str, step: u64) -> Option<Duration> {
+        let ms: u64 = self
+            .delays
+            .iter()
+            .filter(|d| d.step == step && d.process == process)
+            .map(|d| d.delay_ms)
+            .sum();
+        (ms > 0).then(|| Duration::from_millis(ms))
+    }
+
+    /// Whether sensor data is withheld at `step`.
+    pub fn sensor_dropout(&self, step: u64) -> bool {
+        self.dropouts
+            .iter()
+            .any(|s| (s.start_step..s.end_step).contains(&step))
+    }
+}
