@@ -1,0 +1,304 @@
+//! The constellation's messages: `#[repr(C)]` plain data with fixed capacities
+//! (64 defenders, 32 attackers) so that they travel zero-copy over iceoryx2, and
+//! their conversions to and from the `herding` types. Every conversion back checks
+//! counts against the capacities and that every number is finite.
+
+use herding::dynamics::Robot;
+use herding::formation::{Formation, FormationRate};
+use herding::math::{Vec2, vec2};
+use herding::negotiation::EstimateMessage;
+use herding::scenario::{MAX_ATTACKERS, MAX_DEFENDERS};
+use herding::sensing::SwarmEstimate;
+use herding::world::{Observation, Phase};
+use herding_runtime::ZeroCopySend;
+
+/// A message that could not be turned back into model values.
+#[derive(Debug, thiserror::Error, PartialEq)]
+pub enum MessageError {
+    #[error("{message}: `{field}` is not finite ({value})")]
+    NotFinite { message: &'static str, field: &'static str, value: f64 },
+    #[error("{message}: `{field}` = {value} exceeds the capacity {capacity}")]
+    OverCapacity { message: &'static str, field: &'static str, value: usize, capacity: usize },
+}
+
+fn finite(message: &'static str, field: &'static str, values: &[f64]) -> Result<(), MessageError> {
+    match values.iter().find(|v| !v.is_finite()) {
+        Some(&value) => Err(MessageError::NotFinite { message, field, value }),
+        None => Ok(()),
+    }
+}
+
+fn within(message: &'static str, field: &'static str, value: u32, capacity: usize) -> Result<usize, MessageError> {
+    let value = value as usize;
+    if value > capacity { Err(MessageError::OverCapacity { message, field, value, capacity }) } else { Ok(value) }
+}
+
+/// Position and velocity of one robot.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend)]
+#[type_name("herd::RobotState")]
+pub struct RobotState {
+    pub position: [f64; 2],
+    pub velocity: [f64; 2],
+}
+
+impl RobotState {
+    pub fn from_robot(r: &Robot) -> Self {
+        Self { position: [r.position.x, r.position.y], velocity: [r.velocity.x, r.velocity.y] }
+    }
+
+    pub fn to_robot(&self) -> Robot {
+        Robot { position: vec2(self.position[0], self.position[1]), velocity: vec2(self.velocity[0], self.velocity[1]) }
+    }
+
+    fn values(&self) -> [f64; 4] {
+        [self.position[0], self.position[1], self.velocity[0], self.velocity[1]]
+    }
+}
+
+fn pack<const C: usize>(robots: &[Robot]) -> [RobotState; C] {
+    let mut out = [RobotState::default(); C];
+    for (slot, r) in out.iter_mut().zip(robots) {
+        *slot = RobotState::from_robot(r);
+    }
+    out
+}
+
+fn unpack(message: &'static str, field: &'static str, states: &[RobotState]) -> Result<Vec<Robot>, MessageError> {
+    states
+        .iter()
+        .map(|s| finite(message, field, &s.values()).map(|_| s.to_robot()))
+        .collect()
+}
+
+/// Mission status carried by the world state.
+pub mod status {
+    pub const RUNNING: u32 = 0;
+    pub const DELIVERED: u32 = 1;
+    pub const BREACH: u32 = 2;
+    pub const TIMEOUT: u32 = 3;
+}
+
+/// WorldState(k): the true state the plant publishes.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, ZeroCopySend)]
+#[type_name("herd::WorldState")]
+pub struct WorldStateMsg {
+    pub defender_count: u32,
+    pub attacker_count: u32,
+    /// One of [`status`].
+    pub status: u32,
+    pub _pad: u32,
+    pub defenders: [RobotState; MAX_DEFENDERS],
+    pub attackers: [RobotState; MAX_ATTACKERS],
+}
+
+impl WorldStateMsg {
+    pub fn new(defenders: &[Robot], attackers: &[Robot], status: u32) -> Self {
+        Self {
+            defender_count: defenders.len() as u32,
+            attacker_count: attackers.len() as u32,
+            status,
+            _pad: 0,
+            defenders: pack(defenders),
+            attackers: pack(attackers),
+        }
+    }
+
+    /// (defenders, attackers), checked.
+    pub fn robots(&self) -> Result<(Vec<Robot>, Vec<Robot>), MessageError> {
+        let n = within("WorldState", "defender_count", self.defender_count, MAX_DEFENDERS)?;
+        let m = within("WorldState", "attacker_count", self.attacker_count, MAX_ATTACKERS)?;
+        Ok((unpack("WorldState", "defenders", &self.defenders[..n])?, unpack("WorldState", "attackers", &self.attackers[..m])?))
+    }
+}
+
+/// Observation(k): what the navigation system broadcasts.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, ZeroCopySend)]
+#[type_name("herd::Observation")]
+pub struct ObservationMsg {
+    pub step: u32,
+    pub defender_count: u32,
+    pub attacker_count: u32,
+    pub surrounded: u32,
+    /// [`Phase::code`].
+    pub phase: u32,
+    pub _pad: u32,
+    pub defenders: [RobotState; MAX_DEFENDERS],
+    pub estimates: [RobotState; MAX_ATTACKERS],
+    pub swarm_centre: [f64; 2],
+    pub swarm_velocity: [f64; 2],
+    pub swarm_radius: f64,
+}
+
+impl ObservationMsg {
+    pub fn from_observation(o: &Observation) -> Self {
+        Self {
+            step: o.step,
+            defender_count: o.defenders.len() as u32,
+            attacker_count: o.swarm.attackers.len() as u32,
+            surrounded: o.surrounded as u32,
+            phase: o.phase.code() as u32,
+            _pad: 0,
+            defenders: pack(&o.defenders),
+            estimates: pack(&o.swarm.attackers),
+            swarm_centre: [o.swarm.centre.x, o.swarm.centre.y],
+            swarm_velocity: [o.swarm.velocity.x, o.swarm.velocity.y],
+            swarm_radius: o.swarm.radius,
+        }
+    }
+
+    pub fn to_observation(&self) -> Result<Observation, MessageError> {
+        let n = within("Observation", "defender_count", self.defender_count, MAX_DEFENDERS)?;
+        let m = within("Observation", "attacker_count", self.attacker_count, MAX_ATTACKERS)?;
+        let swarm_values = [self.swarm_centre[0], self.swarm_centre[1], self.swarm_velocity[0], self.swarm_velocity[1], self.swarm_radius];
+        finite("Observation", "swarm", &swarm_values)?;
+        Ok(Observation {
+            step: self.step,
+            defenders: unpack("Observation", "defenders", &self.defenders[..n])?,
+            swarm: SwarmEstimate {
+                attackers: unpack("Observation", "estimates", &self.estimates[..m])?,
+                centre: vec2(self.swarm_centre[0], self.swarm_centre[1]),
+                velocity: vec2(self.swarm_velocity[0], self.swarm_velocity[1]),
+                radius: self.swarm_radius,
+            },
+            surrounded: self.surrounded != 0,
+            phase: if self.phase == 0 { Phase::Defending } else { Phase::Guiding },
+        })
+    }
+}
+
+/// Estimate_i(k): θ_i(k) and the sender's neighbour count.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Default, ZeroCopySend)]
+#[type_name("herd::Estimate")]
+pub struct EstimateMsg {
+    pub sender: u32,
+    pub neighbour_count: u32,
+    pub theta: [f64; 5],
+}
+
+impl EstimateMsg {
+    pub fn from_message(m: &EstimateMessage) -> Self {
+        Self { sender: m.sender as u32, neighbour_count: m.neighbour_count as u32, theta: m.theta.to_array() }
+    }
+
+    pub fn to_message(&self) -> Result<EstimateMessage, MessageError> {
+        within("Estimate", "sender", self.sender, MAX_DEFENDERS - 1)?;
+        finite("Estimate", "theta", &self.theta)?;
+        Ok(EstimateMessage {
+            sender: self.sender as usize,
+            theta: Formation::from_array(self.theta),
+            neighbour_count: self.neighbour_count as usize,
+        })
+    }
+}
+
+/// Decision_i(k): defender i's slot p_i*(k+1), slot velocity, its rate and θ_i(k+1).
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Default, ZeroCopySend)]
+#[type_name("herd::Decision")]
+pub struct DecisionMsg {
+    pub defender: u32,
+    pub _pad: u32,
+    pub slot: [f64; 2],
+    pub slot_velocity: [f64; 2],
+    pub rate: [f64; 5],
+    pub theta_next: [f64; 5],
+}
+
+/// A decision back in model types.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Decision {
+    pub defender: usize,
+    pub slot: Vec2,
+    pub slot_velocity: Vec2,
+    pub rate: FormationRate,
+    pub theta_next: Formation,
+}
+
+impl DecisionMsg {
+    pub fn from_decision(d: &Decision) -> Self {
+        Self {
+            defender: d.defender as u32,
+            _pad: 0,
+            slot: [d.slot.x, d.slot.y],
+            slot_velocity: [d.slot_velocity.x, d.slot_velocity.y],
+            rate: d.rate.to_array(),
+            theta_next: d.theta_next.to_array(),
+        }
+    }
+
+    pub fn to_decision(&self) -> Result<Decision, MessageError> {
+        within("Decision", "defender", self.defender, MAX_DEFENDERS - 1)?;
+        finite("Decision", "slot", &[self.slot[0], self.slot[1], self.slot_velocity[0], self.slot_velocity[1]])?;
+        finite("Decision", "rate", &self.rate)?;
+        finite("Decision", "theta_next", &self.theta_next)?;
+        Ok(Decision {
+            defender: self.defender as usize,
+            slot: vec2(self.slot[0], self.slot[1]),
+            slot_velocity: vec2(self.slot_velocity[0], self.slot_velocity[1]),
+            rate: FormationRate::from_array(self.rate),
+            theta_next: Formation::from_array(self.theta_next),
+        })
+    }
+}
+
+/// Command(k): the acceleration command of every defender.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, ZeroCopySend)]
+#[type_name("herd::Command")]
+pub struct CommandMsg {
+    pub count: u32,
+    pub _pad: u32,
+    pub commands: [[f64; 2]; MAX_DEFENDERS],
+}
+
+impl CommandMsg {
+    pub fn new(commands: &[Vec2]) -> Self {
+        let mut out = [[0.0; 2]; MAX_DEFENDERS];
+        for (slot, u) in out.iter_mut().zip(commands) {
+            *slot = [u.x, u.y];
+        }
+        Self { count: commands.len() as u32, _pad: 0, commands: out }
+    }
+
+    pub fn to_commands(&self) -> Result<Vec<Vec2>, MessageError> {
+        let n = within("Command", "count", self.count, MAX_DEFENDERS)?;
+        self.commands[..n]
+            .iter()
+            .map(|c| finite("Command", "commands", c).map(|_| vec2(c[0], c[1])))
+            .collect()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn nan_in_a_decision_is_a_clear_error() {
+        let mut m = DecisionMsg::default();
+        m.rate[2] = f64::NAN;
+        let err = m.to_decision().unwrap_err();
+        assert!(matches!(err, MessageError::NotFinite { field: "rate", .. }), "{err}");
+    }
+
+    #[test]
+    fn counts_above_capacity_are_rejected() {
+        let mut m = CommandMsg::new(&[vec2(1.0, 2.0)]);
+        assert_eq!(m.to_commands().unwrap(), vec![vec2(1.0, 2.0)]);
+        m.count = 65;
+        assert!(matches!(m.to_commands(), Err(MessageError::OverCapacity { capacity: 64, .. })));
+    }
+
+    #[test]
+    fn world_state_round_trip_is_exact() {
+        let d = [Robot { position: vec2(0.1, -2.0), velocity: vec2(1e-17, 3.0) }; 3];
+        let a = [Robot { position: vec2(25.0, 1.0), velocity: vec2(-2.5, 0.0) }];
+        let (dd, aa) = WorldStateMsg::new(&d, &a, status::RUNNING).robots().unwrap();
+        assert_eq!(dd, d.to_vec());
+        assert_eq!(aa, a.to_vec());
+    }
+}

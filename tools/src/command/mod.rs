@@ -1,0 +1,23 @@
+//! One module per `herd` command; each returns a [`Verdict`] that `main` maps to the exit code.
+
+pub mod eval;
+pub mod scenario;
+pub mod sim;
+
+use std::io::Write;
+
+/// What a command that ran to completion found.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Verdict {
+    /// Exit 0: delivered, or the command completed.
+    Success,
+    /// Exit 1: the mission ended in a breach or a timeout.
+    MissionFailed,
+}
+
+/// Writes `text` to stdout (a closed pipe surfaces as an `io::Error` for `main`).
+pub fn print(text: &str) -> std::io::Result<()> {
+    let mut out = std::io::stdout().lock();
+    out.write_all(text.as_bytes())?;
+    out.flush()
+}

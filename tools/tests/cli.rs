@@ -1,0 +1,186 @@
+//! The `herd` binary end to end: exit codes, error messages, the files `sim` writes and
+//! the reproducibility of `eval --json`.
+
+use std::path::PathBuf;
+use std::process::{Command, Output};
+
+fn herd(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_herd")).args(args).output().expect("the herd binary runs")
+}
+
+fn stderr(output: &Output) -> String {
+    String::from_utf8_lossy(&output.stderr).into_owned()
+}
+
+/// A fresh, empty folder for one test.
+fn temp_dir(test: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("herd-cli-{}-{test}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+/// Asserts exit code 2 and a single `error: ...` line on stderr; returns that line.
+fn assert_bad_input(output: &Output) -> String {
+    let text = stderr(output);
+    assert_eq!(output.status.code(), Some(2), "stderr: {text}");
+    let lines: Vec<&str> = text.lines().collect();
+    assert_eq!(lines.len(), 1, "one line expected, got: {text}");
+    assert!(lines[0].starts_with("error: "), "{text}");
+    assert!(!text.contains("panicked"), "{text}");
+    lines[0].to_string()
+}
+
+#[test]
+fn unknown_scenario_exits_2_with_a_one_line_error() {
+    let dir = temp_dir("unknown");
+    let output = herd(&["sim", "--scenario", "no-such-name", "--out", dir.to_str().unwrap()]);
+    let line = assert_bad_input(&output);
+    assert!(line.contains("no-such-name"), "{line}");
+    assert!(!dir.join("summary.json").exists());
+}
+
+#[test]
+fn scenario_file_with_an_unknown_key_exits_2_naming_the_key() {
+    let shown = herd(&["scenario", "show", "train"]);
+    assert_eq!(shown.status.code(), Some(0), "{}", stderr(&shown));
+    let dir = temp_dir("unknown-key");
+    let file = dir.join("bad.toml");
+    let text = format!("no_such_key_here = 1\n{}", String::from_utf8(shown.stdout).unwrap());
+    std::fs::write(&file, text).unwrap();
+    let output = herd(&["sim", "--scenario", file.to_str().unwrap(), "--out", dir.to_str().unwrap()]);
+    // toml's message quotes the offending line under the first, so it may span lines.
+    let text = stderr(&output);
+    assert_eq!(output.status.code(), Some(2), "stderr: {text}");
+    assert!(text.starts_with("error: ") && !text.contains("panicked"), "{text}");
+    assert!(text.contains("unknown field `no_such_key_here`"), "{text}");
+    assert!(text.contains("bad.toml"), "the file is named: {text}");
+}
+
+#[test]
+fn too_many_defenders_exits_2_naming_the_limit() {
+    let dir = temp_dir("too-many");
+    let output = herd(&["sim", "--set", "defenders.count=100", "--out", dir.to_str().unwrap()]);
+    let line = assert_bad_input(&output);
+    assert!(line.contains("100"), "{line}");
+    assert!(line.contains("64"), "the limit is named: {line}");
+}
+
+#[test]
+fn a_malformed_override_exits_2() {
+    let output = herd(&["eval", "--trials", "1", "--set", "model.dt", "--json"]);
+    assert_bad_input(&output);
+}
+
+#[test]
+fn the_policy_strategy_is_refused_clearly() {
+    let dir = temp_dir("policy");
+    let output = herd(&["sim", "--strategy", "policy", "--out", dir.to_str().unwrap()]);
+    let line = assert_bad_input(&output);
+    assert!(line.contains("learned policy is not available"), "{line}");
+}
+
+#[test]
+fn scenario_list_names_train_and_show_prints_valid_toml() {
+    let list = herd(&["scenario", "list"]);
+    assert_eq!(list.status.code(), Some(0));
+    let names = String::from_utf8(list.stdout).unwrap();
+    assert!(names.lines().any(|l| l == "train"), "{names}");
+    assert!(names.lines().any(|l| l == "scale-50v20"), "{names}");
+    let show = herd(&["scenario", "show", "train"]);
+    assert_eq!(show.status.code(), Some(0));
+    let text = String::from_utf8(show.stdout).unwrap();
+    text.parse::<toml::Table>().expect("show prints TOML");
+    let missing = herd(&["scenario", "show", "no-such-name"]);
+    assert_bad_input(&missing);
+}
+
+#[test]
+fn sim_writes_summary_trajectory_and_figures() {
+    let dir = temp_dir("sim");
+    let output = herd(&["sim", "--scenario", "train", "--seed", "1", "--out", dir.to_str().unwrap()]);
+    let code = output.status.code();
+    assert!(matches!(code, Some(0) | Some(1)), "stderr: {}", stderr(&output));
+
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+    let outcome = summary["outcome"].as_str().unwrap();
+    assert!(["delivered", "breach", "timeout"].contains(&outcome), "{outcome}");
+    assert_eq!(code == Some(0), outcome == "delivered", "exit code follows the outcome");
+    for field in ["steps", "defending_steps", "seed", "scenario", "min_defender_distance", "barrier_crossings"] {
+        assert!(summary.get(field).is_some(), "summary.json lacks {field}");
+    }
+    assert!(summary.get("time_to_surround_s").is_some());
+    assert_eq!(summary["seed"], 1);
+    assert_eq!(summary["scenario"], "train");
+    let steps = summary["steps"].as_u64().unwrap();
+    assert!(steps > 0);
+
+    let csv = std::fs::read_to_string(dir.join("trajectory.csv")).unwrap();
+    let mut lines = csv.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    for column in ["step", "phase", "d7_x", "a2_y", "est0_x", "theta0_beta", "D_S", "D_P", "S_R", "consensus_x", "surrounded"] {
+        assert!(header.contains(&column), "trajectory.csv lacks {column}");
+    }
+    assert_eq!(lines.clone().count() as u64, steps, "one row per step");
+    assert!(lines.all(|l| l.split(',').count() == header.len()));
+
+    for file in ["trajectory.png", "trajectory.svg", "metrics.png", "metrics.svg"] {
+        let size = std::fs::metadata(dir.join(file)).map(|m| m.len()).unwrap_or(0);
+        assert!(size > 1000, "{file}: {size} bytes");
+    }
+}
+
+fn eval_json(seed: &str) -> serde_json::Value {
+    let output = herd(&["eval", "--trials", "4", "--seed", seed, "--json"]);
+    assert_eq!(output.status.code(), Some(0), "stderr: {}", stderr(&output));
+    let text = String::from_utf8(output.stdout).unwrap();
+    assert_eq!(text.lines().count(), 1, "one JSON object: {text}");
+    serde_json::from_str(&text).unwrap()
+}
+
+#[test]
+fn eval_json_has_the_fields_and_the_same_seed_gives_the_same_numbers() {
+    let mut first = eval_json("11");
+    for field in [
+        "trials",
+        "delivered",
+        "breach",
+        "timeout",
+        "success_rate",
+        "success_ci95",
+        "mean_steps",
+        "step_time_us",
+        "seed",
+        "scenario",
+        "surrounded_rate",
+        "median_time_to_surround_s",
+    ] {
+        assert!(first.get(field).is_some(), "eval --json lacks {field}");
+    }
+    assert_eq!(first["trials"], 4);
+    let counts: u64 = ["delivered", "breach", "timeout"].iter().map(|k| first[k].as_u64().unwrap()).sum();
+    assert_eq!(counts, 4);
+    let rate = first["success_rate"].as_f64().unwrap();
+    let ci = first["success_ci95"].as_array().unwrap();
+    assert!(ci[0].as_f64().unwrap() <= rate && rate <= ci[1].as_f64().unwrap());
+    assert!(first["step_time_us"].as_f64().unwrap() > 0.0);
+
+    let mut second = eval_json("11");
+    for timing in ["step_time_us", "wall_time_s"] {
+        first.as_object_mut().unwrap().remove(timing);
+        second.as_object_mut().unwrap().remove(timing);
+    }
+    assert_eq!(first, second);
+}
+
+#[test]
+fn eval_with_mixed_starts_breaks_results_down_by_start() {
+    let output = herd(&["eval", "--trials", "4", "--init", "mixed", "--json"]);
+    assert_eq!(output.status.code(), Some(0), "stderr: {}", stderr(&output));
+    let report: serde_json::Value = serde_json::from_slice(&output.stdout).unwrap();
+    assert_eq!(report["init"], "mixed");
+    let front = report["by_init"]["front"]["trials"].as_u64().unwrap();
+    let behind = report["by_init"]["behind"]["trials"].as_u64().unwrap();
+    assert_eq!(front + behind, 4);
+}
