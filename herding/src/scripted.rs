@@ -90,13 +90,16 @@ pub struct ScriptedStrategy {
     context: Option<MissionContext>,
     modes: Vec<ScriptMode>,
     missed_closures: Vec<u32>,
-    /// Closures that missed and were re-opened, summed over defenders' copies / N.
+    /// Closures that missed and were re-opened (counted by defender 0's copy).
     pub retries: u32,
+    /// The team-wide "closed with an attacker outside" test of the latest step, computed
+    /// once per observation rather than once per defender.
+    closure_check: Option<(u32, bool)>,
 }
 
 impl ScriptedStrategy {
     pub fn new(config: ScriptedConfig) -> Self {
-        Self { config, context: None, modes: Vec::new(), missed_closures: Vec::new(), retries: 0 }
+        Self { config, context: None, modes: Vec::new(), missed_closures: Vec::new(), retries: 0, closure_check: None }
     }
 
     /// The mode of defender `i`'s copy.
@@ -116,6 +119,7 @@ impl DefenderStrategy for ScriptedStrategy {
         self.modes = vec![ScriptMode::Hold; context.team_size];
         self.missed_closures = vec![0; context.team_size];
         self.retries = 0;
+        self.closure_check = None;
         self.context = Some(context.clone());
     }
 
@@ -144,10 +148,15 @@ impl DefenderStrategy for ScriptedStrategy {
                 }
             }
             ScriptMode::Close => {
-                let positions: Vec<Vec2> = observation.defenders.iter().map(|d| d.position).collect();
-                let closed = Strings::of(&positions, model.effective_barrier()).closed_loop();
-                let all_inside = estimated.iter().all(|&a| inside_polygon(a, &positions));
-                if closed && !all_inside {
+                let missed = match self.closure_check {
+                    Some((step, missed)) if step == observation.step => missed,
+                    _ => {
+                        let missed = closed_with_attacker_outside(observation, &estimated, model.effective_barrier());
+                        self.closure_check = Some((observation.step, missed));
+                        missed
+                    }
+                };
+                if missed {
                     self.missed_closures[defender] += 1;
                     if self.missed_closures[defender] >= cfg.retry_after_steps {
                         self.modes[defender] = ScriptMode::Hold;
@@ -195,6 +204,12 @@ impl DefenderStrategy for ScriptedStrategy {
             opening_rate: cfg.opening_gain * (opening_target - own.opening),
         }
     }
+}
+
+/// All strings of the observed defenders exist, but some estimated attacker is outside their polygon.
+fn closed_with_attacker_outside(observation: &Observation, estimated: &[Vec2], barrier: Real) -> bool {
+    let positions: Vec<Vec2> = observation.defenders.iter().map(|d| d.position).collect();
+    Strings::of(&positions, barrier).closed_loop() && !estimated.iter().all(|&a| inside_polygon(a, &positions))
 }
 
 /// Every attacker is in the pocket: within R − margin of the arc centre, and at an
