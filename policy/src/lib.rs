@@ -19,17 +19,25 @@
 //! - [`state_encoding`]: the 12-value state of SPEC.md §8;
 //! - [`action_map`]: normalised actions to formation rates and back;
 //! - [`reward`]: the reward of SPEC.md §7 with its terms;
-//! - [`strategy`]: the trained actor as a `herding::DefenderStrategy`.
+//! - [`strategy`]: the trained actor as a `herding::DefenderStrategy`;
+//! - [`choice`]: building the scripted or the learned strategy by name;
+//! - [`herding_env`]: the herding task as an [`environment::Environment`];
+//! - [`pipeline`]: demonstrations, behaviour cloning and the RL pipelines;
+//! - [`herding_eval`]: deterministic evaluation on the herding task.
 
 pub mod action_map;
 pub mod behaviour_cloning;
 pub mod checkpoint;
+pub mod choice;
 pub mod environment;
 pub mod exploration;
+pub mod herding_env;
+pub mod herding_eval;
 pub mod inference;
 pub mod learner;
 pub mod network;
 pub mod normalise;
+pub mod pipeline;
 pub mod replay;
 pub mod reward;
 pub mod state_encoding;

@@ -33,6 +33,13 @@ impl PolicyStrategy {
         Self { actor, encoder, actions: ActionMap::default(), trained_scale: false, context: None }
     }
 
+    /// The same actor with the velocity features replaced by the fixed "without velocity
+    /// observation" values (an input ablation of a policy trained with them).
+    pub fn without_velocity_observation(mut self) -> Self {
+        self.encoder.velocity_observation = false;
+        self
+    }
+
     /// A strategy from a loaded checkpoint: the shape must be 12-·-·-5; the stored state
     /// bounds, velocity flag and action scale are used (the World still clips to its box).
     pub fn from_checkpoint(checkpoint: &Checkpoint) -> Result<Self, CheckpointError> {

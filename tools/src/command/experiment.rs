@@ -1,0 +1,108 @@
+//! `herd experiment comm|ablation`: the paper's Table III and Fig. 7 on the shared
+//! experiment harness (parallel trials, progress bar, results folder, `--trials`,
+//! `--quick`).
+
+use anyhow::Result;
+use herding::scenario::InitKind;
+use herding::world::DefenderStrategy;
+
+use super::{Verdict, print};
+use crate::cli::{AblationArgs, CommArgs, ExperimentCommand, ExperimentCommon, StrategyKind};
+use crate::experiment::{ablation, comm, threads};
+use crate::mission::{load_policy, load_scenario};
+
+type Factory = Box<dyn Fn() -> Result<Box<dyn DefenderStrategy + Send>> + Sync>;
+
+/// The strategy factory of the common arguments (a policy is loaded once and cloned);
+/// `without_velocity` fixes the policy's velocity features.
+fn factory(common: &ExperimentCommon, without_velocity: bool) -> Result<Factory> {
+    Ok(match common.strategy {
+        StrategyKind::Scripted => Box::new(|| Ok(Box::new(herding::scripted::ScriptedStrategy::default()) as Box<dyn DefenderStrategy + Send>)),
+        StrategyKind::Policy => {
+            let mut policy = load_policy(common.model.as_deref())?;
+            if without_velocity {
+                policy = policy.without_velocity_observation();
+            }
+            Box::new(move || Ok(Box::new(policy.clone()) as Box<dyn DefenderStrategy + Send>))
+        }
+    })
+}
+
+fn trials(common: &ExperimentCommon, quick_trials: usize) -> usize {
+    common.trials.map_or(if common.quick { quick_trials } else { 100 }, |t| t as usize)
+}
+
+/// Runs an experiment.
+pub fn run(command: &ExperimentCommand) -> Result<Verdict> {
+    match command {
+        ExperimentCommand::Comm(args) => run_comm(args),
+        ExperimentCommand::Ablation(args) => run_ablation(args),
+    }
+}
+
+fn run_comm(args: &CommArgs) -> Result<Verdict> {
+    let common = &args.common;
+    let scenario = load_scenario(&common.scenario, &common.overrides)?;
+    let strategy = factory(common, false)?;
+    let trials = trials(common, 3);
+    let plan = comm::CommPlan {
+        scenario: &scenario,
+        radii: args.radii.clone(),
+        losses: args.losses.clone(),
+        trials,
+        seed: common.seed,
+        threads: threads(common.threads),
+        strategy: strategy.as_ref(),
+        quiet: common.quiet,
+        perturb: args.perturb,
+    };
+    let cells = comm::run(&plan)?;
+    let title = format!(
+        "Table III: success rate, ours (paper): {}, {} trials per cell, {}, start estimates perturbed by {}",
+        common.strategy.name(),
+        trials,
+        scenario.name,
+        args.perturb
+    );
+    let out = common.out.clone().unwrap_or_else(|| "out/experiment/comm".into());
+    let written = comm::write_results(&out, &cells, &args.radii, &args.losses, &title)?;
+    let mut report = comm::markdown(&cells, &args.radii, &args.losses);
+    for path in written {
+        report += &format!("wrote {}\n", path.display());
+    }
+    print(&report)?;
+    Ok(Verdict::Success)
+}
+
+fn run_ablation(args: &AblationArgs) -> Result<Verdict> {
+    let common = &args.common;
+    let scenario = load_scenario(&common.scenario, &common.overrides)?;
+    let full = factory(common, false)?;
+    let blind: Factory = match (&args.no_velocity_model, common.strategy) {
+        (Some(path), _) => {
+            let policy = load_policy(Some(path))?;
+            Box::new(move || Ok(Box::new(policy.clone()) as Box<dyn DefenderStrategy + Send>))
+        }
+        (None, _) => factory(common, true)?,
+    };
+    let variants = ablation::variants(&scenario, full.as_ref(), blind.as_ref());
+    let trials = trials(common, 3);
+    let out = common.out.clone().unwrap_or_else(|| "out/experiment/ablation".into());
+    let init = args.init.map(InitKind::from);
+    let (results, written) = ablation::run(
+        &variants,
+        init,
+        args.shown_seed.unwrap_or(common.seed),
+        common.seed,
+        trials,
+        threads(common.threads),
+        &out,
+        common.quiet,
+    )?;
+    let mut report = ablation::markdown(&results, args.shown_seed.unwrap_or(common.seed));
+    for path in written {
+        report += &format!("wrote {}\n", path.display());
+    }
+    print(&report)?;
+    Ok(Verdict::Success)
+}
