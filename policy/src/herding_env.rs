@@ -1,0 +1,455 @@
+//! The herding task as an [`Environment`] (SPEC.md §6–§9, notes/learnability.md):
+//! one training episode is one mission of the train scenario, ended on the first true
+//! "surrounded" (`WorldOptions::end_on_surround`).
+//!
+//! ```text
+//! reset(seed): start from mission_rng(seed, START) (the seeds of `herd eval`), hidden
+//!              parameters fixed for the first `fixed_hidden_episodes` episodes, then drawn;
+//!              s_0 = defender 0's state on the observation the next step will see
+//! step(a):     every defender i acts on its own θ_i: a_i = a when s_i = s_0, else
+//!              project(π(s_i) + (a − π(s_0))) (one noise vector for the team);
+//!              r = reward_terms(true post-step state, φ_nea of the StepRecord, θ_0)
+//! terminal   = breach or surround; truncated = the World's time-out or the step cap
+//! ```
+//! The stored transition is defender 0's. The next state is read without disturbing the
+//! mission: the sensing stage is cloned and asked for the next observation, which is
+//! exactly the one the next `World::step` will make (same generator state).
+//!
+//! The scripted teacher ([`HerdingEnv::step_teacher`]) runs the same step with
+//! `herding::scripted::ScriptedStrategy` for every defender, optionally perturbed by a
+//! team noise vector, and returns the clean normalised label of defender 0.
+
+use herding::Outcome;
+use herding::formation::{Formation, FormationRate};
+use herding::scenario::{HiddenSource, InitKind, Scenario};
+use herding::scripted::ScriptedStrategy;
+use herding::world::{
+    DefenderStrategy, MissionContext, Observation, PerfectLinks, START_STREAM, World, WorldOptions, mission_rng,
+};
+
+use crate::action_map::{ACTION_COMPONENTS, ActionMap};
+use crate::environment::{Environment, StepOutcome};
+use crate::inference::ActorInference;
+use crate::network::{Actor, ComputeBackend, NetworkShape};
+use crate::reward::{RewardInputs, RewardTerms, RewardVariant, StepEvent, reward_terms};
+use crate::state_encoding::{STATE_FEATURES, StateEncoder};
+use crate::strategy::PolicyStrategy;
+
+/// Number of episodes with the fixed attacker set before they are drawn (SPEC.md §8).
+pub const FIXED_HIDDEN_EPISODES: usize = 2000;
+/// The training step cap of notes/learnability.md (100 s; truncated, bootstrapped).
+pub const TRAINING_STEP_CAP: u32 = 1000;
+
+/// How the episodes of a [`HerdingEnv`] are drawn and scored.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct HerdingEnvConfig {
+    /// Front, behind or mixed starts (`None`: the scenario's).
+    pub init: Option<InitKind>,
+    /// The reward form.
+    pub reward: RewardVariant,
+    /// Episodes (counted by this environment) with the fixed attacker set; drawn after.
+    pub fixed_hidden_episodes: usize,
+    /// Steps after which an episode is truncated (the World's own time-out also truncates).
+    pub step_cap: u32,
+    /// World options; `end_on_surround` is forced on.
+    pub options: WorldOptions,
+}
+
+impl Default for HerdingEnvConfig {
+    fn default() -> Self {
+        Self {
+            init: None,
+            reward: RewardVariant::StateDependent,
+            fixed_hidden_episodes: FIXED_HIDDEN_EPISODES,
+            step_cap: TRAINING_STEP_CAP,
+            options: WorldOptions { end_on_surround: true, perturb_estimates: None },
+        }
+    }
+}
+
+/// What one herding step reports besides the reward.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct HerdingStepInfo {
+    /// The mission's outcome, once it ended (surrounded, breach or timeout).
+    pub outcome: Option<Outcome>,
+    /// The reward terms (unscaled).
+    pub terms: RewardTerms,
+    /// Steps taken in this episode.
+    pub step: u32,
+    /// Whether the episode started in front of or behind the protected area.
+    pub start: InitKind,
+    /// Whether the hidden attacker parameters were drawn (false: the fixed set).
+    pub hidden_drawn: bool,
+}
+
+impl HerdingStepInfo {
+    /// The episode ended with every attacker surrounded (the training success).
+    pub fn surrounded(&self) -> bool {
+        self.outcome == Some(Outcome::Surrounded)
+    }
+}
+
+/// What the teacher did on one step: the transition plus the clean label.
+#[derive(Clone, Debug, PartialEq)]
+pub struct TeacherStep {
+    /// s_0 before the step (normalised).
+    pub state: [f32; STATE_FEATURES],
+    /// The scripted action of defender 0 without noise, normalised (the demonstration
+    /// label); `None` on a guiding step, where the script is not consulted.
+    pub label: Option<[f32; ACTION_COMPONENTS]>,
+    /// The normalised action defender 0 executed (label + noise, projected; zeros on a
+    /// guiding step, where the action has no effect).
+    pub executed: [f32; ACTION_COMPONENTS],
+    /// The step's outcome.
+    pub outcome: StepOutcome<HerdingStepInfo>,
+}
+
+/// How the team decides inside one `World::step`.
+enum TeamMode {
+    /// The learner's action for s_0; other states through the team actor plus the same offset.
+    Learner { state0: [f32; STATE_FEATURES], action0: [f32; ACTION_COMPONENTS] },
+    /// The scripted strategy, each action perturbed by `noise`; defender 0's pair is recorded.
+    Teacher {
+        noise: [f32; ACTION_COMPONENTS],
+        record: Option<([f32; STATE_FEATURES], [f32; ACTION_COMPONENTS], [f32; ACTION_COMPONENTS])>,
+    },
+}
+
+/// The `DefenderStrategy` the World calls for each defender during a herding step.
+struct TeamDecider {
+    /// The team actor with the state encoding (its `state_inputs` gives each s_i).
+    policy: PolicyStrategy,
+    encoder: StateEncoder,
+    actions: ActionMap,
+    script: ScriptedStrategy,
+    mode: TeamMode,
+}
+
+impl TeamDecider {
+    fn state_of(&self, observation: &Observation, own: &Formation) -> [f32; STATE_FEATURES] {
+        match self.policy.state_inputs(observation, own) {
+            Some(inputs) => self.encoder.encode_f32(&inputs),
+            None => [0.0; STATE_FEATURES],
+        }
+    }
+}
+
+impl DefenderStrategy for TeamDecider {
+    fn reset(&mut self, context: &MissionContext) {
+        self.policy.reset(context);
+        self.script.reset(context);
+        self.actions = ActionMap::new(context.model.action_bounds);
+    }
+
+    fn decide(&mut self, defender: usize, observation: &Observation, own: &Formation) -> FormationRate {
+        let state = self.state_of(observation, own);
+        match &mut self.mode {
+            TeamMode::Learner { state0, action0 } => {
+                if state == *state0 {
+                    return self.actions.to_rate(action0.as_slice());
+                }
+                let (state0, action0) = (*state0, *action0);
+                let reference = self.policy.normalised_action(&state0);
+                let own_action = self.policy.normalised_action(&state);
+                let mut u: [f32; ACTION_COMPONENTS] =
+                    std::array::from_fn(|k| own_action[k] + (action0[k] - reference[k]));
+                self.actions.project(&mut u);
+                self.actions.to_rate(&u)
+            }
+            TeamMode::Teacher { noise, record } => {
+                let clean = self.actions.to_normalised(&self.script.decide(defender, observation, own));
+                let mut executed: [f32; ACTION_COMPONENTS] = std::array::from_fn(|k| clean[k] + noise[k]);
+                self.actions.project(&mut executed);
+                if defender == 0 {
+                    *record = Some((state, clean, executed));
+                }
+                self.actions.to_rate(&executed)
+            }
+        }
+    }
+}
+
+/// The herding training task (see the module documentation).
+pub struct HerdingEnv {
+    scenario: Scenario,
+    config: HerdingEnvConfig,
+    team: TeamDecider,
+    world: Option<World>,
+    state: [f32; STATE_FEATURES],
+    episodes_started: usize,
+    start: InitKind,
+    hidden_drawn: bool,
+}
+
+impl HerdingEnv {
+    /// An environment on `scenario` (normally the builtin `train`), with the default
+    /// state encoding and a team actor of zeros until [`set_team_actor`](Self::set_team_actor).
+    pub fn new(scenario: Scenario, config: HerdingEnvConfig) -> Self {
+        let encoder = StateEncoder::default();
+        let actor = Actor::new(NetworkShape::default(), 0, &ComputeBackend::default().device());
+        let config = HerdingEnvConfig { options: WorldOptions { end_on_surround: true, ..config.options }, ..config };
+        Self {
+            team: TeamDecider {
+                policy: PolicyStrategy::new(ActorInference::from_actor(&actor), encoder),
+                encoder,
+                actions: ActionMap::new(scenario.model.action_bounds),
+                script: ScriptedStrategy::default(),
+                mode: TeamMode::Learner { state0: [0.0; STATE_FEATURES], action0: [0.0; ACTION_COMPONENTS] },
+            },
+            scenario,
+            config,
+            world: None,
+            state: [0.0; STATE_FEATURES],
+            episodes_started: 0,
+            start: InitKind::Front,
+            hidden_drawn: false,
+        }
+    }
+
+    /// The settings.
+    pub fn config(&self) -> &HerdingEnvConfig {
+        &self.config
+    }
+
+    /// The state encoding (its bounds go into the checkpoint).
+    pub fn encoder(&self) -> &StateEncoder {
+        &self.team.encoder
+    }
+
+    /// The action map of the scenario's action box (its scale goes into the checkpoint).
+    pub fn action_map(&self) -> &ActionMap {
+        &self.team.actions
+    }
+
+    /// The scenario.
+    pub fn scenario(&self) -> &Scenario {
+        &self.scenario
+    }
+
+    /// Episodes started so far (the curriculum counter).
+    pub fn episodes_started(&self) -> usize {
+        self.episodes_started
+    }
+
+    /// Sets the curriculum counter, e.g. when training resumes from a checkpoint.
+    pub fn set_episodes_started(&mut self, episodes: usize) {
+        self.episodes_started = episodes;
+    }
+
+    /// The actor that decides for defenders whose state differs from defender 0's.
+    pub fn set_team_actor(&mut self, actor: ActorInference) {
+        self.team.policy = PolicyStrategy::new(actor, self.team.encoder);
+        if let Some(world) = &self.world {
+            self.team.policy.reset(&world.context);
+        }
+    }
+
+    /// The running mission, if any.
+    pub fn world(&self) -> Option<&World> {
+        self.world.as_ref()
+    }
+
+    /// Defender 0's state on the observation the next step will make (the sensing
+    /// stage is cloned, so the mission is not disturbed).
+    fn peek_state(&self) -> [f32; STATE_FEATURES] {
+        let Some(world) = &self.world else { return [0.0; STATE_FEATURES] };
+        let mut sensing = world.sensing.clone();
+        let (observation, _) = sensing.observe(world.step, &world.defenders, &world.attackers, &world.context);
+        self.team.state_of(&observation, &world.defender_stages[0].theta)
+    }
+
+    /// Steps the World with the current team mode and scores the step.
+    fn advance(&mut self) -> StepOutcome<HerdingStepInfo> {
+        let (start, hidden_drawn, reward, cap) =
+            (self.start, self.hidden_drawn, self.config.reward, self.config.step_cap);
+        let Some(world) = self.world.as_mut() else {
+            let info = HerdingStepInfo { outcome: None, terms: RewardTerms::default(), step: 0, start, hidden_drawn };
+            return StepOutcome { state: self.state.to_vec(), reward: 0.0, terminal: true, truncated: false, info };
+        };
+        world.step(&mut self.team, &mut PerfectLinks);
+        let Some(record) = world.last.as_ref() else {
+            unreachable!("World::step leaves its record")
+        };
+        let event = if record.breach {
+            StepEvent::Breach
+        } else if record.surrounded {
+            StepEvent::Surrounded
+        } else {
+            StepEvent::Ongoing
+        };
+        let theta0 = world.defender_stages[0].theta;
+        let inputs = RewardInputs {
+            swarm_centre: record.true_swarm_centre,
+            protected_centre: world.context.protected.centre,
+            protected_radius: world.context.protected.radius,
+            formation_centroid: theta0.centroid,
+            formation_heading: theta0.heading,
+            non_escape_angle: record.non_escape_angle,
+            env_scale: world.context.model.env_scale,
+            event,
+        };
+        let terms = reward_terms(&inputs, reward);
+        let outcome = world.outcome;
+        let step = world.step;
+        let terminal = matches!(outcome, Some(Outcome::Breach | Outcome::Surrounded | Outcome::Delivered));
+        let truncated = !terminal && (outcome.is_some() || step >= cap);
+        self.state = self.peek_state();
+        let info = HerdingStepInfo { outcome, terms, step, start, hidden_drawn };
+        StepOutcome { state: self.state.to_vec(), reward: terms.total, terminal, truncated, info }
+    }
+
+    /// One step with the scripted strategy for every defender, each action perturbed by
+    /// `noise` (normalised units; zeros for the clean script).
+    pub fn step_teacher(&mut self, noise: [f32; ACTION_COMPONENTS]) -> TeacherStep {
+        let state = self.state;
+        self.team.mode = TeamMode::Teacher { noise, record: None };
+        let outcome = self.advance();
+        let record = match &self.team.mode {
+            TeamMode::Teacher { record, .. } => *record,
+            TeamMode::Learner { .. } => None,
+        };
+        // Guiding steps (and a finished mission) do not consult the script: no label.
+        let (label, executed) = match record {
+            Some((s, label, executed)) if s == state => (Some(label), executed),
+            _ => (None, [0.0; ACTION_COMPONENTS]),
+        };
+        TeacherStep { state, label, executed, outcome }
+    }
+}
+
+impl Environment for HerdingEnv {
+    type Info = HerdingStepInfo;
+
+    fn state_dim(&self) -> usize {
+        STATE_FEATURES
+    }
+
+    fn action_dim(&self) -> usize {
+        ACTION_COMPONENTS
+    }
+
+    fn reset(&mut self, seed: u64) -> Vec<f32> {
+        let hidden = if self.episodes_started < self.config.fixed_hidden_episodes {
+            HiddenSource::Fixed
+        } else {
+            HiddenSource::Drawn
+        };
+        self.episodes_started += 1;
+        let start = self.scenario.sample_start(&mut mission_rng(seed, START_STREAM), self.config.init, Some(hidden));
+        self.start = start.init;
+        self.hidden_drawn = hidden == HiddenSource::Drawn;
+        let world = World::new(&self.scenario, start, seed, self.config.options);
+        self.team.reset(&world.context);
+        self.world = Some(world);
+        self.state = self.peek_state();
+        self.state.to_vec()
+    }
+
+    fn step(&mut self, action: &[f32]) -> StepOutcome<HerdingStepInfo> {
+        let action0: [f32; ACTION_COMPONENTS] = std::array::from_fn(|k| action.get(k).copied().unwrap_or(0.0));
+        self.team.mode = TeamMode::Learner { state0: self.state, action0 };
+        self.advance()
+    }
+
+    fn project_action(&self, action: &mut [f32]) {
+        self.team.actions.project(action);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn env(step_cap: u32) -> HerdingEnv {
+        let scenario = Scenario::builtin("train").expect("the builtin train scenario");
+        HerdingEnv::new(scenario, HerdingEnvConfig { step_cap, ..HerdingEnvConfig::default() })
+    }
+
+    /// Runs the clean script until the episode ends; returns the steps.
+    fn scripted_episode(env: &mut HerdingEnv, seed: u64) -> Vec<TeacherStep> {
+        env.reset(seed);
+        let mut steps = Vec::new();
+        loop {
+            let step = env.step_teacher([0.0; ACTION_COMPONENTS]);
+            let done = step.outcome.terminal || step.outcome.truncated;
+            steps.push(step);
+            if done || steps.len() > 5000 {
+                return steps;
+            }
+        }
+    }
+
+    #[test]
+    fn a_scripted_surround_is_terminal_with_the_terminal_reward() {
+        let mut env = env(TRAINING_STEP_CAP);
+        let steps = scripted_episode(&mut env, 3);
+        let last = steps.last().unwrap();
+        assert!(last.outcome.terminal && !last.outcome.truncated);
+        assert_eq!(last.outcome.info.outcome, Some(Outcome::Surrounded));
+        assert!(last.outcome.reward > 1900.0, "r_ter = +2000 plus shaping: {}", last.outcome.reward);
+        assert!(steps[..steps.len() - 1].iter().all(|s| !s.outcome.terminal && !s.outcome.truncated));
+        assert!(steps[..steps.len() - 1].iter().all(|s| s.outcome.reward <= 0.0), "shaping is a cost");
+        assert_eq!(last.outcome.info.step as usize, steps.len());
+    }
+
+    #[test]
+    fn the_step_cap_truncates_without_terminal() {
+        let mut env = env(20);
+        let steps = scripted_episode(&mut env, 3);
+        assert_eq!(steps.len(), 20);
+        let last = steps.last().unwrap();
+        assert!(last.outcome.truncated && !last.outcome.terminal);
+        assert_eq!(last.outcome.info.outcome, None, "the mission itself goes on");
+    }
+
+    #[test]
+    fn demonstration_labels_are_normalised_and_states_chain() {
+        let mut env = env(TRAINING_STEP_CAP);
+        let steps = scripted_episode(&mut env, 5);
+        let labelled = steps.iter().filter_map(|s| s.label).count();
+        assert!(labelled > 10);
+        for s in &steps {
+            if let Some(label) = s.label {
+                assert!(label.iter().all(|u| (-1.0..=1.0).contains(u)), "{label:?}");
+                assert_eq!(label, s.executed, "no noise: the executed action is the label");
+            }
+            assert!(s.state.iter().all(|x| (-1.0..=1.0).contains(x)));
+        }
+        for pair in steps.windows(2) {
+            assert_eq!(pair[0].outcome.state, pair[1].state.to_vec(), "s' of a step is s of the next");
+        }
+    }
+
+    #[test]
+    fn the_learner_action_drives_the_team_like_the_script_does() {
+        // Replaying the script's own actions through `step` reproduces its episode exactly.
+        let mut teacher = env(TRAINING_STEP_CAP);
+        let steps = scripted_episode(&mut teacher, 8);
+        let mut learner = env(TRAINING_STEP_CAP);
+        let s0 = learner.reset(8);
+        assert_eq!(s0, steps[0].state.to_vec());
+        for s in &steps {
+            let outcome = learner.step(&s.executed);
+            if s.label.is_none() {
+                break; // guiding: the action has no effect either way
+            }
+            assert_eq!(outcome.reward, s.outcome.reward);
+            assert_eq!(outcome.state, s.outcome.state);
+        }
+    }
+
+    #[test]
+    fn hidden_parameters_are_fixed_then_drawn() {
+        let mut env = HerdingEnv::new(
+            Scenario::builtin("train").unwrap(),
+            HerdingEnvConfig { fixed_hidden_episodes: 2, step_cap: 1, ..HerdingEnvConfig::default() },
+        );
+        let drawn: Vec<bool> = (0..4)
+            .map(|k| {
+                env.reset(k);
+                env.step(&[0.0; ACTION_COMPONENTS]).info.hidden_drawn
+            })
+            .collect();
+        assert_eq!(drawn, vec![false, false, true, true]);
+    }
+}
