@@ -7,6 +7,22 @@
 //! plant --WorldState(k)--> sensing --Observation(k)--> defender i (x N)
 //! defender i --Estimate_i(k)--> defenders within r_com (negotiation)
 //! defender i --Decision_i(k)--> controller --Command(k)--> plant
+//! plant --StepReport(k)--> monitor (which also listens to every other topic)
 //! ```
+//!
+//! - [`constellation`]: the constellation file and the mission every process derives from it;
+//! - [`ports`]: topic names and QoS; [`messages`]: the `#[repr(C)]` payloads;
+//! - [`stage`]: one module per process with its loop (the binaries only call them);
+//! - [`process`]: the setup every process shares; [`stats`]: what each one counted;
+//! - [`trajectory`]: the exact trajectory CSV; [`links`]: lossy links for the in-process World.
 
+pub mod constellation;
+pub mod launch;
+pub mod links;
 pub mod messages;
+pub mod ports;
+pub mod process;
+pub mod stage;
+pub mod stats;
+pub mod summary;
+pub mod trajectory;

@@ -9,7 +9,7 @@ use herding::math::{Vec2, vec2};
 use herding::negotiation::EstimateMessage;
 use herding::scenario::{MAX_ATTACKERS, MAX_DEFENDERS};
 use herding::sensing::SwarmEstimate;
-use herding::world::{Observation, Phase};
+use herding::world::{Observation, Phase, PhaseTracker};
 use herding_runtime::ZeroCopySend;
 
 /// A message that could not be turned back into model values.
@@ -77,6 +77,38 @@ pub mod status {
     pub const DELIVERED: u32 = 1;
     pub const BREACH: u32 = 2;
     pub const TIMEOUT: u32 = 3;
+    /// The run stopped at its `--steps` limit before the mission ended.
+    pub const STEP_LIMIT: u32 = 4;
+    /// The run was stopped (SIGINT/SIGTERM or a fatal error in the plant).
+    pub const STOPPED: u32 = 5;
+
+    /// Whether the mission is over (every stage winds down on such a message).
+    pub fn is_terminal(status: u32) -> bool {
+        status != RUNNING
+    }
+
+    /// The name used in summaries.
+    pub fn name(status: u32) -> &'static str {
+        match status {
+            RUNNING => "running",
+            DELIVERED => "delivered",
+            BREACH => "breach",
+            TIMEOUT => "timeout",
+            STEP_LIMIT => "step-limit",
+            _ => "stopped",
+        }
+    }
+
+    /// The status of a mission outcome.
+    pub fn of_outcome(outcome: herding::Outcome) -> u32 {
+        match outcome {
+            herding::Outcome::Delivered => DELIVERED,
+            herding::Outcome::Breach => BREACH,
+            herding::Outcome::Timeout => TIMEOUT,
+            // Constellations never end on surround (training only); count it as delivered-like stop.
+            herding::Outcome::Surrounded => STOPPED,
+        }
+    }
 }
 
 /// WorldState(k): the true state the plant publishes.
@@ -124,7 +156,12 @@ pub struct ObservationMsg {
     pub surrounded: u32,
     /// [`Phase::code`].
     pub phase: u32,
-    pub _pad: u32,
+    /// The phase tracker's defending steps after this step (the plant's timeout check).
+    pub defending_steps: u32,
+    /// The phase tracker's reopen count after this step.
+    pub reopen_count: u32,
+    /// One of [`status`]: a terminal status tells the defenders to wind down.
+    pub status: u32,
     pub defenders: [RobotState; MAX_DEFENDERS],
     pub estimates: [RobotState; MAX_ATTACKERS],
     pub swarm_centre: [f64; 2],
@@ -140,13 +177,35 @@ impl ObservationMsg {
             attacker_count: o.swarm.attackers.len() as u32,
             surrounded: o.surrounded as u32,
             phase: o.phase.code() as u32,
-            _pad: 0,
+            defending_steps: 0,
+            reopen_count: 0,
+            status: status::RUNNING,
             defenders: pack(&o.defenders),
             estimates: pack(&o.swarm.attackers),
             swarm_centre: [o.swarm.centre.x, o.swarm.centre.y],
             swarm_velocity: [o.swarm.velocity.x, o.swarm.velocity.y],
             swarm_radius: o.swarm.radius,
         }
+    }
+
+    /// The observation with the tracker's counters (what the plant needs for the outcome).
+    pub fn with_tracker(mut self, tracker: &PhaseTracker) -> Self {
+        self.defending_steps = tracker.defending_steps;
+        self.reopen_count = tracker.reopen_count;
+        self
+    }
+
+    /// An empty observation carrying only a terminal `status` (the end of the mission).
+    pub fn terminal(step: u32, status: u32) -> Self {
+        let mut m = Self::from_observation(&Observation {
+            step,
+            defenders: vec![],
+            swarm: SwarmEstimate::default(),
+            surrounded: false,
+            phase: Phase::Defending,
+        });
+        m.status = status;
+        m
     }
 
     pub fn to_observation(&self) -> Result<Observation, MessageError> {
@@ -167,6 +226,21 @@ impl ObservationMsg {
             phase: if self.phase == 0 { Phase::Defending } else { Phase::Guiding },
         })
     }
+}
+
+/// StepReport(k): what the plant reports after step k (for the monitor and the run's end).
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Default, ZeroCopySend)]
+#[type_name("herd::StepReport")]
+pub struct StepReportMsg {
+    /// One of [`status`] after this step.
+    pub status: u32,
+    /// 1 when the command of this step missed its deadline and the last one was held.
+    pub command_held: u32,
+    /// CLOCK_MONOTONIC publish time of WorldState(k), ns.
+    pub world_published_ns: u64,
+    /// CLOCK_MONOTONIC time Command(k) was received by the plant, ns (0 if it never came).
+    pub command_received_ns: u64,
 }
 
 /// Estimate_i(k): θ_i(k) and the sender's neighbour count.

@@ -1,0 +1,6 @@
+//! The `controller` process of a constellation (started by `herd run`); see
+//! [`herding_services::stage::controller`].
+
+fn main() -> std::process::ExitCode {
+    herding_services::process::stage_main(herding_services::stage::controller::run)
+}

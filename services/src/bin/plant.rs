@@ -1,0 +1,6 @@
+//! The `plant` process of a constellation (started by `herd run`); see
+//! [`herding_services::stage::plant`].
+
+fn main() -> std::process::ExitCode {
+    herding_services::process::stage_main(herding_services::stage::plant::run)
+}

@@ -1,0 +1,332 @@
+//! The constellation file: which mission, which strategy, which timing, which faults.
+//!
+//! ```toml
+//! name = "default"
+//! scenario = "train"          # builtin name or scenario file
+//! overrides = []              # scenario `key.path=value` overrides
+//! seed = 0                    # start, sensing noise
+//! strategy = "policy"         # the trained actor in `model`, or "scripted"
+//! [timing]
+//! mode = "lockstep"           # or "realtime"
+//! rate_hz = 15.0
+//! [restart]
+//! max = 3
+//! [[fault]]
+//! packet_loss = { model = "bernoulli", p = 0.4, seed = 0 }
+//! ```
+//!
+//! `herd run` writes the resolved copy (command-line overrides applied) into the run's
+//! output folder; every process reads that copy, so all of them agree on the mission.
+
+use std::path::{Path, PathBuf};
+use std::time::Duration;
+
+use herding::scenario::{InitialState, MAX_ATTACKERS, MAX_DEFENDERS, Scenario, ScenarioError};
+use herding::world::{MissionContext, START_STREAM, WorldOptions, initial_estimates, mission_rng};
+use herding::formation::Formation;
+use herding_policy::choice::StrategyKind;
+use herding_runtime::fault::FaultSpecError;
+use herding_runtime::{FaultPlan, FaultSpec, RestartPolicy};
+use serde::{Deserialize, Serialize};
+
+/// The embedded default constellation (`scenarios/constellation.toml`).
+pub const DEFAULT_CONSTELLATION: &str = include_str!("../../scenarios/constellation.toml");
+
+/// How the stages are paced.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum TimingMode {
+    /// Each stage waits for its inputs of step k; deterministic.
+    #[default]
+    Lockstep,
+    /// The plant ticks at `rate_hz` on absolute deadlines; late inputs are held.
+    Realtime,
+}
+
+impl TimingMode {
+    /// "lockstep" or "realtime".
+    pub fn name(self) -> &'static str {
+        match self {
+            TimingMode::Lockstep => "lockstep",
+            TimingMode::Realtime => "realtime",
+        }
+    }
+}
+
+/// `[timing]`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Timing {
+    #[serde(default)]
+    pub mode: TimingMode,
+    /// Step rate in realtime mode, Hz (default 15).
+    #[serde(default = "default_rate")]
+    pub rate_hz: f64,
+    /// Stop after this many steps even if the mission goes on (default: run to the outcome).
+    #[serde(default)]
+    pub steps: Option<u64>,
+    /// Realtime: the negotiation window closes this fraction of a step after the
+    /// observation arrived (default 0.5).
+    #[serde(default = "default_window")]
+    pub negotiation_window: f64,
+    /// Lockstep: how long a stage waits for a missing input before treating it as lost, ms
+    /// (default 2000; a stall guard, never reached without faults).
+    #[serde(default = "default_stall")]
+    pub stall_timeout_ms: u64,
+    /// A latency soak: keep stepping after the mission's outcome until `steps`; the run
+    /// reports the first outcome (default false; needs `steps`).
+    #[serde(default)]
+    pub soak: bool,
+}
+
+fn default_rate() -> f64 {
+    15.0
+}
+fn default_window() -> f64 {
+    0.5
+}
+fn default_stall() -> u64 {
+    2000
+}
+
+impl Default for Timing {
+    fn default() -> Self {
+        Self {
+            mode: TimingMode::Lockstep,
+            rate_hz: default_rate(),
+            steps: None,
+            negotiation_window: default_window(),
+            stall_timeout_ms: default_stall(),
+            soak: false,
+        }
+    }
+}
+
+impl Timing {
+    /// The step period T = 1 / rate.
+    pub fn period(&self) -> Duration {
+        Duration::from_secs_f64(1.0 / self.rate_hz)
+    }
+
+    /// The per-step latency budget of the monitor: one period.
+    pub fn budget(&self) -> Duration {
+        self.period()
+    }
+
+    /// How long a stage waits for an input after its own input of the step arrived:
+    /// `fraction` of a period in realtime, `stages` stall timeouts in lockstep.
+    pub fn input_wait(&self, fraction: f64, stages: u32) -> Duration {
+        match self.mode {
+            TimingMode::Realtime => self.period().mul_f64(fraction),
+            TimingMode::Lockstep => Duration::from_millis(self.stall_timeout_ms) * stages.max(1),
+        }
+    }
+}
+
+/// One constellation file.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Constellation {
+    /// A name for outputs.
+    #[serde(default = "default_name")]
+    pub name: String,
+    /// A builtin scenario name or the path of a scenario file.
+    pub scenario: String,
+    /// Scenario overrides `key.path=value`, applied before validation.
+    #[serde(default)]
+    pub overrides: Vec<String>,
+    /// The mission seed (start and sensing noise).
+    #[serde(default)]
+    pub seed: u64,
+    /// The defending-phase strategy.
+    #[serde(default)]
+    pub strategy: StrategyKind,
+    /// Checkpoint folder of the policy (default: the shipped `models/policy`).
+    #[serde(default)]
+    pub model: Option<PathBuf>,
+    /// The defenders' start estimates θ_i(0) perturbed by ± this fraction of each
+    /// parameter's range (p_c equal), as `herd experiment` does (default: all equal).
+    #[serde(default)]
+    pub perturb_estimates: Option<f64>,
+    #[serde(default)]
+    pub timing: Timing,
+    /// Restart policy of every process.
+    #[serde(default)]
+    pub restart: RestartPolicy,
+    /// Faults to inject.
+    #[serde(default, rename = "fault")]
+    pub faults: Vec<FaultSpec>,
+}
+
+fn default_name() -> String {
+    "default".into()
+}
+
+/// Why a constellation cannot run.
+#[derive(Debug, thiserror::Error)]
+pub enum ConstellationError {
+    #[error("cannot read constellation file {path}: {source}")]
+    Read { path: String, source: std::io::Error },
+    #[error("invalid constellation {origin}: {message}")]
+    Parse { origin: String, message: String },
+    #[error("constellation {origin}: scenario: {source}")]
+    Scenario { origin: String, source: ScenarioError },
+    #[error("constellation {origin}: faults: {source}")]
+    Faults { origin: String, source: FaultSpecError },
+    #[error("constellation {origin}: {message}")]
+    Invalid { origin: String, message: String },
+}
+
+/// Everything a process derives from the constellation: the scenario, the start, the
+/// mission facts and the fault plan (every process computes the same values).
+#[derive(Clone, Debug)]
+pub struct Mission {
+    pub scenario: Scenario,
+    pub start: InitialState,
+    pub context: MissionContext,
+    pub faults: FaultPlan,
+    /// The World options the in-process twin of this mission runs with.
+    pub options: WorldOptions,
+}
+
+impl Mission {
+    /// N.
+    pub fn defenders(&self) -> usize {
+        self.start.defenders.len()
+    }
+
+    /// M.
+    pub fn attackers(&self) -> usize {
+        self.start.attackers.len()
+    }
+
+    /// θ_i(0) of every defender, as the in-process World starts them.
+    pub fn initial_estimates(&self, seed: u64) -> Vec<Formation> {
+        initial_estimates(&self.start, seed, &self.options, &self.context)
+    }
+}
+
+impl Constellation {
+    /// Parses and validates a constellation text; `origin` names it in errors.
+    pub fn parse(text: &str, origin: &str) -> Result<Self, ConstellationError> {
+        let c: Constellation = toml::from_str(text)
+            .map_err(|e| ConstellationError::Parse { origin: origin.into(), message: e.to_string() })?;
+        c.validate(origin)?;
+        Ok(c)
+    }
+
+    /// Reads and validates a constellation file.
+    pub fn load(path: &Path) -> Result<Self, ConstellationError> {
+        let text = std::fs::read_to_string(path)
+            .map_err(|source| ConstellationError::Read { path: path.display().to_string(), source })?;
+        Self::parse(&text, &path.display().to_string())
+    }
+
+    /// The embedded default.
+    pub fn default_embedded() -> Self {
+        Self::parse(DEFAULT_CONSTELLATION, "<embedded scenarios/constellation.toml>")
+            .expect("the embedded constellation is valid")
+    }
+
+    /// The resolved copy as TOML.
+    pub fn to_toml(&self) -> String {
+        toml::to_string_pretty(self).expect("a constellation serialises")
+    }
+
+    /// Checks timing, faults and the mission (scenario and counts).
+    pub fn validate(&self, origin: &str) -> Result<(), ConstellationError> {
+        let invalid = |message: String| ConstellationError::Invalid { origin: origin.into(), message };
+        let t = &self.timing;
+        if !(t.rate_hz.is_finite() && t.rate_hz > 0.0) {
+            return Err(invalid(format!("timing.rate_hz = {} must be a positive number", t.rate_hz)));
+        }
+        if !(t.negotiation_window.is_finite() && t.negotiation_window > 0.0 && t.negotiation_window < 1.0) {
+            return Err(invalid(format!("timing.negotiation_window = {} must lie in (0, 1)", t.negotiation_window)));
+        }
+        if t.stall_timeout_ms == 0 {
+            return Err(invalid("timing.stall_timeout_ms must be positive".into()));
+        }
+        if t.soak && t.steps.is_none() {
+            return Err(invalid("timing.soak needs timing.steps (how long to keep stepping)".into()));
+        }
+        self.mission_at(origin).map(|_| ())
+    }
+
+    /// The mission of this constellation (scenario, start, context, fault plan).
+    pub fn mission(&self) -> Result<Mission, ConstellationError> {
+        self.mission_at(&self.name)
+    }
+
+    fn mission_at(&self, origin: &str) -> Result<Mission, ConstellationError> {
+        let scenario = Scenario::resolve_with(&self.scenario, &self.overrides)
+            .map_err(|source| ConstellationError::Scenario { origin: origin.into(), source })?;
+        let faults = FaultPlan::new(&self.faults)
+            .map_err(|source| ConstellationError::Faults { origin: origin.into(), source })?;
+        let start = scenario.sample_start(&mut mission_rng(self.seed, START_STREAM), None, None);
+        let (n, m) = (start.defenders.len(), start.attackers.len());
+        if n == 0 || n > MAX_DEFENDERS || m > MAX_ATTACKERS {
+            return Err(ConstellationError::Invalid {
+                origin: origin.into(),
+                message: format!("{n} defenders and {m} attackers exceed the message capacities ({MAX_DEFENDERS}, {MAX_ATTACKERS})"),
+            });
+        }
+        if let Some(p) = self.perturb_estimates
+            && !(p.is_finite() && (0.0..=1.0).contains(&p))
+        {
+            return Err(ConstellationError::Invalid {
+                origin: origin.into(),
+                message: format!("perturb_estimates = {p} must lie in [0, 1]"),
+            });
+        }
+        let context = MissionContext::of(&scenario, &start);
+        let options = WorldOptions { perturb_estimates: self.perturb_estimates.filter(|&p| p > 0.0), ..WorldOptions::default() };
+        Ok(Mission { scenario, start, context, faults, options })
+    }
+
+    /// The processes of this constellation, in start order: plant, sensing, defenders,
+    /// controller, monitor.
+    pub fn process_names(&self, defenders: usize) -> Vec<String> {
+        let mut names = vec!["plant".to_string(), "sensing".to_string()];
+        names.extend((0..defenders).map(defender_name));
+        names.extend(["controller".to_string(), "monitor".to_string()]);
+        names
+    }
+}
+
+/// The process name of defender `i`: `defender-i`.
+pub fn defender_name(i: usize) -> String {
+    format!("defender-{i}")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn embedded_default_is_train_eight_against_three_lockstep_seed_zero() {
+        let c = Constellation::default_embedded();
+        assert_eq!(c.scenario, "train");
+        assert_eq!(c.seed, 0);
+        assert_eq!(c.timing.mode, TimingMode::Lockstep);
+        let m = c.mission().unwrap();
+        assert_eq!((m.defenders(), m.attackers()), (8, 3));
+    }
+
+    #[test]
+    fn resolved_copy_parses_back_to_the_same_constellation() {
+        let mut c = Constellation::default_embedded();
+        c.timing.steps = Some(42);
+        c.faults.push(FaultSpec::Kill(herding_runtime::fault::KillSpec { process: "defender-3".into(), step: 50 }));
+        assert_eq!(Constellation::parse(&c.to_toml(), "copy").unwrap(), c);
+    }
+
+    #[test]
+    fn unknown_keys_and_bad_rates_are_clear_errors() {
+        let err = Constellation::parse("scenario = \"train\"\nbogus = 1\n", "x.toml").unwrap_err();
+        assert!(err.to_string().contains("x.toml") && err.to_string().contains("bogus"), "{err}");
+        let err = Constellation::parse("scenario = \"train\"\n[timing]\nrate_hz = -1.0\n", "y").unwrap_err();
+        assert!(err.to_string().contains("rate_hz"), "{err}");
+        let err = Constellation::parse("scenario = \"no-such-scenario\"\n", "z").unwrap_err();
+        assert!(matches!(err, ConstellationError::Scenario { .. }), "{err}");
+    }
+}

@@ -1,0 +1,144 @@
+//! Starting a whole constellation under the runtime's [`Supervisor`]: the resolved
+//! constellation file, one child per process, the scheduled kills, the watch loop until
+//! the plant has finished, the shutdown (which removes the run's shared memory), and
+//! what every process left in the run folder.
+
+use std::path::{Path, PathBuf};
+use std::time::Duration;
+
+use herding_policy::choice::{StrategyKind, build_strategy};
+use herding_runtime::clock::MonotonicTime;
+use herding_runtime::{
+    ChildSpec, LatencySummary, RestartPolicy, RunPrefix, Supervisor, SupervisorConfig, SupervisorReport,
+};
+
+use crate::constellation::{Constellation, ConstellationError, defender_name};
+use crate::stage::monitor::files;
+use crate::stage::plant::PlantSummary;
+use crate::stats::ProcessStats;
+
+/// The stage programs, as built by cargo into one target folder.
+pub const PROGRAMS: [&str; 5] = ["plant", "sensing", "defender", "controller", "monitor"];
+/// The resolved constellation's file name in the run folder.
+pub const RESOLVED_FILE: &str = "constellation.toml";
+/// How long the other processes may take to end after the plant finished.
+const WIND_DOWN: Duration = Duration::from_secs(10);
+
+/// Why a constellation could not be run.
+#[derive(Debug, thiserror::Error)]
+pub enum LaunchError {
+    #[error(transparent)]
+    Constellation(#[from] ConstellationError),
+    #[error("the stage program `{program}` is missing at {path} (build it with `cargo build -p herding-services`)")]
+    MissingProgram { program: &'static str, path: String },
+    #[error("the policy strategy needs a trained model at {model}: {reason} (train one with `herd train`, or set strategy = \"scripted\")")]
+    MissingModel { model: String, reason: String },
+    #[error("cannot prepare the output folder {path}: {source}")]
+    Output { path: String, source: std::io::Error },
+    #[error("supervisor: {0}")]
+    Supervisor(#[from] herding_runtime::supervisor::SupervisorError),
+}
+
+/// What a finished run left behind.
+#[derive(Debug)]
+pub struct RunResult {
+    pub run_id: String,
+    /// `plant.json` (None if the plant never finished).
+    pub plant: Option<PlantSummary>,
+    /// `latency.json` (None if the monitor never finished).
+    pub latency: Option<LatencySummary>,
+    pub supervisor: SupervisorReport,
+    /// Every process incarnation's statistics.
+    pub processes: Vec<ProcessStats>,
+}
+
+/// The folder of the stage programs: next to the running executable.
+pub fn programs_next_to_current_exe() -> PathBuf {
+    std::env::current_exe()
+        .ok()
+        .and_then(|exe| exe.parent().map(Path::to_path_buf))
+        .unwrap_or_else(|| PathBuf::from("."))
+}
+
+fn program(bin_dir: &Path, name: &'static str) -> Result<PathBuf, LaunchError> {
+    let path = bin_dir.join(name);
+    if path.is_file() {
+        Ok(path)
+    } else {
+        Err(LaunchError::MissingProgram { program: name, path: path.display().to_string() })
+    }
+}
+
+fn output_error(path: &Path) -> impl FnOnce(std::io::Error) -> LaunchError + '_ {
+    move |source| LaunchError::Output { path: path.display().to_string(), source }
+}
+
+/// Runs `constellation` with the programs of `bin_dir`, writing into `out`.
+pub fn launch(constellation: &Constellation, out: &Path, bin_dir: &Path) -> Result<RunResult, LaunchError> {
+    let mission = constellation.mission()?;
+    if constellation.strategy == StrategyKind::Policy {
+        if let Err(e) = build_strategy(StrategyKind::Policy, constellation.model.as_deref()) {
+            let model = constellation
+                .model
+                .clone()
+                .unwrap_or_else(herding_policy::choice::shipped_model_dir)
+                .display()
+                .to_string();
+            return Err(LaunchError::MissingModel { model, reason: e.to_string() });
+        }
+    }
+    let mut programs = Vec::new();
+    for name in PROGRAMS {
+        programs.push(program(bin_dir, name)?);
+    }
+    std::fs::create_dir_all(out).map_err(output_error(out))?;
+    let out = out.canonicalize().map_err(output_error(out))?;
+    for stale in [PathBuf::from("plant.json"), PathBuf::from(files::SUMMARY), PathBuf::from("trajectory.csv")] {
+        let _ = std::fs::remove_file(out.join(stale));
+    }
+    let _ = std::fs::remove_dir_all(ProcessStats::folder(&out));
+    let resolved = out.join(RESOLVED_FILE);
+    std::fs::write(&resolved, constellation.to_toml()).map_err(output_error(&resolved))?;
+
+    let n = mission.defenders();
+    let common = ["--constellation".to_string(), resolved.display().to_string(), "--out".into(), out.display().to_string()];
+    let spec = |name: String, program: &Path, restart: RestartPolicy| {
+        ChildSpec::new(name, program).args(common.clone()).restart(restart)
+    };
+    let policy = constellation.restart;
+    // A restarted plant would start the mission over: it is never restarted.
+    let mut children = vec![spec("plant".into(), &programs[0], RestartPolicy::NEVER)];
+    children.push(spec("sensing".into(), &programs[1], policy));
+    for i in 0..n {
+        children.push(spec(defender_name(i), &programs[2], policy).args(["--index".to_string(), i.to_string()]));
+    }
+    children.push(spec("controller".into(), &programs[3], policy));
+    children.push(spec("monitor".into(), &programs[4], policy));
+
+    let prefix = RunPrefix::unique("run");
+    let run_id = prefix.run_id().to_string();
+    let mut config = SupervisorConfig::new(prefix);
+    let stall = Duration::from_millis(constellation.timing.stall_timeout_ms);
+    config.ready_timeout = Duration::from_secs(60);
+    config.heartbeat_timeout = Some((stall * 5 + Duration::from_secs(5)).max(Duration::from_secs(10)));
+    let mut supervisor = Supervisor::new(config, children)?;
+    supervisor.schedule_kills(mission.faults.kills().to_vec());
+    if let Err(e) = supervisor.start() {
+        let _ = supervisor.shutdown();
+        return Err(e.into());
+    }
+    let plant_file = out.join("plant.json");
+    let mut plant_done_at: Option<MonotonicTime> = None;
+    supervisor.run_until(|_| {
+        if plant_done_at.is_none() && plant_file.exists() {
+            plant_done_at = Some(MonotonicTime::now());
+        }
+        plant_done_at.is_some_and(|t| MonotonicTime::now().saturating_since(t) > WIND_DOWN)
+    });
+    let report = supervisor.shutdown();
+    let plant = PlantSummary::read(&out).ok();
+    let latency = std::fs::read_to_string(out.join(files::SUMMARY))
+        .ok()
+        .and_then(|text| serde_json::from_str(&text).ok());
+    Ok(RunResult { run_id, plant, latency, supervisor: report, processes: ProcessStats::read_all(&out) })
+}

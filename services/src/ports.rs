@@ -1,0 +1,83 @@
+//! The constellation's topics, their names and QoS: every process opens them with the
+//! same limits, sized from N (publisher, subscriber and node counts with spares for a
+//! restarted process and the monitor).
+
+use herding_runtime::topic::TopicError;
+use herding_runtime::{RuntimeNode, Topic, TopicQos};
+
+use crate::messages::{CommandMsg, DecisionMsg, EstimateMsg, ObservationMsg, StepReportMsg, WorldStateMsg};
+
+/// Topic names under the run prefix.
+pub mod names {
+    pub const WORLD_STATE: &str = "world_state";
+    pub const OBSERVATION: &str = "observation";
+    pub const ESTIMATE: &str = "estimate";
+    pub const DECISION: &str = "decision";
+    pub const COMMAND: &str = "command";
+    pub const STEP_REPORT: &str = "step_report";
+}
+
+/// Steps of every sender a subscriber may fall behind before the oldest is overwritten.
+const STEPS_BEHIND: usize = 16;
+/// Spare ports and nodes per topic (a restarted process, its not yet removed predecessor).
+const SPARE: usize = 3;
+
+/// Every process of a constellation of `defenders` defenders: plant, sensing, N
+/// defenders, controller, monitor.
+pub fn process_count(defenders: usize) -> usize {
+    defenders + 4
+}
+
+fn qos(publishers: usize, subscribers: usize, defenders: usize) -> TopicQos {
+    let mut q = TopicQos::for_counts(publishers + SPARE, subscribers + SPARE, STEPS_BEHIND);
+    q.max_nodes = process_count(defenders) + SPARE;
+    q
+}
+
+/// The constellation's topics, opened by one process.
+#[derive(Debug)]
+pub struct Ports {
+    /// WorldState(k): plant -> sensing, controller, monitor.
+    pub world_state: Topic<WorldStateMsg>,
+    /// Observation(k): sensing -> defenders, plant, monitor.
+    pub observation: Topic<ObservationMsg>,
+    /// Estimate_i(k): defender i -> defenders, monitor (source = i).
+    pub estimate: Topic<EstimateMsg>,
+    /// Decision_i(k): defender i -> controller, plant, monitor (source = i).
+    pub decision: Topic<DecisionMsg>,
+    /// Command(k): controller -> plant, monitor.
+    pub command: Topic<CommandMsg>,
+    /// StepReport(k): plant -> monitor.
+    pub step_report: Topic<StepReportMsg>,
+}
+
+impl Ports {
+    /// Opens (or creates) every topic for a constellation of `defenders` defenders.
+    pub fn open(node: &RuntimeNode, defenders: usize) -> Result<Self, TopicError> {
+        let n = defenders;
+        Ok(Self {
+            world_state: Topic::open_or_create(node, names::WORLD_STATE, &qos(1, 3, n))?,
+            observation: Topic::open_or_create(node, names::OBSERVATION, &qos(1, n + 2, n))?,
+            estimate: Topic::open_or_create(node, names::ESTIMATE, &qos(n, n + 1, n))?,
+            decision: Topic::open_or_create(node, names::DECISION, &qos(n, 3, n))?,
+            command: Topic::open_or_create(node, names::COMMAND, &qos(1, 2, n))?,
+            step_report: Topic::open_or_create(node, names::STEP_REPORT, &qos(1, 1, n))?,
+        })
+    }
+
+    /// Whether every process has connected its subscribers and publishers (the plant
+    /// starts step 0 only then, so no message of the first step is missed).
+    pub fn all_connected(&self, defenders: usize) -> bool {
+        let n = defenders;
+        self.world_state.subscriber_count() >= 3
+            && self.observation.subscriber_count() >= n + 2
+            && self.observation.publisher_count() >= 1
+            && self.estimate.subscriber_count() >= n + 1
+            && self.estimate.publisher_count() >= n
+            && self.decision.subscriber_count() >= 3
+            && self.decision.publisher_count() >= n
+            && self.command.subscriber_count() >= 2
+            && self.command.publisher_count() >= 1
+            && self.step_report.subscriber_count() >= 1
+    }
+}

@@ -1,0 +1,112 @@
+//! What every stage process does around its loop: read its arguments, the resolved
+//! constellation and its identity (`HERD_*` from the supervisor), open its node, the
+//! heartbeat and the topics; apply injected delays; write its statistics at the end.
+
+use std::path::PathBuf;
+use std::time::Duration;
+
+use anyhow::{Context, Result};
+use clap::Parser;
+use herding_runtime::supervisor::ChildContext;
+use herding_runtime::{FaultEvent, HeartbeatPublisher, RuntimeNode};
+
+use crate::constellation::{Constellation, Mission};
+use crate::ports::Ports;
+use crate::stats::ProcessStats;
+
+/// The command line of every stage binary.
+#[derive(Debug, Clone, Parser)]
+pub struct StageArgs {
+    /// The resolved constellation file `herd run` wrote into the output folder.
+    #[arg(long, value_name = "FILE")]
+    pub constellation: PathBuf,
+    /// The run's output folder.
+    #[arg(long, value_name = "DIR")]
+    pub out: PathBuf,
+    /// The defender index (defender processes only).
+    #[arg(long)]
+    pub index: Option<usize>,
+}
+
+/// One running stage process.
+pub struct StageProcess {
+    pub constellation: Constellation,
+    pub mission: Mission,
+    pub child: ChildContext,
+    pub out: PathBuf,
+    pub stats: ProcessStats,
+    pub ports: Ports,
+    pub heartbeat: HeartbeatPublisher,
+    pub node: RuntimeNode,
+}
+
+impl StageProcess {
+    /// Reads everything and opens the ports; the caller reports ready when it has made
+    /// its publishers and subscribers.
+    pub fn start(args: &StageArgs) -> Result<Self> {
+        end_with_the_supervisor();
+        let constellation = Constellation::load(&args.constellation)?;
+        let mission = constellation.mission()?;
+        let child = ChildContext::from_env().context("a stage process runs under `herd run`")?;
+        let node = RuntimeNode::create(&child.prefix, &child.name)?;
+        let heartbeat = child.heartbeat(&node)?;
+        let ports = Ports::open(&node, mission.defenders())?;
+        let stats = ProcessStats::new(&child.name, child.restarts);
+        Ok(Self { constellation, mission, out: args.out.clone(), stats, ports, heartbeat, node, child })
+    }
+
+    /// Reports ready to the supervisor.
+    pub fn ready(&self) -> Result<()> {
+        Ok(self.heartbeat.ready()?)
+    }
+
+    /// Reports being at `step`.
+    pub fn beat(&mut self, step: u64) -> Result<()> {
+        self.stats.steps = self.stats.steps.max(step + 1);
+        Ok(self.heartbeat.beat(step)?)
+    }
+
+    /// Stalls for the injected delay of this process at `step`, if any (logged).
+    pub fn injected_delay(&mut self, step: u64) {
+        if let Some(d) = self.mission.faults.delay_at(&self.child.name, step) {
+            self.stats.faults.record(
+                step,
+                FaultEvent::Delay { process: self.child.name.clone(), delay_ms: d.as_millis() as u64 },
+            );
+            std::thread::sleep(d);
+        }
+    }
+
+    /// Reports done, writes the statistics and lets the last messages be read.
+    pub fn finish(self, step: u64) -> Result<()> {
+        self.stats.write(&self.out)?;
+        self.heartbeat.done(step)?;
+        // Subscribers may still be copying the last samples out of our segments.
+        std::thread::sleep(Duration::from_millis(150));
+        Ok(())
+    }
+}
+
+/// Asks the kernel to send SIGTERM when the supervisor (our parent) dies, so that a
+/// SIGKILLed `herd run` leaves no orphans holding shared memory: they wind down and
+/// drop their nodes. If the parent is already gone, termination is requested at once.
+fn end_with_the_supervisor() {
+    // SAFETY: prctl(PR_SET_PDEATHSIG) only sets a flag of this process.
+    unsafe { libc::prctl(libc::PR_SET_PDEATHSIG, libc::SIGTERM as libc::c_ulong) };
+    if std::os::unix::process::parent_id() == 1 {
+        herding_runtime::shutdown::request_termination();
+    }
+}
+
+/// The `main` of a stage binary: runs `body`, prints an error as one line, exit code 1.
+pub fn stage_main(body: impl FnOnce(&StageArgs) -> Result<()>) -> std::process::ExitCode {
+    let args = StageArgs::parse();
+    match body(&args) {
+        Ok(()) => std::process::ExitCode::SUCCESS,
+        Err(e) => {
+            let name = std::env::var(herding_runtime::supervisor::env::PROCESS_NAME).unwrap_or_else(|_| "stage".into());
+            eprintln!("{name}: error: {e:#}");
+            std::process::ExitCode::from(1)
+        }
+    }
+}

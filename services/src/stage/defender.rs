@@ -1,0 +1,125 @@
+//! A defender process: one [`DefenderStage`] with its own copy of the strategy.
+//!
+//! ```text
+//! Observation(k) -> decide: a_i, Estimate_i(k) out
+//!                -> collect the neighbours' Estimate_j(k) within the negotiation window
+//!                   (late ones count as lost), drop lost ones with the seeded LinkLoss
+//!                -> negotiate: θ_i(k+1), slot -> Decision_i(k) out
+//! ```
+//!
+//! The neighbours' messages are handed to the negotiation in sender order, as the
+//! in-process World hands them, so that the sums are the same to the last bit.
+//! A restarted defender rejoins at the first observation it sees: its θ_i is the mean of
+//! the estimates its neighbours sent at that step (θ_i(0) if none arrived).
+
+use anyhow::{Context, Result, bail};
+use herding::metrics::mean_formation;
+use herding::negotiation::EstimateMessage;
+use herding::world::{DefenderStage, Observation, received_by};
+use herding_policy::choice::build_strategy;
+use herding_runtime::clock::MonotonicTime;
+use herding_runtime::{LinkLoss, TopicSubscriber};
+
+use super::next_message;
+use crate::messages::{Decision, DecisionMsg, EstimateMsg, status};
+use crate::process::{StageArgs, StageProcess};
+
+/// The neighbours of `i` within r_com by the observed positions (what it waits for).
+pub fn neighbours(i: usize, observation: &Observation, comm_radius: f64) -> Vec<u32> {
+    let me = observation.defenders[i].position;
+    (0..observation.defenders.len())
+        .filter(|&j| j != i && (observation.defenders[j].position - me).norm() <= comm_radius)
+        .map(|j| j as u32)
+        .collect()
+}
+
+/// The estimates of `step` from `sources` that arrive before `deadline`, in sender order.
+fn collect_estimates(
+    subscriber: &mut TopicSubscriber<EstimateMsg>,
+    step: u64,
+    sources: &[u32],
+    deadline: MonotonicTime,
+) -> Result<Vec<EstimateMessage>> {
+    let collected = subscriber.collect_step(step, sources, deadline)?;
+    let mut messages: Vec<EstimateMessage> =
+        collected.messages.iter().map(|m| m.payload.to_message()).collect::<Result<_, _>>()?;
+    messages.sort_by_key(|m| m.sender);
+    Ok(messages)
+}
+
+/// The defender process's life (`--index i`).
+pub fn run(args: &StageArgs) -> Result<()> {
+    let Some(i) = args.index else { bail!("a defender needs --index i") };
+    let mut p = StageProcess::start(args)?;
+    let n = p.mission.defenders();
+    if i >= n {
+        bail!("--index {i} is out of range: the constellation has {n} defenders");
+    }
+    let mut observations = p.ports.observation.subscriber()?;
+    let mut estimates = p.ports.estimate.subscriber()?;
+    let estimate_out = p.ports.estimate.publisher(i as u32)?;
+    let decision_out = p.ports.decision.publisher(i as u32)?;
+    let c = &p.constellation;
+    let mut strategy = build_strategy(c.strategy, c.model.as_deref())
+        .with_context(|| format!("cannot build the {:?} strategy (model {:?})", c.strategy, c.model))?;
+    p.ready()?;
+    let ctx = p.mission.context.clone();
+    strategy.reset(&ctx);
+    let initial = p.mission.initial_estimates(c.seed)[i];
+    let window = p.constellation.timing.input_wait(p.constellation.timing.negotiation_window, 1);
+    let mut link_loss: LinkLoss = p.mission.faults.link_loss().clone();
+    let rejoining = p.child.restarts > 0;
+    let mut stage = (!rejoining).then(|| DefenderStage::new(i, initial));
+    let r_com = ctx.model.comm_radius;
+    let mut step = 0;
+    while let Some(message) = next_message(&mut observations)? {
+        step = message.header.step;
+        p.beat(step)?;
+        if status::is_terminal(message.payload.status) {
+            break;
+        }
+        let observation = message.payload.to_observation()?;
+        p.injected_delay(step);
+        let sources = neighbours(i, &observation, r_com);
+        let deadline = MonotonicTime::now() + window;
+        let (own, arrived) = match stage.as_mut() {
+            Some(stage) => {
+                let own = stage.decide(&observation, strategy.as_mut(), &ctx);
+                estimate_out.publish(step, &EstimateMsg::from_message(&own))?;
+                (stage, collect_estimates(&mut estimates, step, &sources, deadline)?)
+            }
+            None => {
+                let arrived = collect_estimates(&mut estimates, step, &sources, deadline)?;
+                let thetas: Vec<_> = arrived.iter().map(|m| m.theta).collect();
+                let theta = if thetas.is_empty() { initial } else { mean_formation(&thetas) };
+                p.stats.joined_at = Some(step);
+                let joined = stage.insert(DefenderStage::new(i, theta));
+                let own = joined.decide(&observation, strategy.as_mut(), &ctx);
+                estimate_out.publish(step, &EstimateMsg::from_message(&own))?;
+                (joined, arrived)
+            }
+        };
+        for &j in &sources {
+            if !arrived.iter().any(|m| m.sender == j as usize) {
+                p.stats.link(j as usize, i).late += 1;
+            }
+        }
+        let stats = &mut p.stats;
+        let received = received_by(i, &arrived, &observation, r_com, |from| {
+            let delivered = link_loss.delivered(step, from, i);
+            let tally = stats.link(from, i);
+            if delivered { tally.delivered += 1 } else { tally.lost += 1 }
+            delivered
+        });
+        let d = own.negotiate(&received, &ctx);
+        let decision = Decision {
+            defender: i,
+            slot: d.slot,
+            slot_velocity: d.slot_velocity,
+            rate: d.rate,
+            theta_next: d.theta_next,
+        };
+        decision_out.publish(step, &DecisionMsg::from_decision(&decision))?;
+    }
+    p.finish(step)
+}

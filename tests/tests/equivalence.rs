@@ -1,0 +1,27 @@
+//! The lockstep constellation without faults reproduces the in-process World bit for bit.
+
+mod support;
+
+use support::*;
+
+#[test]
+fn lockstep_constellation_reproduces_the_in_process_trajectory_exactly() {
+    let _one = exclusive();
+    let steps = 150;
+    for seed in [0_u64, 1, 7] {
+        let before = iceoryx2_files();
+        let out = out_dir(&format!("equivalence-{seed}"));
+        let summary = herd_summary(&["--seed", &seed.to_string(), "--steps", &steps.to_string()], &out, 0);
+        let constellation = std::fs::read_to_string(out.join("trajectory.csv")).unwrap();
+        let reference = in_process_trajectory(seed, steps);
+        let rows = reference.lines().count() - 1;
+        assert!(rows >= 100, "seed {seed}: the in-process mission ended after {rows} steps");
+        assert_eq!(summary["steps"].as_u64(), Some(rows as u64), "seed {seed}");
+        for (k, (a, b)) in constellation.lines().zip(reference.lines()).enumerate() {
+            assert_eq!(a, b, "seed {seed}: line {k} differs (constellation first, in-process second)");
+        }
+        assert_eq!(constellation.lines().count(), reference.lines().count(), "seed {seed}");
+        assert_eq!(summary["restart_count"].as_u64(), Some(0));
+        assert_no_new_iceoryx2_files(&before);
+    }
+}

@@ -1,0 +1,35 @@
+//! Bad input gets a clear error and exit code 2.
+
+mod support;
+
+use support::*;
+
+#[test]
+fn a_bad_constellation_file_is_a_clear_error_with_exit_2() {
+    let _one = exclusive();
+    let out = out_dir("bad");
+    let path = out.join("bad.toml");
+    std::fs::write(&path, "scenario = \"train\"\nspeed_of_light = 3\n").unwrap();
+    let output = herd(&[&path.display().to_string(), "--out", &out.display().to_string()]);
+    assert_eq!(output.status.code(), Some(2));
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert!(stderr.starts_with("error: "), "{stderr}");
+    assert!(stderr.contains("bad.toml") && stderr.contains("speed_of_light"), "{stderr}");
+    let missing = herd(&[&out.join("nope.toml").display().to_string()]);
+    assert_eq!(missing.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&missing.stderr).contains("nope.toml"));
+}
+
+#[test]
+fn a_missing_stage_program_is_named_in_the_error() {
+    let _one = exclusive();
+    let dir = out_dir("lonely-herd");
+    std::fs::copy(programs().join("herd"), dir.join("herd")).unwrap();
+    let output = std::process::Command::new(dir.join("herd"))
+        .args(["run", "--steps", "5", "--out", &dir.join("out").display().to_string()])
+        .output()
+        .unwrap();
+    assert_eq!(output.status.code(), Some(2));
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert!(stderr.contains("`plant`") && stderr.contains("missing"), "{stderr}");
+}

@@ -1,0 +1,61 @@
+//! Realtime at 15 Hz: no misses, and an injected stall costs exactly the expected misses.
+
+mod support;
+
+use support::*;
+
+fn misses(summary: &serde_json::Value) -> Vec<(String, u64, Vec<u64>)> {
+    summary["misses"]
+        .as_object()
+        .unwrap()
+        .iter()
+        .map(|(name, m)| {
+            let steps = m["steps"].as_array().unwrap().iter().map(|s| s.as_u64().unwrap()).collect();
+            (name.clone(), m["count"].as_u64().unwrap(), steps)
+        })
+        .collect()
+}
+
+#[test]
+fn realtime_at_fifteen_hz_for_150_steps_misses_no_deadline() {
+    let _one = exclusive();
+    let before = iceoryx2_files();
+    let out = out_dir("realtime");
+    let summary = herd_summary(&["--mode", "realtime", "--rate", "15", "--steps", "150"], &out, 0);
+    assert_eq!(summary["steps"].as_u64(), Some(150));
+    for (name, count, steps) in misses(&summary) {
+        assert_eq!(count, 0, "{name} missed steps {steps:?}");
+    }
+    assert_eq!(summary["mission"]["clock_misses"].as_u64(), Some(0));
+    assert_eq!(summary["latency"]["total_misses"].as_u64(), Some(0));
+    assert_eq!(summary["latency"]["verdict"], "pass");
+    assert_no_new_iceoryx2_files(&before);
+}
+
+#[test]
+fn a_100_ms_stall_of_the_controller_costs_exactly_one_held_command() {
+    let _one = exclusive();
+    let before = iceoryx2_files();
+    let out = out_dir("stall");
+    let file = constellation_with(&out, "[[fault]]\ndelay = { process = \"controller\", step = 40, delay_ms = 100 }\n");
+    let summary = herd_summary(&[&file, "--mode", "realtime", "--rate", "15", "--steps", "70"], &out, 0);
+    // T = 66.7 ms: Command(40) comes 100 ms after WorldState(40), past its deadline at 0.9 T;
+    // the plant holds Command(39) for step 40. Command(41) is on time again (33 ms late start).
+    for (name, count, steps) in misses(&summary) {
+        if name == "plant" {
+            assert_eq!((count, steps), (1, vec![40]), "held commands");
+        } else {
+            assert_eq!(count, 0, "{name} missed steps {steps:?}");
+        }
+    }
+    assert_eq!(summary["mission"]["clock_misses"].as_u64(), Some(0));
+    let stages = summary["latency"]["stages"].as_array().unwrap();
+    let e2e = stages.iter().find(|s| s["stage"] == "end_to_end").unwrap();
+    assert_eq!(e2e["misses"].as_u64(), Some(1));
+    assert_eq!(e2e["count"].as_u64(), Some(69), "every other step's command arrived");
+    let delays: Vec<&serde_json::Value> =
+        summary["faults"]["records"].as_array().unwrap().iter().filter(|r| r["kind"] == "delay").collect();
+    assert_eq!(delays.len(), 1);
+    assert_eq!(delays[0]["step"].as_u64(), Some(40));
+    assert_no_new_iceoryx2_files(&before);
+}

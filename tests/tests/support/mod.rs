@@ -1,0 +1,221 @@
+//! What the end-to-end tests share: the built programs (`herd` and the stage binaries,
+//! brought up to date once per test binary with the same profile), running `herd run` with a time
+//! limit, the in-process reference trajectory, and the host's iceoryx2 files.
+#![allow(dead_code)]
+
+use std::collections::BTreeSet;
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Output, Stdio};
+use std::sync::{Mutex, MutexGuard, OnceLock};
+use std::time::{Duration, Instant};
+
+use herding::world::{PerfectLinks, World, WorldOptions};
+use herding_policy::choice::build_strategy;
+use herding_services::constellation::Constellation;
+use herding_services::trajectory::{header, world_row};
+
+/// The target folder of this profile (the test executable lives in `<dir>/deps`).
+fn profile_dir() -> PathBuf {
+    let exe = std::env::current_exe().expect("test executable path");
+    exe.parent().and_then(Path::parent).expect("target/<profile>/deps/<test>").to_path_buf()
+}
+
+/// Builds `herd` and the stage programs once (same profile as the tests) and returns
+/// the folder holding them.
+pub fn programs() -> &'static Path {
+    static DIR: OnceLock<PathBuf> = OnceLock::new();
+    DIR.get_or_init(|| {
+        let dir = profile_dir();
+        let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
+        let workspace = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+        let mut build = Command::new(cargo);
+        // `--workspace --bins --tests` resolves features as `cargo test --workspace` does, so under
+        // it this is a no-op (the binaries are built already) instead of a second build of
+        // the dependencies with another feature set.
+        build.current_dir(&workspace).args(["build", "-q", "--workspace", "--bins", "--tests"]);
+        if dir.file_name().is_some_and(|n| n == "release") {
+            build.arg("--release");
+        }
+        let status = build.status().expect("cargo runs");
+        assert!(status.success(), "building herd and the stage programs failed");
+        assert!(dir.join("herd").is_file(), "no herd in {}", dir.display());
+        dir
+    })
+}
+
+/// One `herd run` at a time per test binary (so that the host's shared-memory files
+/// before and after belong to it); the guard is held for the whole test.
+pub fn exclusive() -> MutexGuard<'static, ()> {
+    static LOCK: Mutex<()> = Mutex::new(());
+    LOCK.lock().unwrap_or_else(|e| e.into_inner())
+}
+
+/// A fresh output folder for one run.
+pub fn out_dir(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("herd-e2e-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+/// `herd run` with `args` (not yet waited for).
+pub fn spawn_herd(args: &[&str]) -> Child {
+    Command::new(programs().join("herd"))
+        .arg("run")
+        .args(args)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("herd starts")
+}
+
+/// Waits for `child` at most `limit` (killing it after), returning its output.
+pub fn wait_limited(mut child: Child, limit: Duration) -> Output {
+    let start = Instant::now();
+    loop {
+        if child.try_wait().expect("wait").is_some() {
+            return child.wait_with_output().expect("output");
+        }
+        if start.elapsed() > limit {
+            let _ = child.kill();
+            let out = child.wait_with_output().expect("output");
+            panic!(
+                "herd run took longer than {limit:?}\nstdout:\n{}\nstderr:\n{}",
+                String::from_utf8_lossy(&out.stdout),
+                String::from_utf8_lossy(&out.stderr)
+            );
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+}
+
+/// Runs `herd run` with `args` to its end (at most 120 s).
+pub fn herd(args: &[&str]) -> Output {
+    wait_limited(spawn_herd(args), Duration::from_secs(120))
+}
+
+/// Runs `herd run ... --out <out>` and expects exit code `code`; returns summary.json.
+pub fn herd_summary(args: &[&str], out: &Path, code: i32) -> serde_json::Value {
+    let mut all: Vec<&str> = args.to_vec();
+    let out_text = out.display().to_string();
+    all.extend(["--out", &out_text]);
+    let output = herd(&all);
+    assert_eq!(
+        output.status.code(),
+        Some(code),
+        "herd run {all:?}\nstdout:\n{}\nstderr:\n{}",
+        String::from_utf8_lossy(&output.stdout),
+        String::from_utf8_lossy(&output.stderr)
+    );
+    let text = std::fs::read_to_string(out.join("summary.json")).expect("summary.json");
+    serde_json::from_str(&text).expect("summary.json parses")
+}
+
+/// The in-process World's trajectory rows (with the header) for the embedded
+/// constellation with `seed`, `steps` steps at most, the constellation's strategy (the
+/// shipped policy), perfect links.
+pub fn in_process_trajectory(seed: u64, steps: u32) -> String {
+    let mut c = Constellation::default_embedded();
+    c.seed = seed;
+    let mission = c.mission().unwrap();
+    let mut world = World::new(&mission.scenario, mission.start.clone(), seed, WorldOptions::default());
+    let mut strategy = build_strategy(c.strategy, c.model.as_deref()).unwrap();
+    strategy.reset(&world.context);
+    let mut text = header(mission.defenders(), mission.attackers()) + "\n";
+    while world.outcome.is_none() && world.step < steps {
+        let record = world.step(strategy.as_mut(), &mut PerfectLinks).clone();
+        text.push_str(&world_row(&world, &record));
+        text.push('\n');
+    }
+    text
+}
+
+/// Every iceoryx2 file on the host: `/dev/shm/iox2_*` except the host-wide global_mgmt
+/// file, and every file under `/tmp/iceoryx2`.
+pub fn iceoryx2_files() -> BTreeSet<PathBuf> {
+    let mut files = BTreeSet::new();
+    if let Ok(entries) = std::fs::read_dir("/dev/shm") {
+        for e in entries.flatten() {
+            let name = e.file_name().to_string_lossy().to_string();
+            if name.starts_with("iox2_") && !name.ends_with("global_mgmt") {
+                files.insert(e.path());
+            }
+        }
+    }
+    let mut stack = vec![PathBuf::from("/tmp/iceoryx2")];
+    while let Some(dir) = stack.pop() {
+        let Ok(entries) = std::fs::read_dir(&dir) else { continue };
+        for e in entries.flatten() {
+            match e.file_type() {
+                Ok(t) if t.is_dir() => stack.push(e.path()),
+                Ok(_) => {
+                    files.insert(e.path());
+                }
+                Err(_) => {}
+            }
+        }
+    }
+    files
+}
+
+/// Asserts that no iceoryx2 file exists now that did not exist in `before`.
+pub fn assert_no_new_iceoryx2_files(before: &BTreeSet<PathBuf>) {
+    let now = iceoryx2_files();
+    let left: Vec<&PathBuf> = now.difference(before).collect();
+    assert!(left.is_empty(), "shared-memory files remain after the run: {left:?}");
+}
+
+/// Writes the embedded default constellation plus `extra` TOML (e.g. `[[fault]]`
+/// tables) as `dir/constellation-in.toml` and returns its path as text.
+pub fn constellation_with(dir: &Path, extra: &str) -> String {
+    let path = dir.join("constellation-in.toml");
+    let text = format!("{}\n{extra}\n", herding_services::constellation::DEFAULT_CONSTELLATION);
+    std::fs::write(&path, text).unwrap();
+    path.display().to_string()
+}
+
+/// Pids of live processes whose command line mentions `needle` (e.g. a run's folder).
+pub fn processes_mentioning(needle: &str) -> Vec<i32> {
+    let mut pids = Vec::new();
+    let Ok(entries) = std::fs::read_dir("/proc") else { return pids };
+    for e in entries.flatten() {
+        let Ok(pid) = e.file_name().to_string_lossy().parse::<i32>() else { continue };
+        let Ok(cmdline) = std::fs::read(e.path().join("cmdline")) else { continue };
+        let stat = std::fs::read_to_string(e.path().join("stat")).unwrap_or_default();
+        let zombie = stat.rsplit(')').next().is_some_and(|rest| rest.trim_start().starts_with('Z'));
+        if !zombie && String::from_utf8_lossy(&cmdline).contains(needle) {
+            pids.push(pid);
+        }
+    }
+    pids
+}
+
+/// Waits until `path` has at least `lines` lines (at most `limit`).
+pub fn wait_for_lines(path: &Path, lines: usize, limit: Duration) {
+    let start = Instant::now();
+    while start.elapsed() < limit {
+        if std::fs::read_to_string(path).is_ok_and(|t| t.lines().count() >= lines) {
+            return;
+        }
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    panic!("{} did not reach {lines} lines within {limit:?}", path.display());
+}
+
+/// Waits until no process mentions `needle` (at most `limit`); returns whether so.
+pub fn wait_until_no_process_mentions(needle: &str, limit: Duration) -> bool {
+    let start = Instant::now();
+    while start.elapsed() < limit {
+        if processes_mentioning(needle).is_empty() {
+            return true;
+        }
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    false
+}
+
+/// Sends `signal` to `pid`.
+pub fn signal(pid: u32, signal: i32) {
+    // SAFETY: kill(2) on a child we started.
+    unsafe { libc::kill(pid as i32, signal) };
+}

@@ -1,0 +1,368 @@
+//! `herd run [CONSTELLATION.toml]`: the mission as a constellation of processes (plant,
+//! sensing, one per defender, controller, monitor) under the runtime's supervisor.
+//!
+//! Writes into `--out` (default `out/run`): `summary.json`, `trajectory.csv`,
+//! `latency.json`, `latency.hlog` (HdrHistogram interval log), `latency_percentiles.csv`,
+//! the figure `latency.png`/`latency.svg`, the resolved `constellation.toml` and each
+//! process's statistics under `processes/`. Exit code: 0 delivered (or the `--steps`
+//! limit reached), 1 breach or timeout, 2 an error.
+
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, Result, bail};
+use clap::{Args, ValueEnum};
+use herding_runtime::fault::{LossModelKind, PacketLossSpec};
+use herding_runtime::{FaultSpec, LatencySummary};
+use herding_services::constellation::{Constellation, TimingMode};
+use herding_services::launch::{launch, programs_next_to_current_exe};
+use herding_services::stage::monitor::files;
+use herding_services::summary::RunSummary;
+use plotters::coord::Shift;
+use plotters::prelude::*;
+
+use super::{Verdict, print};
+use crate::figures::{self, Figure};
+
+/// `herd run`.
+#[derive(Debug, Clone, Args)]
+pub struct RunArgs {
+    /// The constellation file (default: the embedded scenarios/constellation.toml:
+    /// train scenario, 8 + 3, lockstep, seed 0).
+    #[arg(value_name = "CONSTELLATION.toml")]
+    pub constellation: Option<PathBuf>,
+    /// Output folder (created if missing).
+    #[arg(long, default_value = "out/run", value_name = "DIR")]
+    pub out: PathBuf,
+    /// Timing mode (overrides the file).
+    #[arg(long, value_enum)]
+    pub mode: Option<ModeArg>,
+    /// Realtime step rate, Hz (overrides the file).
+    #[arg(long, value_name = "HZ")]
+    pub rate: Option<f64>,
+    /// Stop after N steps even if the mission goes on.
+    #[arg(long, value_name = "N")]
+    pub steps: Option<u64>,
+    /// A latency soak: keep stepping after the outcome until --steps (which it needs).
+    #[arg(long, requires = "steps")]
+    pub soak: bool,
+    /// Bernoulli packet loss on the defender links (replaces the file's packet_loss).
+    #[arg(long, value_name = "P")]
+    pub loss: Option<f64>,
+    /// A builtin scenario name or scenario file (overrides the file's), e.g. `scale-50v20`.
+    #[arg(long, value_name = "NAME|FILE")]
+    pub scenario: Option<String>,
+    /// Mission seed (overrides the file).
+    #[arg(long, value_name = "S")]
+    pub seed: Option<u64>,
+    /// A scenario override `key.path=value` added to the file's; may be repeated.
+    #[arg(long = "set", value_name = "KEY.PATH=VALUE")]
+    pub overrides: Vec<String>,
+    /// Print the processes and topics of the constellation before running.
+    #[arg(long)]
+    pub print_graph: bool,
+}
+
+/// `--mode`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum ModeArg {
+    Lockstep,
+    Realtime,
+}
+
+/// The constellation of the arguments: the file (or the embedded default) with the
+/// command-line overrides applied, validated.
+pub fn constellation_of(args: &RunArgs) -> Result<Constellation> {
+    let mut c = match &args.constellation {
+        Some(path) => Constellation::load(path)?,
+        None => Constellation::default_embedded(),
+    };
+    if let Some(mode) = args.mode {
+        c.timing.mode = match mode {
+            ModeArg::Lockstep => TimingMode::Lockstep,
+            ModeArg::Realtime => TimingMode::Realtime,
+        };
+    }
+    if let Some(rate) = args.rate {
+        c.timing.rate_hz = rate;
+    }
+    if let Some(steps) = args.steps {
+        if steps == 0 {
+            bail!("--steps must be at least 1");
+        }
+        c.timing.steps = Some(steps);
+    }
+    if let Some(seed) = args.seed {
+        c.seed = seed;
+    }
+    c.timing.soak |= args.soak;
+    if let Some(scenario) = &args.scenario {
+        c.scenario = scenario.clone();
+    }
+    if let Some(p) = args.loss {
+        c.faults.retain(|f| !matches!(f, FaultSpec::PacketLoss(_)));
+        c.faults.push(FaultSpec::PacketLoss(PacketLossSpec {
+            model: LossModelKind::Bernoulli,
+            p,
+            r: None,
+            loss_good: None,
+            loss_bad: None,
+            seed: c.seed,
+            start_step: 0,
+            end_step: None,
+        }));
+    }
+    c.overrides.extend(args.overrides.iter().cloned());
+    c.validate("the command line")?;
+    Ok(c)
+}
+
+fn graph_text(c: &Constellation, defenders: usize) -> String {
+    format!(
+        "constellation {name}: {n} defender processes\n\
+         plant --world_state--> sensing, controller, monitor\n\
+         sensing --observation--> defender-0..{last}, plant, monitor\n\
+         defender-i --estimate--> defenders within r_com, monitor\n\
+         defender-i --decision--> controller, plant, monitor\n\
+         controller --command--> plant, monitor\n\
+         plant --step_report--> monitor\n\
+         processes: {processes}\n",
+        name = c.name,
+        n = defenders,
+        last = defenders.saturating_sub(1),
+        processes = c.process_names(defenders).join(", ")
+    )
+}
+
+/// Runs `herd run`.
+pub fn run(args: &RunArgs) -> Result<Verdict> {
+    let constellation = constellation_of(args)?;
+    let mission = constellation.mission()?;
+    if args.print_graph {
+        print(&graph_text(&constellation, mission.defenders()))?;
+    }
+    let result = launch(&constellation, &args.out, &programs_next_to_current_exe())?;
+    let out = args.out.as_path();
+    let summary = RunSummary::of(&constellation, &result);
+    let path = out.join("summary.json");
+    std::fs::write(&path, serde_json::to_string_pretty(&summary)? + "\n")
+        .with_context(|| format!("cannot write {}", path.display()))?;
+    let mut written = vec![path, out.join("trajectory.csv"), out.join(files::SUMMARY), out.join(files::INTERVAL_LOG)];
+    let curves = read_percentiles(&out.join(files::PERCENTILES)).unwrap_or_default();
+    if !curves.is_empty() {
+        let title = format!(
+            "{} ({} + {}, {}): latency percentiles",
+            constellation.name,
+            mission.defenders(),
+            mission.attackers(),
+            constellation.timing.mode.name()
+        );
+        let budget_us = constellation.timing.budget().as_micros() as f64;
+        written.extend(figures::save(&LatencyFigure { title, curves, budget_us }, out, "latency")?);
+    }
+
+    let mut report = format!(
+        "{}: {} after {} steps ({} + {}, {}, seed {}), {} restart(s)\n",
+        constellation.name,
+        summary.outcome,
+        summary.steps,
+        mission.defenders(),
+        mission.attackers(),
+        constellation.timing.mode.name(),
+        constellation.seed,
+        summary.restart_count
+    );
+    if summary.links.delivered + summary.links.lost > 0 && summary.links.lost > 0 {
+        report.push_str(&format!(
+            "links: {} delivered, {} lost ({:.1} %), {} late\n",
+            summary.links.delivered,
+            summary.links.lost,
+            100.0 * summary.links.drop_rate,
+            summary.links.late
+        ));
+    }
+    if let Some(latency) = &summary.latency {
+        report.push_str(&latency_table(latency));
+    }
+    if !summary.cleanup.files_left.is_empty() {
+        report.push_str(&format!("warning: {} shared-memory file(s) of the run remain\n", summary.cleanup.files_left.len()));
+    }
+    for path in written.iter().filter(|p| p.exists()) {
+        report.push_str(&format!("wrote {}\n", path.display()));
+    }
+    print(&report)?;
+    match summary.outcome.as_str() {
+        "delivered" | "step-limit" => Ok(Verdict::Success),
+        "breach" | "timeout" => Ok(Verdict::MissionFailed),
+        other => bail!(
+            "the constellation did not finish the mission ({other}; supervisor: {:?}); see the processes' messages above",
+            summary.cleanup.status
+        ),
+    }
+}
+
+/// The latency table: one line per stage, µs.
+pub fn latency_table(latency: &LatencySummary) -> String {
+    let mut t = format!(
+        "{:<12} {:>8} {:>9} {:>9} {:>9} {:>9} {:>7}\n",
+        "stage", "count", "p50 us", "p99 us", "p99.9 us", "max us", "misses"
+    );
+    for s in &latency.stages {
+        t.push_str(&format!(
+            "{:<12} {:>8} {:>9} {:>9} {:>9} {:>9} {:>7}\n",
+            s.stage, s.count, s.p50_us, s.p99_us, s.p999_us, s.max_us, s.misses
+        ));
+    }
+    t.push_str(&format!(
+        "verdict: {:?} (budget {} us, judged on {})\n",
+        latency.verdict,
+        latency.budget_us,
+        latency.judged_stage.as_deref().unwrap_or("-")
+    ));
+    t
+}
+
+/// One stage's percentile curve: (percentile, µs).
+type Curve = (String, Vec<(f64, f64)>);
+
+fn read_percentiles(path: &Path) -> Result<Vec<Curve>> {
+    let text = std::fs::read_to_string(path)?;
+    let mut curves: Vec<Curve> = Vec::new();
+    for line in text.lines().skip(1) {
+        let mut parts = line.split(',');
+        let (Some(stage), Some(p), Some(v)) = (parts.next(), parts.next(), parts.next()) else { continue };
+        let (Ok(p), Ok(v)) = (p.parse::<f64>(), v.parse::<f64>()) else { continue };
+        match curves.last_mut() {
+            Some((s, points)) if s == stage => points.push((p, v)),
+            _ => curves.push((stage.to_string(), vec![(p, v)])),
+        }
+    }
+    Ok(curves)
+}
+
+/// The percentile plot: latency (log µs) over the percentile on the usual
+/// "number of nines" axis, x = log10(1 / (1 − p)).
+struct LatencyFigure {
+    title: String,
+    curves: Vec<Curve>,
+    budget_us: f64,
+}
+
+/// x = log10(1/(1 − p/100)), capped at 5 nines.
+fn nines(percentile: f64) -> f64 {
+    let rest = (1.0 - percentile / 100.0).max(1e-5);
+    -rest.log10()
+}
+
+const PALETTE: [RGBColor; 7] = [
+    RGBColor(31, 90, 180),
+    RGBColor(200, 40, 40),
+    RGBColor(40, 160, 70),
+    RGBColor(230, 140, 20),
+    RGBColor(120, 60, 170),
+    RGBColor(90, 90, 90),
+    RGBColor(20, 160, 170),
+];
+
+impl Figure for LatencyFigure {
+    fn size(&self) -> (u32, u32) {
+        (1000, 650)
+    }
+
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String> {
+        let text = |e: &dyn std::fmt::Display| e.to_string();
+        root.fill(&WHITE).map_err(|e| text(&e))?;
+        let max_us = self
+            .curves
+            .iter()
+            .flat_map(|(_, c)| c.iter().map(|p| p.1))
+            .fold(self.budget_us, f64::max)
+            .max(10.0);
+        let x_max = self.curves.iter().flat_map(|(_, c)| c.iter().map(|p| nines(p.0))).fold(3.0, f64::max);
+        let mut chart = ChartBuilder::on(root)
+            .caption(&self.title, ("sans-serif", 22))
+            .margin(15)
+            .x_label_area_size(45)
+            .y_label_area_size(80)
+            .build_cartesian_2d(0.0..x_max, (1.0..max_us * 2.0).log_scale())
+            .map_err(|e| text(&e))?;
+        chart
+            .configure_mesh()
+            .x_desc("percentile")
+            .y_desc("latency [us]")
+            .label_style(("sans-serif", 14))
+            .x_labels(6)
+            .x_label_formatter(&|x| format!("{:.3}%", 100.0 * (1.0 - 10f64.powf(-x))))
+            .light_line_style(WHITE.mix(0.0))
+            .bold_line_style(BLACK.mix(0.08))
+            .draw()
+            .map_err(|e| text(&e))?;
+        for (k, (stage, curve)) in self.curves.iter().enumerate() {
+            let color = PALETTE[k % PALETTE.len()];
+            let points: Vec<(f64, f64)> = curve.iter().map(|(p, v)| (nines(*p), v.max(1.0))).collect();
+            chart
+                .draw_series(LineSeries::new(points, color.stroke_width(2)))
+                .map_err(|e| text(&e))?
+                .label(stage.as_str())
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2)));
+        }
+        let budget = self.budget_us;
+        chart
+            .draw_series(LineSeries::new([(0.0, budget), (x_max, budget)], BLACK.mix(0.5).stroke_width(1)))
+            .map_err(|e| text(&e))?
+            .label("budget")
+            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK.mix(0.5)));
+        chart
+            .configure_series_labels()
+            .background_style(WHITE.mix(0.8))
+            .border_style(BLACK.mix(0.3))
+            .label_font(("sans-serif", 14))
+            .position(SeriesLabelPosition::UpperLeft)
+            .draw()
+            .map_err(|e| text(&e))?;
+        root.present().map_err(|e| text(&e))?;
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use clap::Parser;
+
+    #[derive(Parser)]
+    struct Wrapper {
+        #[command(flatten)]
+        run: RunArgs,
+    }
+
+    fn parse(args: &[&str]) -> RunArgs {
+        Wrapper::try_parse_from(std::iter::once("run").chain(args.iter().copied())).unwrap().run
+    }
+
+    #[test]
+    fn command_line_overrides_replace_the_files_values() {
+        let c = constellation_of(&parse(&["--mode", "realtime", "--rate", "20", "--steps", "7", "--seed", "3", "--loss", "0.4"]))
+            .unwrap();
+        assert_eq!(c.timing.mode, TimingMode::Realtime);
+        assert_eq!(c.timing.rate_hz, 20.0);
+        assert_eq!(c.timing.steps, Some(7));
+        assert_eq!(c.seed, 3);
+        let losses: Vec<_> = c.faults.iter().filter(|f| matches!(f, FaultSpec::PacketLoss(_))).collect();
+        assert_eq!(losses.len(), 1);
+        let FaultSpec::PacketLoss(p) = losses[0] else { unreachable!() };
+        assert_eq!((p.p, p.seed), (0.4, 3));
+    }
+
+    #[test]
+    fn a_loss_above_one_is_rejected() {
+        assert!(constellation_of(&parse(&["--loss", "1.5"])).is_err());
+    }
+
+    #[test]
+    fn nines_axis_maps_percentiles_to_their_number_of_nines() {
+        assert!((nines(90.0) - 1.0).abs() < 1e-9);
+        assert!((nines(99.9) - 3.0).abs() < 1e-9);
+        assert!(nines(0.0).abs() < 1e-12);
+        assert!((nines(100.0) - 5.0).abs() < 1e-9);
+    }
+}
