@@ -32,6 +32,19 @@ pub enum Command {
     /// Lists or shows the scenarios embedded in the binary.
     #[command(subcommand, after_help = EXIT_CODES)]
     Scenario(ScenarioCommand),
+    /// Trains a formation policy (scripted demonstrations, behaviour cloning, DDPG/TD3
+    /// fine-tuning) and writes checkpoints, train.csv, the learning curve and eval.json.
+    #[command(after_help = EXIT_CODES)]
+    Train(TrainArgs),
+    /// Runs the mission as a constellation of processes (plant, sensing, one per defender,
+    /// controller, monitor) over shared memory under a supervisor, and writes
+    /// summary.json, trajectory.csv, the latency summary, histogram log and figure.
+    #[command(after_help = EXIT_CODES)]
+    Run(crate::command::run::RunArgs),
+    /// Runs one of the paper's experiments on many missions in parallel and writes a
+    /// results folder (Markdown table with the paper's numbers, CSV, figures).
+    #[command(subcommand, after_help = EXIT_CODES)]
+    Experiment(ExperimentCommand),
 }
 
 /// What one mission is: scenario, seed, strategy, start and overrides.
@@ -43,8 +56,8 @@ pub struct MissionArgs {
     /// Seed of the start and of the sensing noise.
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
-    /// Who decides the formation in the defending phase.
-    #[arg(long, value_enum, default_value_t = StrategyKind::Scripted)]
+    /// Who decides the formation in the defending phase (default: the shipped policy).
+    #[arg(long, value_enum, default_value_t = StrategyKind::Policy)]
     pub strategy: StrategyKind,
     /// Where the formation starts relative to the swarm (default: the scenario's).
     #[arg(long, value_enum)]
@@ -57,6 +70,13 @@ pub struct MissionArgs {
     /// may be repeated.
     #[arg(long = "set", value_name = "KEY.PATH=VALUE")]
     pub overrides: Vec<String>,
+    /// The checkpoint folder of `--strategy policy` (default: the shipped `models/policy`).
+    #[arg(long, value_name = "DIR")]
+    pub model: Option<std::path::PathBuf>,
+    /// "Without negotiation" (SPEC.md §9): c_theta = 0 and the start estimates perturbed
+    /// by +-10 % of each parameter's range.
+    #[arg(long)]
+    pub no_negotiation: bool,
 }
 
 /// `herd sim`.
@@ -155,6 +175,104 @@ impl From<HiddenArg> for HiddenSource {
     }
 }
 
+/// `herd train`.
+#[derive(Debug, Clone, Args)]
+pub struct TrainArgs {
+    /// A builtin scenario name or a scenario TOML file.
+    #[arg(long, default_value = "train", value_name = "NAME|FILE")]
+    pub scenario: String,
+    /// Where the training episodes start.
+    #[arg(long, value_enum, default_value_t = InitArg::Mixed)]
+    pub init: InitArg,
+    /// The reward form (SPEC.md §7).
+    #[arg(long, value_enum, default_value_t = RewardArg::StateDependent)]
+    pub reward: RewardArg,
+    /// The learner.
+    #[arg(long = "algo", value_enum, default_value_t = AlgoArg::Td3)]
+    pub algorithm: AlgoArg,
+    /// pure: RL from scratch; bc: behaviour cloning then plain RL; td3bc: behaviour
+    /// cloning then RL with the BC term kept.
+    #[arg(long, value_enum, default_value_t = PipelineArg::Td3bc)]
+    pub pipeline: PipelineArg,
+    /// Training episodes (after the demonstrations).
+    #[arg(long, default_value_t = 3000)]
+    pub episodes: usize,
+    /// Seed of networks, demonstrations, exploration and episodes.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Output folder (created if missing).
+    #[arg(long, default_value = "out/train", value_name = "DIR")]
+    pub out: std::path::PathBuf,
+    /// Continue from this checkpoint folder (no cloning, no frozen phase, no warm-up).
+    #[arg(long, value_name = "CKPT")]
+    pub resume: Option<std::path::PathBuf>,
+    /// Stop cleanly after this many minutes of wall time (checkpoint, log, figure, eval).
+    #[arg(long, value_name = "M")]
+    pub minutes: Option<f64>,
+    /// Scripted demonstration episodes (bc, td3bc).
+    #[arg(long, default_value_t = 400)]
+    pub demo_episodes: usize,
+    /// Behaviour-cloning Adam steps of batch 256.
+    #[arg(long, default_value_t = 4000)]
+    pub bc_steps: usize,
+    /// Adam step of the actor during RL (SPEC.md §8: 1e-3).
+    #[arg(long, default_value_t = 1e-3)]
+    pub actor_lr: f64,
+    /// Environment steps with the actor frozen while the critic warms up (bc, td3bc).
+    #[arg(long, default_value_t = 30_000)]
+    pub frozen_steps: u64,
+    /// Training episodes are truncated (bootstrapped) after this many steps.
+    #[arg(long, default_value_t = 1000)]
+    pub step_cap: u32,
+    /// Episodes with the fixed attacker set before they are drawn (the curriculum).
+    #[arg(long, default_value_t = 2000)]
+    pub fixed_hidden_episodes: usize,
+    /// A checkpoint every this many episodes.
+    #[arg(long, default_value_t = 200)]
+    pub checkpoint_every: usize,
+    /// Deterministic evaluation episodes at the end, per start (front and behind).
+    #[arg(long, default_value_t = 200)]
+    pub eval_episodes: usize,
+    /// Validation episodes per start (front and behind, seeds apart from training and
+    /// evaluation) at every checkpoint; the best checkpoint is kept as `best/` (0: off).
+    #[arg(long, default_value_t = 0)]
+    pub validation_episodes: usize,
+    /// Overrides one scenario key, e.g. `--set model.sensing.profile=off`; may be repeated.
+    #[arg(long = "set", value_name = "KEY.PATH=VALUE")]
+    pub overrides: Vec<String>,
+}
+
+/// `--reward`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum RewardArg {
+    /// The paper's state-dependent reward.
+    StateDependent,
+    /// The static-weight variant (paper Fig. 6).
+    Static,
+    /// The state-dependent reward keeping f_dis above pi.
+    DistanceKept,
+}
+
+/// `--algo`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum AlgoArg {
+    /// DDPG (the paper's).
+    Ddpg,
+    /// TD3.
+    Td3,
+}
+
+/// `--pipeline`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum PipelineArg {
+    /// RL from scratch.
+    Pure,
+    /// Behaviour cloning, then plain RL.
+    Bc,
+    /// Behaviour cloning, then TD3+BC-regularised RL.
+    Td3bc,
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -166,12 +284,12 @@ mod tests {
     }
 
     #[test]
-    fn sim_defaults_are_train_seed_zero_scripted_out_sim() {
+    fn sim_defaults_are_train_seed_zero_policy_out_sim() {
         let cli = Cli::try_parse_from(["herd", "sim"]).unwrap();
         let Command::Sim(args) = cli.command else { panic!("not sim") };
         assert_eq!(args.mission.scenario, "train");
         assert_eq!(args.mission.seed, 0);
-        assert_eq!(args.mission.strategy, StrategyKind::Scripted);
+        assert_eq!(args.mission.strategy, StrategyKind::Policy);
         assert_eq!(args.out, std::path::PathBuf::from("out/sim"));
         assert!(args.mission.overrides.is_empty());
     }
@@ -188,4 +306,91 @@ mod tests {
     fn zero_trials_is_rejected() {
         assert!(Cli::try_parse_from(["herd", "eval", "--trials", "0"]).is_err());
     }
+}
+
+/// `herd experiment`.
+#[derive(Debug, Clone, Subcommand)]
+pub enum ExperimentCommand {
+    /// Table III: success rate over communication radius x packet loss (in process, the
+    /// runtime's per-link loss model).
+    Comm(CommArgs),
+    /// Fig. 7: the full method, without negotiation and without velocity observation,
+    /// from identical starts: figures of one shown run and success rates over the trials.
+    Ablation(AblationArgs),
+}
+
+/// What every experiment takes.
+#[derive(Debug, Clone, Args)]
+pub struct ExperimentCommon {
+    /// A builtin scenario name or a scenario TOML file.
+    #[arg(long, default_value = "train", value_name = "NAME|FILE")]
+    pub scenario: String,
+    /// Who decides the formation in the defending phase.
+    #[arg(long, value_enum, default_value_t = StrategyKind::Policy)]
+    pub strategy: StrategyKind,
+    /// The checkpoint folder of `--strategy policy` (default: the shipped `models/policy`).
+    #[arg(long, value_name = "DIR")]
+    pub model: Option<std::path::PathBuf>,
+    /// Seed of trial 0; trial t uses seed + t (the same seeds in every cell or variant).
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Trials per cell or variant (default 100; 3 with --quick).
+    #[arg(long, value_parser = clap::value_parser!(u64).range(1..))]
+    pub trials: Option<u64>,
+    /// A small run that only checks the harness (a few trials per cell).
+    #[arg(long)]
+    pub quick: bool,
+    /// Worker threads (default: all cores).
+    #[arg(long)]
+    pub threads: Option<usize>,
+    /// Results folder (default out/experiment/<name>).
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<std::path::PathBuf>,
+    /// Overrides one scenario key before validation; may be repeated.
+    #[arg(long = "set", value_name = "KEY.PATH=VALUE")]
+    pub overrides: Vec<String>,
+    /// No progress bar.
+    #[arg(long)]
+    pub quiet: bool,
+}
+
+/// `herd experiment comm`.
+#[derive(Debug, Clone, Args)]
+pub struct CommArgs {
+    #[command(flatten)]
+    pub common: ExperimentCommon,
+    /// Communication radii, m.
+    #[arg(long, value_delimiter = ',', default_values_t = vec![4.0, 5.0, 6.0])]
+    pub radii: Vec<f64>,
+    /// Packet loss rates on every defender-to-defender link.
+    #[arg(long, value_delimiter = ',', default_values_t = vec![0.2, 0.4, 0.6, 0.8])]
+    pub losses: Vec<f64>,
+    /// The defenders' start estimates θ_i(0) perturbed by ± this fraction of each
+    /// parameter's range (p_c equal), so that they must negotiate to agree; 0 starts
+    /// them all equal (then every defender decides the same from the shared observation
+    /// and packet loss cannot matter).
+    #[arg(long, default_value_t = 0.1)]
+    pub perturb: f64,
+    /// Run the cells through the real constellation (lockstep processes over shared
+    /// memory, one trial at a time) beside the in-process trials of the same seeds, and
+    /// compare them trial by trial; e.g. `--radii 5 --losses 0.4 --trials 20`.
+    #[arg(long)]
+    pub constellation: bool,
+}
+
+/// `herd experiment ablation`.
+#[derive(Debug, Clone, Args)]
+pub struct AblationArgs {
+    #[command(flatten)]
+    pub common: ExperimentCommon,
+    /// The seed of the run whose figures are drawn (default: --seed).
+    #[arg(long)]
+    pub shown_seed: Option<u64>,
+    /// Where the formation starts (default: the scenario's).
+    #[arg(long, value_enum)]
+    pub init: Option<InitArg>,
+    /// A policy trained without velocity observation for that variant (default: the
+    /// full policy with its velocity features fixed, an input ablation).
+    #[arg(long, value_name = "DIR")]
+    pub no_velocity_model: Option<std::path::PathBuf>,
 }

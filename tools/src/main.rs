@@ -6,6 +6,7 @@
 
 mod cli;
 mod command;
+mod experiment;
 mod figures;
 mod mission;
 mod stats;
@@ -37,6 +38,9 @@ fn run(cli: &Cli) -> anyhow::Result<Verdict> {
         Command::Sim(args) => command::sim::run(args),
         Command::Eval(args) => command::eval::run(args),
         Command::Scenario(command) => command::scenario::run(command),
+        Command::Run(args) => command::run::run(args),
+        Command::Train(args) => command::train::run(args),
+        Command::Experiment(command) => command::experiment::run(command),
     }
 }
 

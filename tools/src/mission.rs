@@ -4,9 +4,14 @@
 use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::time::{Duration, Instant};
 
-use anyhow::{Context, Result, anyhow, bail};
+use std::path::Path;
+
+use anyhow::{Context, Result, anyhow};
+use herding_policy::checkpoint::load_checkpoint;
+use herding_policy::choice::{StrategyKind as ChoiceKind, build_strategy, shipped_model_dir};
+use herding_policy::network::ComputeBackend;
+use herding_policy::strategy::PolicyStrategy;
 use herding::scenario::{HiddenSource, InitKind, InitialState, Scenario};
-use herding::scripted::ScriptedStrategy;
 use herding::world::{DefenderStrategy, PerfectLinks, START_STREAM, StepRecord, World, WorldOptions, mission_rng};
 use herding::Outcome;
 
@@ -18,14 +23,42 @@ pub fn load_scenario(name_or_path: &str, overrides: &[String]) -> Result<Scenari
     Ok(Scenario::resolve_with(name_or_path, overrides)?)
 }
 
-/// The defending-phase strategy of `kind` for missions of `scenario`. Every trial builds
-/// its own (strategies keep per-mission state).
+/// The defending-phase strategy of `kind` for missions of `scenario` (the policy from
+/// the shipped model). Every trial builds its own (strategies keep per-mission state).
 pub fn make_strategy(kind: StrategyKind, scenario: &Scenario) -> Result<Box<dyn DefenderStrategy + Send>> {
     let _ = scenario;
+    make_strategy_from(kind, None)
+}
+
+/// As [`make_strategy`], with the policy loaded from the checkpoint folder `model`
+/// (default: `models/policy`).
+pub fn make_strategy_from(kind: StrategyKind, model: Option<&Path>) -> Result<Box<dyn DefenderStrategy + Send>> {
+    let kind = choice_kind(kind);
+    let dir = model.map(Path::to_path_buf).unwrap_or_else(shipped_model_dir);
+    build_strategy(kind, Some(&dir)).with_context(|| format!("cannot load the policy from {}", dir.display()))
+}
+
+/// The policy crate's name for a command-line strategy.
+pub fn choice_kind(kind: StrategyKind) -> ChoiceKind {
     match kind {
-        StrategyKind::Scripted => Ok(Box::new(ScriptedStrategy::default())),
-        StrategyKind::Policy => bail!("the learned policy is not available in this build yet (use --strategy scripted)"),
+        StrategyKind::Scripted => ChoiceKind::Scripted,
+        StrategyKind::Policy => ChoiceKind::Policy,
     }
+}
+
+/// The learned policy of the checkpoint folder `model` (default: `models/policy`), loaded once.
+pub fn load_policy(model: Option<&Path>) -> Result<PolicyStrategy> {
+    let dir = model.map(Path::to_path_buf).unwrap_or_else(shipped_model_dir);
+    let checkpoint = load_checkpoint(&dir, ComputeBackend::default())
+        .with_context(|| format!("cannot load the policy from {}", dir.display()))?;
+    Ok(PolicyStrategy::from_checkpoint(&checkpoint)?)
+}
+
+/// Applies `--no-negotiation` (SPEC.md §9): c_theta = 0 and the start estimates perturbed
+/// by +-10 % of each parameter's range.
+pub fn without_negotiation(scenario: &mut Scenario, options: &mut WorldOptions) {
+    scenario.model.negotiation.gain = 0.0;
+    options.perturb_estimates = Some(0.1);
 }
 
 /// Everything that fixes a mission except its seed.
@@ -38,19 +71,29 @@ pub struct MissionPlan {
     /// `--hidden`, overriding the scenario's default.
     pub hidden: Option<HiddenSource>,
     pub options: WorldOptions,
+    /// The learned policy, loaded once (`--strategy policy`); each trial clones it.
+    pub policy: Option<PolicyStrategy>,
 }
 
 impl MissionPlan {
     /// The plan of the command-line mission arguments; checks that the strategy can be built.
     pub fn from_args(args: &MissionArgs) -> Result<Self> {
-        let scenario = load_scenario(&args.scenario, &args.overrides)?;
-        make_strategy(args.strategy, &scenario)?;
+        let mut scenario = load_scenario(&args.scenario, &args.overrides)?;
+        let mut options = WorldOptions::default();
+        if args.no_negotiation {
+            without_negotiation(&mut scenario, &mut options);
+        }
+        let policy = match args.strategy {
+            StrategyKind::Policy => Some(load_policy(args.model.as_deref())?),
+            StrategyKind::Scripted => None,
+        };
         Ok(Self {
             scenario,
             strategy: args.strategy,
             init: args.init.map(InitKind::from),
             hidden: args.hidden.map(HiddenSource::from),
-            options: WorldOptions::default(),
+            options,
+            policy,
         })
     }
 
@@ -76,7 +119,10 @@ impl MissionPlan {
     fn run_unguarded(&self, seed: u64, mut on_step: impl FnMut(&StepRecord)) -> Result<MissionRun> {
         let start = self.start(seed);
         let mut world = World::new(&self.scenario, start.clone(), seed, self.options);
-        let mut strategy = make_strategy(self.strategy, &self.scenario)?;
+        let mut strategy: Box<dyn DefenderStrategy + Send> = match &self.policy {
+            Some(policy) => Box::new(policy.clone()),
+            None => make_strategy(self.strategy, &self.scenario)?,
+        };
         strategy.reset(&world.context);
         let mut stepping = Duration::ZERO;
         while world.outcome.is_none() {

@@ -8,8 +8,8 @@ use herding::world::DefenderStrategy;
 
 use super::{Verdict, print};
 use crate::cli::{AblationArgs, CommArgs, ExperimentCommand, ExperimentCommon, StrategyKind};
-use crate::experiment::{ablation, comm, threads};
-use crate::mission::{load_policy, load_scenario};
+use crate::experiment::{ablation, comm, comm_constellation, threads};
+use crate::mission::{choice_kind, load_policy, load_scenario};
 
 type Factory = Box<dyn Fn() -> Result<Box<dyn DefenderStrategy + Send>> + Sync>;
 
@@ -45,6 +45,9 @@ fn run_comm(args: &CommArgs) -> Result<Verdict> {
     let scenario = load_scenario(&common.scenario, &common.overrides)?;
     let strategy = factory(common, false)?;
     let trials = trials(common, 3);
+    if args.constellation {
+        return run_comm_constellation(args, &scenario, strategy.as_ref(), trials);
+    }
     let plan = comm::CommPlan {
         scenario: &scenario,
         radii: args.radii.clone(),
@@ -67,6 +70,51 @@ fn run_comm(args: &CommArgs) -> Result<Verdict> {
     let out = common.out.clone().unwrap_or_else(|| "out/experiment/comm".into());
     let written = comm::write_results(&out, &cells, &args.radii, &args.losses, &title)?;
     let mut report = comm::markdown(&cells, &args.radii, &args.losses);
+    for path in written {
+        report += &format!("wrote {}\n", path.display());
+    }
+    print(&report)?;
+    Ok(Verdict::Success)
+}
+
+/// `herd experiment comm --constellation`: each cell through the constellation and in
+/// process, trial by trial.
+fn run_comm_constellation(
+    args: &CommArgs,
+    scenario: &herding::scenario::Scenario,
+    strategy: &(dyn Fn() -> Result<Box<dyn DefenderStrategy + Send>> + Sync),
+    trials: usize,
+) -> Result<Verdict> {
+    let common = &args.common;
+    let out = common.out.clone().unwrap_or_else(|| "out/experiment/comm-constellation".into());
+    let mut report = String::new();
+    let mut written = Vec::new();
+    for &radius in &args.radii {
+        for &loss in &args.losses {
+            let dir = out.join(format!("r{radius}-loss{loss}"));
+            let plan = comm_constellation::CellPlan {
+                scenario_name: &common.scenario,
+                overrides: &common.overrides,
+                scenario,
+                strategy_kind: choice_kind(common.strategy),
+                model: common.model.as_deref(),
+                strategy,
+                comm_radius: radius,
+                loss,
+                perturb: args.perturb,
+                trials,
+                seed: common.seed,
+                out: &dir,
+                quiet: common.quiet,
+            };
+            let cell = comm_constellation::run(&plan)?;
+            let md = comm_constellation::markdown(&cell, comm::paper_value(radius, loss));
+            written.push(crate::experiment::write(&dir, "comparison.md", &md)?);
+            written.push(crate::experiment::write(&dir, "comparison.json", &serde_json::to_string_pretty(&cell)?)?);
+            report += &md;
+            report += "\n";
+        }
+    }
     for path in written {
         report += &format!("wrote {}\n", path.display());
     }

@@ -1,8 +1,11 @@
 //! One module per `herd` command; each returns a [`Verdict`] that `main` maps to the exit code.
 
 pub mod eval;
+pub mod experiment;
+pub mod run;
 pub mod scenario;
 pub mod sim;
+pub mod train;
 
 use std::io::Write;
 

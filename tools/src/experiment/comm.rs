@@ -48,7 +48,7 @@ pub struct CommPlan<'a> {
     pub perturb: f64,
 }
 
-fn paper_value(radius: f64, loss: f64) -> Option<f64> {
+pub fn paper_value(radius: f64, loss: f64) -> Option<f64> {
     let r = PAPER_RADII.iter().position(|&x| (x - radius).abs() < 1e-9)?;
     let l = PAPER_LOSSES.iter().position(|&x| (x - loss).abs() < 1e-9)?;
     Some(PAPER_SUCCESS[r][l])

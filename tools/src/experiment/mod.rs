@@ -5,10 +5,12 @@
 //! CSV and figures.
 //!
 //! - [`comm`]: Table III, communication radius × packet loss;
+//! - [`comm_constellation`]: one Table III cell through the real constellation;
 //! - [`ablation`]: Fig. 7, full method, without negotiation, without velocity observation.
 
 pub mod ablation;
 pub mod comm;
+pub mod comm_constellation;
 pub mod figures;
 
 use std::path::Path;
@@ -53,6 +55,8 @@ pub struct MissionSpec<'a> {
 #[derive(Clone, Debug)]
 pub struct MissionResult {
     pub outcome: Outcome,
+    /// Steps until the outcome.
+    pub steps: u32,
     pub first_surround_step: Option<u32>,
     /// Every step's record, when asked for.
     pub records: Vec<StepRecord>,
@@ -86,7 +90,7 @@ pub fn run_mission(spec: &MissionSpec<'_>, seed: u64, keep_records: bool) -> Res
         }
     }
     let outcome = world.outcome.context("a finished mission has an outcome")?;
-    Ok(MissionResult { outcome, first_surround_step: world.first_surround_step, records })
+    Ok(MissionResult { outcome, steps: world.step, first_surround_step: world.first_surround_step, records })
 }
 
 /// `f(0..count)` on `threads` workers pulling indices from a shared counter; results in
