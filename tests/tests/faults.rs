@@ -9,10 +9,11 @@ fn forty_percent_packet_loss_drops_forty_percent_of_the_link_packets() {
     let _one = exclusive();
     let before = iceoryx2_files();
     let out = out_dir("loss");
-    let summary = herd_summary(&["--loss", "0.4", "--steps", "300"], &out, 0);
+    let summary = herd_summary(&["--loss", "0.4"], &out, 0);
+    assert!(["delivered", "breach", "timeout"].contains(&summary["outcome"].as_str().unwrap()), "{summary:#}");
     let links = &summary["links"];
     let (delivered, lost) = (links["delivered"].as_u64().unwrap(), links["lost"].as_u64().unwrap());
-    assert!(delivered + lost > 5_000, "only {} link decisions", delivered + lost);
+    assert!(delivered + lost > 3_000, "only {} link decisions", delivered + lost);
     let rate = links["drop_rate"].as_f64().unwrap();
     assert!((rate - 0.4).abs() <= 0.03, "measured drop rate {rate}");
     assert!((lost as f64 / (delivered + lost) as f64 - rate).abs() < 1e-12);
@@ -24,7 +25,6 @@ fn forty_percent_packet_loss_drops_forty_percent_of_the_link_packets() {
             assert!((r - 0.4).abs() < 0.18, "link {} -> {}: {r}", l["from"], l["to"]);
         }
     }
-    assert_eq!(summary["outcome"], "step-limit");
     assert_eq!(links["late"].as_u64(), Some(0), "lockstep: nothing is late without stalls");
     assert_no_new_iceoryx2_files(&before);
 }

@@ -73,11 +73,31 @@ fn a_malformed_override_exits_2() {
 }
 
 #[test]
-fn the_policy_strategy_is_refused_clearly() {
+fn a_missing_or_corrupt_policy_checkpoint_is_a_clear_error() {
     let dir = temp_dir("policy");
-    let output = herd(&["sim", "--strategy", "policy", "--out", dir.to_str().unwrap()]);
+    let missing = dir.join("no-model");
+    let output = herd(&["sim", "--strategy", "policy", "--model", missing.to_str().unwrap(), "--out", dir.to_str().unwrap()]);
     let line = assert_bad_input(&output);
-    assert!(line.contains("learned policy is not available"), "{line}");
+    assert!(line.contains("no-model"), "{line}");
+    let corrupt = dir.join("corrupt");
+    std::fs::create_dir_all(&corrupt).unwrap();
+    std::fs::write(corrupt.join("metadata.json"), "{ not json").unwrap();
+    std::fs::write(corrupt.join("actor.bpk"), b"garbage").unwrap();
+    let output = herd(&["eval", "--strategy", "policy", "--model", corrupt.to_str().unwrap(), "--trials", "2"]);
+    let line = assert_bad_input(&output);
+    assert!(line.contains("corrupt") && line.contains("metadata.json"), "{line}");
+    assert!(!dir.join("summary.json").exists());
+}
+
+#[test]
+fn the_shipped_policy_is_the_default_and_delivers_seed_zero() {
+    let dir = temp_dir("shipped");
+    let output = herd(&["sim", "--out", dir.to_str().unwrap()]);
+    assert_eq!(output.status.code(), Some(0), "{}", stderr(&output));
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["strategy"], "policy", "{summary}");
+    assert_eq!(summary["outcome"], "delivered", "{summary}");
 }
 
 #[test]

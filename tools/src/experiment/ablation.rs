@@ -77,12 +77,23 @@ pub fn run(
     let bar = progress_bar((variants.len() * (trials + 1)) as u64, "ablation", quiet);
     let mut results = Vec::new();
     let mut written = Vec::new();
+    let mut per_trial = String::from("variant,seed,outcome,surrounded,steps\n");
     for v in variants {
         let spec = MissionSpec { scenario: &v.scenario, init, options: v.options, loss: 0.0, strategy: v.strategy };
         let shown = run_mission(&spec, shown_seed, true)?;
         bar.inc(1);
         written.extend(shown_run_figures(v, init, shown_seed, &shown.records, out)?);
         let runs = parallel_map(trials, threads, &bar, |t| run_mission(&spec, first_seed + t as u64, false))?;
+        for (t, r) in runs.iter().enumerate() {
+            per_trial += &format!(
+                "{},{},{},{},{}\n",
+                v.name,
+                first_seed + t as u64,
+                r.outcome.name(),
+                r.first_surround_step.is_some(),
+                r.steps
+            );
+        }
         let delivered = runs.iter().filter(|r| r.delivered()).count() as u64;
         let n = runs.len() as u64;
         results.push(VariantResult {
@@ -103,6 +114,7 @@ pub fn run(
         csv += &format!("{},{},{},{:.4},{:.4},{:.4},{}\n", r.variant, r.trials, r.delivered, r.success_rate, r.success_ci95[0], r.success_ci95[1], r.shown_run_outcome);
     }
     written.push(write(out, "variants.csv", &csv)?);
+    written.push(write(out, "trials.csv", &per_trial)?);
     Ok((results, written))
 }
 
