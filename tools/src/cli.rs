@@ -317,6 +317,37 @@ pub enum ExperimentCommand {
     /// Fig. 7: the full method, without negotiation and without velocity observation,
     /// from identical starts: figures of one shown run and success rates over the trials.
     Ablation(AblationArgs),
+    /// Fig. 6: state-dependent against static-weight reward, front and behind starts,
+    /// four `herd train` runs with the same learner, seed and episodes; the learning
+    /// curves in one figure and the final success rates beside the paper's.
+    Rewards(RewardsArgs),
+}
+
+/// `herd experiment rewards`.
+#[derive(Debug, Clone, Args)]
+pub struct RewardsArgs {
+    /// The learner of all four runs (`herd train --pipeline`).
+    #[arg(long, value_enum, default_value_t = PipelineArg::Pure)]
+    pub pipeline: PipelineArg,
+    /// The RL algorithm of all four runs.
+    #[arg(long = "algo", value_enum, default_value_t = AlgoArg::Ddpg)]
+    pub algorithm: AlgoArg,
+    /// Training episodes of each run (the shared budget).
+    #[arg(long, default_value_t = 600)]
+    pub episodes: usize,
+    /// The seed of every run.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Results folder (default out/experiment/rewards); run R from start S trains into R-S/.
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<std::path::PathBuf>,
+    /// Keep runs whose folder already holds a finished training (train.csv and eval.json)
+    /// and only train the missing ones.
+    #[arg(long)]
+    pub reuse: bool,
+    /// A tiny budget that only checks the harness (3 episodes, 3 evaluation missions).
+    #[arg(long)]
+    pub quick: bool,
 }
 
 /// What every experiment takes.

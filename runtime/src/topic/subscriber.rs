@@ -22,6 +22,9 @@ use crate::shutdown;
 const PENDING_LIMIT: usize = 1024;
 /// Busy-poll iterations between two checks for SIGINT/SIGTERM.
 const POLLS_PER_SIGNAL_CHECK: u32 = 4096;
+/// How long [`TopicSubscriber::collect_step`] blocks before it looks at the queue again
+/// even without a notification.
+pub const COLLECT_RECHECK: std::time::Duration = std::time::Duration::from_millis(2);
 
 /// How a subscriber waits for data.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -235,8 +238,13 @@ impl<T: Message> TopicSubscriber<T> {
                     end: CollectEnd::Complete,
                 });
             }
-            match self.wait(deadline)? {
+            // Many senders notify one listener here; a wake-up lost under that load
+            // (iceoryx2 events are not a queue) costs one re-check slice, not the
+            // whole window.
+            let slice_end = (MonotonicTime::now() + COLLECT_RECHECK).min(deadline);
+            match self.wait(slice_end)? {
                 Woken::Maybe => {}
+                Woken::TimedOut if !deadline.has_passed() => {}
                 Woken::TimedOut if self.subscriber_has_samples()? => {}
                 Woken::TimedOut => {
                     return Ok(Collected {

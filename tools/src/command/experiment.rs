@@ -7,8 +7,8 @@ use herding::scenario::InitKind;
 use herding::world::DefenderStrategy;
 
 use super::{Verdict, print};
-use crate::cli::{AblationArgs, CommArgs, ExperimentCommand, ExperimentCommon, StrategyKind};
-use crate::experiment::{ablation, comm, comm_constellation, threads};
+use crate::cli::{AblationArgs, CommArgs, ExperimentCommand, ExperimentCommon, RewardsArgs, StrategyKind};
+use crate::experiment::{ablation, comm, comm_constellation, rewards, threads};
 use crate::mission::{choice_kind, load_policy, load_scenario};
 
 type Factory = Box<dyn Fn() -> Result<Box<dyn DefenderStrategy + Send>> + Sync>;
@@ -37,6 +37,7 @@ pub fn run(command: &ExperimentCommand) -> Result<Verdict> {
     match command {
         ExperimentCommand::Comm(args) => run_comm(args),
         ExperimentCommand::Ablation(args) => run_ablation(args),
+        ExperimentCommand::Rewards(args) => run_rewards(args),
     }
 }
 
@@ -148,6 +149,47 @@ fn run_ablation(args: &AblationArgs) -> Result<Verdict> {
         common.quiet,
     )?;
     let mut report = ablation::markdown(&results, args.shown_seed.unwrap_or(common.seed));
+    for path in written {
+        report += &format!("wrote {}\n", path.display());
+    }
+    print(&report)?;
+    Ok(Verdict::Success)
+}
+
+/// `herd experiment rewards`: trains (or reuses) the four runs, then compares them.
+fn run_rewards(args: &RewardsArgs) -> Result<Verdict> {
+    use clap::ValueEnum;
+    let name = |v: &dyn Fn() -> Option<clap::builder::PossibleValue>| v().map(|p| p.get_name().to_string()).unwrap_or_default();
+    let pipeline = name(&|| args.pipeline.to_possible_value());
+    let algorithm = name(&|| args.algorithm.to_possible_value());
+    let episodes = if args.quick { 3 } else { args.episodes };
+    let learner = format!("--pipeline {pipeline} --algo {algorithm}, {episodes} episodes, seed {}", args.seed);
+    let out = args.out.clone().unwrap_or_else(|| "out/experiment/rewards".into());
+    let mut runs = Vec::new();
+    for init in ["front", "behind"] {
+        for reward in ["state-dependent", "static"] {
+            let dir = rewards::run_dir(&out, reward, init);
+            let finished = dir.join("train.csv").is_file() && dir.join("eval.json").is_file();
+            if !(args.reuse && finished) {
+                let mut argv: Vec<String> = ["herd", "train", "--init", init, "--reward", reward, "--pipeline", &pipeline, "--algo", &algorithm]
+                    .iter()
+                    .map(|s| s.to_string())
+                    .collect();
+                argv.extend(["--episodes".into(), episodes.to_string(), "--seed".into(), args.seed.to_string()]);
+                argv.extend(["--out".into(), dir.display().to_string()]);
+                if args.quick {
+                    argv.extend(["--eval-episodes", "3", "--demo-episodes", "3", "--bc-steps", "5", "--frozen-steps", "50"].map(String::from));
+                }
+                let cli = <crate::cli::Cli as clap::Parser>::try_parse_from(&argv)?;
+                let crate::cli::Command::Train(train) = cli.command else { unreachable!("parsed as herd train") };
+                eprintln!("training {reward} from {init} into {}", dir.display());
+                super::train::run(&train)?;
+            }
+            runs.push(rewards::read_run(&dir, reward, init)?);
+        }
+    }
+    let written = rewards::write_results(&out, &runs, &learner)?;
+    let mut report = rewards::markdown(&runs, &learner);
     for path in written {
         report += &format!("wrote {}\n", path.display());
     }

@@ -11,7 +11,7 @@
 //! `--minutes` stops cleanly after the episode that crosses the budget; everything above
 //! is still written.
 
-mod curve;
+pub mod curve;
 
 use std::collections::VecDeque;
 use std::fs::File;

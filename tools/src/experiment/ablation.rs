@@ -135,12 +135,16 @@ fn shown_run_figures(v: &Variant<'_>, init: Option<InitKind>, seed: u64, records
         panels: (0..5)
             .map(|p| (names[p].to_string(), (0..n).map(|i| records.iter().map(|r| r.estimates[i].to_array()[p]).collect()).collect()))
             .collect(),
+        line_names: Vec::new(),
+        x_desc: "time [s]".into(),
     };
     written.extend(crate::figures::save(&parameters, out, &format!("parameters-{}", v.name))?);
     let consensus = PanelLines {
         title: format!("{}: consensus error D_sigma", v.name),
         times,
         panels: (0..5).map(|p| (format!("D_sigma {}", names[p]), vec![records.iter().map(|r| r.consensus_error[p]).collect()])).collect(),
+        line_names: Vec::new(),
+        x_desc: "time [s]".into(),
     };
     written.extend(crate::figures::save(&consensus, out, &format!("consensus-{}", v.name))?);
     Ok(written)

@@ -74,10 +74,14 @@ impl Figure for HeatMap {
 /// Lines over time in stacked panels, one panel per series group.
 pub struct PanelLines {
     pub title: String,
-    /// Time of each sample, s.
+    /// The abscissa of each sample (time in s, or an episode index).
     pub times: Vec<f64>,
-    /// (panel label, lines), each line one value per time.
+    /// (panel label, lines), each line one value per abscissa.
     pub panels: Vec<(String, Vec<Vec<f64>>)>,
+    /// The name of each line, for a legend in every panel (empty: no legend).
+    pub line_names: Vec<String>,
+    /// The abscissa's label under the last panel.
+    pub x_desc: String,
 }
 
 impl Figure for PanelLines {
@@ -91,7 +95,8 @@ impl Figure for PanelLines {
         let root = root.titled(&self.title, ("sans-serif", 22)).map_err(e)?;
         let areas = root.split_evenly((self.panels.len().max(1), 1));
         let t_end = self.times.last().copied().unwrap_or(1.0).max(1e-6);
-        for (area, (label, lines)) in areas.iter().zip(&self.panels) {
+        let last = self.panels.len().saturating_sub(1);
+        for (k, (area, (label, lines))) in areas.iter().zip(&self.panels).enumerate() {
             let (lo, hi) = lines
                 .iter()
                 .flatten()
@@ -101,15 +106,31 @@ impl Figure for PanelLines {
             let pad = 0.05 * (hi - lo);
             let mut chart = ChartBuilder::on(area)
                 .margin(8)
-                .x_label_area_size(25)
+                .x_label_area_size(if k == last { 40 } else { 25 })
                 .y_label_area_size(70)
                 .build_cartesian_2d(0.0..t_end, (lo - pad)..(hi + pad))
                 .map_err(e)?;
-            chart.configure_mesh().y_desc(label.as_str()).label_style(("sans-serif", 13)).draw().map_err(e)?;
+            let x_desc = if k == last { self.x_desc.as_str() } else { "" };
+            chart.configure_mesh().y_desc(label.as_str()).x_desc(x_desc).label_style(("sans-serif", 13)).draw().map_err(e)?;
             for (i, line) in lines.iter().enumerate() {
                 let colour = Palette99::pick(i).to_rgba();
-                chart
+                let series = chart
                     .draw_series(LineSeries::new(self.times.iter().copied().zip(line.iter().copied()), colour.stroke_width(2)))
+                    .map_err(e)?;
+                if let Some(name) = self.line_names.get(i) {
+                    series
+                        .label(name.as_str())
+                        .legend(move |(x, y)| PathElement::new([(x, y), (x + 20, y)], colour.stroke_width(2)));
+                }
+            }
+            if !self.line_names.is_empty() {
+                chart
+                    .configure_series_labels()
+                    .position(SeriesLabelPosition::LowerRight)
+                    .label_font(("sans-serif", 13))
+                    .background_style(WHITE.mix(0.8))
+                    .border_style(BLACK.mix(0.3))
+                    .draw()
                     .map_err(e)?;
             }
         }

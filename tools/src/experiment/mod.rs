@@ -6,12 +6,14 @@
 //!
 //! - [`comm`]: Table III, communication radius × packet loss;
 //! - [`comm_constellation`]: one Table III cell through the real constellation;
-//! - [`ablation`]: Fig. 7, full method, without negotiation, without velocity observation.
+//! - [`ablation`]: Fig. 7, full method, without negotiation, without velocity observation;
+//! - [`rewards`]: Fig. 6, state-dependent against static reward (four training runs).
 
 pub mod ablation;
 pub mod comm;
 pub mod comm_constellation;
 pub mod figures;
+pub mod rewards;
 
 use std::path::Path;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
