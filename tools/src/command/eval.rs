@@ -5,7 +5,6 @@
 //! trial index, so the same seed gives the same numbers on any number of threads.
 
 use std::collections::BTreeMap;
-use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::time::{Duration, Instant};
 
 use anyhow::{Context, Result, anyhow};
@@ -154,36 +153,7 @@ pub fn run_trials(
     threads: usize,
     progress: &ProgressBar,
 ) -> Result<Vec<TrialResult>> {
-    let next = AtomicUsize::new(0);
-    let failed = AtomicBool::new(false);
-    let mut gathered: Vec<(usize, Result<TrialResult>)> = std::thread::scope(|scope| {
-        let workers: Vec<_> = (0..threads.max(1))
-            .map(|_| {
-                scope.spawn(|| {
-                    let mut mine = Vec::new();
-                    while !failed.load(Ordering::Relaxed) {
-                        let index = next.fetch_add(1, Ordering::Relaxed);
-                        if index >= trials {
-                            break;
-                        }
-                        let result = run_trial(plan, first_seed, index);
-                        if result.is_err() {
-                            failed.store(true, Ordering::Relaxed);
-                        }
-                        progress.inc(1);
-                        mine.push((index, result));
-                    }
-                    mine
-                })
-            })
-            .collect();
-        workers.into_iter().flat_map(|w| w.join().unwrap_or_default()).collect()
-    });
-    gathered.sort_by_key(|(index, _)| *index);
-    if gathered.len() < trials && !failed.load(Ordering::Relaxed) {
-        return Err(anyhow!("a worker thread died; {} of {trials} trials finished", gathered.len()));
-    }
-    gathered.into_iter().map(|(_, result)| result).collect()
+    crate::experiment::parallel_map(trials, threads, progress, |index| run_trial(plan, first_seed, index))
 }
 
 /// The report as a table.

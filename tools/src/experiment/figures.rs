@@ -71,6 +71,18 @@ impl Figure for HeatMap {
     }
 }
 
+/// `v` with three significant digits (scientific below 1e-3), for axis labels.
+pub fn significant(v: f64) -> String {
+    if v == 0.0 || !v.is_finite() {
+        return format!("{v}");
+    }
+    if v.abs() < 1e-3 || v.abs() >= 1e5 {
+        return format!("{v:.1e}");
+    }
+    let decimals = (2 - v.abs().log10().floor() as i32).max(0) as usize;
+    format!("{v:.decimals$}")
+}
+
 /// Lines over time in stacked panels, one panel per series group.
 pub struct PanelLines {
     pub title: String,
@@ -103,6 +115,8 @@ impl Figure for PanelLines {
                 .filter(|v| v.is_finite())
                 .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &v| (lo.min(v), hi.max(v)));
             let (lo, hi) = if lo.is_finite() && hi > lo { (lo, hi) } else { (lo.min(0.0) - 1.0, hi.max(0.0) + 1.0) };
+            // Rounding noise (a consensus error of 1e-16) is drawn as the flat zero it is.
+            let hi = hi.max(lo + 1e-6);
             let pad = 0.05 * (hi - lo);
             let mut chart = ChartBuilder::on(area)
                 .margin(8)
@@ -111,7 +125,14 @@ impl Figure for PanelLines {
                 .build_cartesian_2d(0.0..t_end, (lo - pad)..(hi + pad))
                 .map_err(e)?;
             let x_desc = if k == last { self.x_desc.as_str() } else { "" };
-            chart.configure_mesh().y_desc(label.as_str()).x_desc(x_desc).label_style(("sans-serif", 13)).draw().map_err(e)?;
+            chart
+                .configure_mesh()
+                .y_desc(label.as_str())
+                .x_desc(x_desc)
+                .y_label_formatter(&|v| significant(*v))
+                .label_style(("sans-serif", 13))
+                .draw()
+                .map_err(e)?;
             for (i, line) in lines.iter().enumerate() {
                 let colour = Palette99::pick(i).to_rgba();
                 let series = chart
@@ -141,6 +162,15 @@ impl Figure for PanelLines {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn labels_keep_three_significant_digits() {
+        assert_eq!(significant(0.0), "0");
+        assert_eq!(significant(0.0123), "0.0123");
+        assert_eq!(significant(2.5), "2.50");
+        assert_eq!(significant(-4600.0), "-4600");
+        assert_eq!(significant(0.0004), "4.0e-4");
+    }
 
     #[test]
     fn shade_runs_from_white_to_dark_blue() {
