@@ -56,7 +56,9 @@ impl Figure for LearningCurve {
 
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String> {
         root.fill(&WHITE).map_err(text)?;
-        let area = root.titled(&self.title, ("sans-serif", 24)).map_err(text)?;
+        // A long title (the run's notes) gets a smaller font so that it fits the width.
+        let font = if self.title.chars().count() > 70 { 15 } else { 24 };
+        let area = root.titled(&self.title, ("sans-serif", font)).map_err(text)?;
         let rows = area.split_evenly((2, 1));
         let n = self.returns.len().max(1) as f64;
         let keep = thinned_indices(self.returns.len(), 2000);
