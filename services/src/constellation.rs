@@ -165,14 +165,16 @@ fn default_name() -> String {
 /// Why a constellation cannot run.
 #[derive(Debug, thiserror::Error)]
 pub enum ConstellationError {
-    #[error("cannot read constellation file {path}: {source}")]
-    Read { path: String, source: std::io::Error },
+    // The causes are in the messages, and not also `source`s, so that a printed
+    // error chain says each once.
+    #[error("cannot read constellation file {path}: {cause}")]
+    Read { path: String, cause: std::io::Error },
     #[error("invalid constellation {origin}: {message}")]
     Parse { origin: String, message: String },
-    #[error("constellation {origin}: scenario: {source}")]
-    Scenario { origin: String, source: ScenarioError },
-    #[error("constellation {origin}: faults: {source}")]
-    Faults { origin: String, source: FaultSpecError },
+    #[error("constellation {origin}: scenario: {cause}")]
+    Scenario { origin: String, cause: ScenarioError },
+    #[error("constellation {origin}: faults: {cause}")]
+    Faults { origin: String, cause: FaultSpecError },
     #[error("constellation {origin}: {message}")]
     Invalid { origin: String, message: String },
 }
@@ -218,7 +220,7 @@ impl Constellation {
     /// Reads and validates a constellation file.
     pub fn load(path: &Path) -> Result<Self, ConstellationError> {
         let text = std::fs::read_to_string(path)
-            .map_err(|source| ConstellationError::Read { path: path.display().to_string(), source })?;
+            .map_err(|cause| ConstellationError::Read { path: path.display().to_string(), cause })?;
         Self::parse(&text, &path.display().to_string())
     }
 
@@ -259,9 +261,9 @@ impl Constellation {
 
     fn mission_at(&self, origin: &str) -> Result<Mission, ConstellationError> {
         let scenario = Scenario::resolve_with(&self.scenario, &self.overrides)
-            .map_err(|source| ConstellationError::Scenario { origin: origin.into(), source })?;
+            .map_err(|cause| ConstellationError::Scenario { origin: origin.into(), cause })?;
         let faults = FaultPlan::new(&self.faults)
-            .map_err(|source| ConstellationError::Faults { origin: origin.into(), source })?;
+            .map_err(|cause| ConstellationError::Faults { origin: origin.into(), cause })?;
         let start = scenario.sample_start(&mut mission_rng(self.seed, START_STREAM), None, None);
         let (n, m) = (start.defenders.len(), start.attackers.len());
         if n == 0 || n > MAX_DEFENDERS || m > MAX_ATTACKERS {

@@ -163,6 +163,9 @@ fn run_rewards(args: &RewardsArgs) -> Result<Verdict> {
     let pipeline = name(&|| args.pipeline.to_possible_value());
     let algorithm = name(&|| args.algorithm.to_possible_value());
     let episodes = if args.quick { 3 } else { args.episodes };
+    if episodes == 0 {
+        anyhow::bail!("--episodes must be at least 1 (the runs' shared budget)");
+    }
     let learner = format!("--pipeline {pipeline} --algo {algorithm}, {episodes} episodes, seed {}", args.seed);
     let out = args.out.clone().unwrap_or_else(|| "out/experiment/rewards".into());
     let mut runs = Vec::new();
