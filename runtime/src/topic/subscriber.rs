@@ -37,6 +37,12 @@ pub enum WaitMode {
     SpinThenBlock(Duration),
     /// Poll until data or deadline (one core at 100 %; lowest latency).
     BusyPoll,
+    /// Poll for up to the given time, giving the core to any other runnable process
+    /// between two polls (`sched_yield`), then sleep as in `Block`. Where more
+    /// processes than cores take turns within one step, the data often comes while
+    /// the waiter is still runnable: no sleep, no wake-up, and the senders' notifications
+    /// coalesce into none.
+    YieldThenBlock(Duration),
 }
 
 /// The result of waiting for one message.
@@ -305,10 +311,11 @@ impl<T: Message> TopicSubscriber<T> {
     fn wait(&mut self, deadline: MonotonicTime) -> Result<Woken, TopicError> {
         match self.mode {
             WaitMode::Block => self.block(deadline),
-            WaitMode::BusyPoll => self.spin(deadline),
-            WaitMode::SpinThenBlock(spin) => {
+            WaitMode::BusyPoll => self.spin(deadline, false),
+            WaitMode::SpinThenBlock(spin) | WaitMode::YieldThenBlock(spin) => {
+                let yielding = matches!(self.mode, WaitMode::YieldThenBlock(_));
                 let spin_end = (MonotonicTime::now() + spin).min(deadline);
-                match self.spin(spin_end)? {
+                match self.spin(spin_end, yielding)? {
                     Woken::TimedOut if !deadline.has_passed() => self.block(deadline),
                     other => Ok(other),
                 }
@@ -316,7 +323,8 @@ impl<T: Message> TopicSubscriber<T> {
         }
     }
 
-    fn spin(&mut self, until: MonotonicTime) -> Result<Woken, TopicError> {
+    /// Polls until data, `until`, or termination; `yielding`: `sched_yield` between polls.
+    fn spin(&mut self, until: MonotonicTime, yielding: bool) -> Result<Woken, TopicError> {
         let mut polls_to_signal_check = POLLS_PER_SIGNAL_CHECK;
         loop {
             if self.subscriber_has_samples()? {
@@ -332,7 +340,11 @@ impl<T: Message> TopicSubscriber<T> {
                 }
                 polls_to_signal_check = POLLS_PER_SIGNAL_CHECK;
             }
-            std::hint::spin_loop();
+            if yielding {
+                std::thread::yield_now();
+            } else {
+                std::hint::spin_loop();
+            }
         }
     }
 
@@ -344,6 +356,15 @@ impl<T: Message> TopicSubscriber<T> {
         if remaining.is_zero() {
             return Ok(Woken::TimedOut);
         }
+        // Reset the listener before looking for data. iceoryx2 coalesces notifications:
+        // a notifier that finds the listener `NOTIFIED` sends no datagram. A listener
+        // that emptied its socket while another notifier was between its send and its
+        // state change is left `NOTIFIED` with an empty socket, and would sleep through
+        // every later notification; `try_wait` sets it back to idle. Data published
+        // before the reset is found by the check below, data after it notifies anew.
+        // (An error here is a signal interrupting the read: termination is checked above
+        // and on the next round, so it is not fatal.)
+        let _ = self.listener.try_wait(|_| {});
         if self.subscriber_has_samples()? {
             return Ok(Woken::Maybe);
         }
@@ -356,11 +377,13 @@ impl<T: Message> TopicSubscriber<T> {
                 op: "attach",
                 reason: format!("{e:?}"),
             })?;
+        let mut notified = false;
         let result = self.waitset.wait_and_process_once_with_timeout(
             |id| {
                 if id.has_event_from(&guard) {
                     // Drain the notifications, or the WaitSet would wake again at once.
                     let _ = listener.try_wait(|_| {});
+                    notified = true;
                 }
                 CallbackProgression::Continue
             },
@@ -375,6 +398,8 @@ impl<T: Message> TopicSubscriber<T> {
             Ok(WaitSetRunResult::Interrupt) if shutdown::termination_requested() => {
                 Ok(Woken::Terminated)
             }
+            // Notified but run only after the deadline (a busy core): the data is there.
+            Ok(_) if notified => Ok(Woken::Maybe),
             Ok(_) if deadline.has_passed() => Ok(Woken::TimedOut),
             Ok(_) => Ok(Woken::Maybe),
             Err(e) => Err(TopicError::Io {
