@@ -292,11 +292,22 @@ impl Supervisor {
         }
     }
 
+    /// Takes the heartbeats that arrived within one poll interval.
+    ///
+    /// With a kill scheduled at a step it wakes on the first beat, so that the kill
+    /// lands on its step. Otherwise it sleeps the whole interval and reads what came:
+    /// being woken by every child's beat of every step (N + 4 per step) cost the
+    /// constellation a fifth of its 2 cores, for a watch that only needs the interval.
     fn receive_heartbeats(&mut self) {
         let mut deadline = MonotonicTime::now() + self.config.poll_interval;
+        let wake_on_beat = !self.pending_kills.is_empty();
         let Some(ports) = self.ports.as_mut() else {
             return;
         };
+        if !wake_on_beat {
+            std::thread::sleep(deadline.remaining());
+            deadline = MonotonicTime::now();
+        }
         let mut beats = Vec::new();
         while let Ok(Receive::Message(m)) = ports.heartbeats.receive_next(deadline) {
             beats.push(m.payload);
