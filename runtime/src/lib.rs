@@ -25,6 +25,7 @@
 //!   the same decisions in one process or many), [`FaultSpec`] / [`FaultPlan`]
 //!   and the [`FaultLog`].
 //! - [`shutdown`]: the sticky, process-wide termination flag.
+//! - [`scheduling`]: `SCHED_FIFO` for a stage process (where the OS allows it).
 //!
 //! # Example
 //!
@@ -58,6 +59,7 @@ pub mod clock;
 pub mod fault;
 pub mod monitor;
 pub mod node;
+pub mod scheduling;
 pub mod shutdown;
 pub mod supervisor;
 pub mod topic;

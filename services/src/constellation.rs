@@ -26,7 +26,7 @@ use herding::world::{MissionContext, START_STREAM, WorldOptions, initial_estimat
 use herding::formation::Formation;
 use herding_policy::choice::StrategyKind;
 use herding_runtime::fault::FaultSpecError;
-use herding_runtime::{FaultPlan, FaultSpec, RestartPolicy};
+use herding_runtime::{FaultPlan, FaultSpec, RestartPolicy, WaitMode};
 use serde::{Deserialize, Serialize};
 
 /// The embedded default constellation (`scenarios/constellation.toml`).
@@ -77,6 +77,17 @@ pub struct Timing {
     /// reports the first outcome (default false; needs `steps`).
     #[serde(default)]
     pub soak: bool,
+    /// How long a defender waiting for its neighbours' estimates, and the controller
+    /// waiting for the decisions, keep polling (yielding the core between polls) before
+    /// they sleep until notified, µs (default 0: sleep at once). With more processes
+    /// than cores the data often comes within it, which saves a wake-up per message.
+    #[serde(default)]
+    pub collect_poll_us: u64,
+    /// Run every stage process under `SCHED_FIFO` at this priority, 1-99 (default 0:
+    /// normal scheduling). Needs root or CAP_SYS_NICE; where refused, each process says
+    /// so once and runs normally. See `herding_runtime::scheduling` for the 95 % throttle.
+    #[serde(default)]
+    pub realtime_priority: u8,
 }
 
 fn default_rate() -> f64 {
@@ -98,6 +109,8 @@ impl Default for Timing {
             negotiation_window: default_window(),
             stall_timeout_ms: default_stall(),
             soak: false,
+            collect_poll_us: 0,
+            realtime_priority: 0,
         }
     }
 }
@@ -111,6 +124,15 @@ impl Timing {
     /// The per-step latency budget of the monitor: one period.
     pub fn budget(&self) -> Duration {
         self.period()
+    }
+
+    /// How the defenders and the controller wait for the messages of a step from
+    /// several senders (`collect_poll_us`).
+    pub fn collect_wait_mode(&self) -> WaitMode {
+        match self.collect_poll_us {
+            0 => WaitMode::Block,
+            us => WaitMode::YieldThenBlock(Duration::from_micros(us)),
+        }
     }
 
     /// How long a stage waits for an input after its own input of the step arrived:
@@ -248,6 +270,18 @@ impl Constellation {
         if t.stall_timeout_ms == 0 {
             return Err(invalid("timing.stall_timeout_ms must be positive".into()));
         }
+        if t.realtime_priority > herding_runtime::scheduling::MAX_PRIORITY {
+            return Err(invalid(format!(
+                "timing.realtime_priority = {} must lie in 0..=99 (0: normal scheduling)",
+                t.realtime_priority
+            )));
+        }
+        if t.collect_poll_us > 1_000_000 {
+            return Err(invalid(format!(
+                "timing.collect_poll_us = {} is more than a second of polling per step",
+                t.collect_poll_us
+            )));
+        }
         if t.soak && t.steps.is_none() {
             return Err(invalid("timing.soak needs timing.steps (how long to keep stepping)".into()));
         }
@@ -330,5 +364,20 @@ mod tests {
         assert!(err.to_string().contains("rate_hz"), "{err}");
         let err = Constellation::parse("scenario = \"no-such-scenario\"\n", "z").unwrap_err();
         assert!(matches!(err, ConstellationError::Scenario { .. }), "{err}");
+    }
+
+    #[test]
+    fn waiting_defaults_to_sleeping_and_polling_and_priority_are_checked() {
+        let c = Constellation::default_embedded();
+        assert_eq!(c.timing.collect_wait_mode(), WaitMode::Block);
+        assert_eq!(c.timing.realtime_priority, 0);
+        let text = "scenario = \"train\"\n[timing]\ncollect_poll_us = 300\nrealtime_priority = 10\n";
+        let c = Constellation::parse(text, "fast.toml").unwrap();
+        assert_eq!(c.timing.collect_wait_mode(), WaitMode::YieldThenBlock(Duration::from_micros(300)));
+        assert_eq!(c.timing.realtime_priority, 10);
+        let err = Constellation::parse("scenario = \"train\"\n[timing]\nrealtime_priority = 100\n", "p.toml").unwrap_err();
+        assert!(err.to_string().contains("p.toml") && err.to_string().contains("realtime_priority"), "{err}");
+        let err = Constellation::parse("scenario = \"train\"\n[timing]\ncollect_poll_us = 2000000\n", "q").unwrap_err();
+        assert!(err.to_string().contains("collect_poll_us"), "{err}");
     }
 }

@@ -8,6 +8,7 @@ use std::time::Duration;
 use anyhow::{Context, Result};
 use clap::Parser;
 use herding_runtime::supervisor::ChildContext;
+use herding_runtime::scheduling::{self, Scheduling};
 use herding_runtime::{FaultEvent, HeartbeatPublisher, RuntimeNode};
 
 use crate::constellation::{Constellation, Mission};
@@ -51,7 +52,8 @@ impl StageProcess {
         let node = RuntimeNode::create(&child.prefix, &child.name)?;
         let heartbeat = child.heartbeat(&node)?;
         let ports = Ports::open(&node, mission.defenders())?;
-        let stats = ProcessStats::new(&child.name, child.restarts);
+        let mut stats = ProcessStats::new(&child.name, child.restarts);
+        stats.scheduling = apply_scheduling(&child.name, constellation.timing.realtime_priority).to_string();
         Ok(Self { constellation, mission, out: args.out.clone(), stats, ports, heartbeat, node, child })
     }
 
@@ -84,6 +86,21 @@ impl StageProcess {
         // Subscribers may still be copying the last samples out of our segments.
         std::thread::sleep(Duration::from_millis(150));
         Ok(())
+    }
+}
+
+/// Puts this process under `SCHED_FIFO` at `priority` (0: leaves it as it is); a
+/// refusal is said once on stderr and the process runs with normal scheduling.
+fn apply_scheduling(name: &str, priority: u8) -> Scheduling {
+    if priority == 0 {
+        return scheduling::current();
+    }
+    match scheduling::set_fifo_priority(priority) {
+        Ok(s) => s,
+        Err(e) => {
+            eprintln!("{name}: warning: {e}; running with normal scheduling");
+            scheduling::current()
+        }
     }
 }
 

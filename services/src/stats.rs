@@ -37,6 +37,9 @@ pub struct ProcessStats {
     pub links: Vec<LinkTally>,
     /// Injected faults this process applied (delays, sensor dropouts).
     pub faults: FaultLog,
+    /// How the process was scheduled (`normal`, `SCHED_FIFO 10`).
+    #[serde(default)]
+    pub scheduling: String,
 }
 
 impl ProcessStats {

@@ -20,6 +20,7 @@ pub fn run(args: &StageArgs) -> Result<()> {
     let n = p.mission.defenders();
     let mut world_states = p.ports.world_state.subscriber()?;
     let mut decisions = p.ports.decision.subscriber()?;
+    decisions.set_wait_mode(p.constellation.timing.collect_wait_mode());
     let commands = p.ports.command.publisher(0)?;
     p.ready()?;
     let ctx = p.mission.context.clone();

@@ -57,6 +57,7 @@ pub fn run(args: &StageArgs) -> Result<()> {
     }
     let mut observations = p.ports.observation.subscriber()?;
     let mut estimates = p.ports.estimate.subscriber()?;
+    estimates.set_wait_mode(p.constellation.timing.collect_wait_mode());
     let estimate_out = p.ports.estimate.publisher(i as u32)?;
     let decision_out = p.ports.decision.publisher(i as u32)?;
     let c = &p.constellation;

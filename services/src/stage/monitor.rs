@@ -15,7 +15,7 @@
 
 use std::collections::BTreeMap;
 use std::fs::File;
-use std::io::BufWriter;
+use std::io::{BufWriter, Write};
 use std::time::Duration;
 
 use anyhow::{Context, Result};
@@ -32,6 +32,7 @@ pub mod files {
     pub const SUMMARY: &str = "latency.json";
     pub const INTERVAL_LOG: &str = "latency.hlog";
     pub const PERCENTILES: &str = "latency_percentiles.csv";
+    pub const STEPS: &str = "latency_steps.csv";
 }
 
 /// Publish times (ns) of one step's messages.
@@ -77,29 +78,85 @@ impl StepTimes {
         }
     }
 
-    fn record(&self, monitor: &mut LatencyMonitor, report_ns: u64, command_received_ns: Option<u64>) {
+    /// Records the stages of this step into `monitor`; returns them (the slowest
+    /// defender's decision and negotiation) for the per-step file.
+    fn record(&self, monitor: &mut LatencyMonitor, report_ns: u64, command_received_ns: Option<u64>) -> StepStages {
         let gap = |a: Option<u64>, b: Option<u64>| match (a, b) {
             (Some(a), Some(b)) => Some(ns(b.saturating_sub(a))),
             _ => None,
         };
-        if let Some(d) = gap(self.world, self.observation) {
+        let mut stages = StepStages { sensing: gap(self.world, self.observation), ..StepStages::default() };
+        if let Some(d) = stages.sensing {
             monitor.record("sensing", d);
         }
         for (e, d) in self.estimates.iter().zip(&self.decisions) {
             if let Some(x) = gap(self.observation, *e) {
                 monitor.record("decision", x);
+                stages.decision = stages.decision.max(Some(x));
             }
             if let Some(x) = gap(*e, *d) {
                 monitor.record("negotiation", x);
+                stages.negotiation = stages.negotiation.max(Some(x));
             }
         }
         let last_decision = self.decisions.iter().flatten().max().copied();
-        if let Some(d) = gap(last_decision, self.command) {
+        stages.control = gap(last_decision, self.command);
+        if let Some(d) = stages.control {
             monitor.record("control", d);
         }
-        if let Some(d) = gap(command_received_ns, Some(report_ns)) {
+        stages.delivery = gap(self.command, command_received_ns);
+        stages.plant = gap(command_received_ns, Some(report_ns));
+        if let Some(d) = stages.plant {
             monitor.record("plant", d);
         }
+        stages
+    }
+}
+
+/// One step's stage latencies (the slowest defender's for decision and negotiation).
+#[derive(Clone, Copy, Debug, Default)]
+struct StepStages {
+    sensing: Option<Duration>,
+    decision: Option<Duration>,
+    negotiation: Option<Duration>,
+    control: Option<Duration>,
+    /// Command published -> received by the plant.
+    delivery: Option<Duration>,
+    plant: Option<Duration>,
+}
+
+/// `latency_steps.csv`: one row per step, µs, empty where a message was missing.
+struct StepFile {
+    out: BufWriter<File>,
+    start_ns: Option<u64>,
+}
+
+impl StepFile {
+    const HEADER: &str = "step,time_s,end_to_end_us,sensing_us,decision_max_us,negotiation_max_us,control_us,delivery_us,plant_us";
+
+    fn create(path: &std::path::Path) -> Result<Self> {
+        let file = File::create(path).with_context(|| format!("cannot write {}", path.display()))?;
+        let mut out = BufWriter::new(file);
+        writeln!(out, "{}", Self::HEADER)?;
+        Ok(Self { out, start_ns: None })
+    }
+
+    fn row(&mut self, step: u64, world_ns: u64, end_to_end: Option<Duration>, s: &StepStages) -> Result<()> {
+        let start = *self.start_ns.get_or_insert(world_ns);
+        let us = |d: Option<Duration>| d.map_or(String::new(), |d| d.as_micros().to_string());
+        writeln!(
+            self.out,
+            "{step},{:.6},{},{},{},{},{},{},{}",
+            world_ns.saturating_sub(start) as f64 * 1e-9,
+            us(end_to_end),
+            us(s.sensing),
+            us(s.decision),
+            us(s.negotiation),
+            us(s.control),
+            us(s.delivery),
+            us(s.plant)
+        )?;
+        Ok(())
     }
 }
 
@@ -128,6 +185,7 @@ pub fn run(args: &StageArgs) -> Result<()> {
     let mut monitor = LatencyMonitor::new(p.constellation.timing.budget());
     let mut steps: BTreeMap<u64, StepTimes> = BTreeMap::new();
     let mut last_interval = MonotonicTime::now();
+    let mut step_file = StepFile::create(&p.out.join(files::STEPS))?;
     let mut step = 0;
     loop {
         let report = match reports.receive_next(MonotonicTime::now() + Duration::from_millis(200))? {
@@ -155,19 +213,23 @@ pub fn run(args: &StageArgs) -> Result<()> {
         let r = report.payload;
         if r.world_published_ns != 0 {
             let received = (r.command_held == 0).then_some(r.command_received_ns);
-            match received {
-                Some(at) => monitor.record(END_TO_END, ns(at.saturating_sub(r.world_published_ns))),
+            let end_to_end = received.map(|at| ns(at.saturating_sub(r.world_published_ns)));
+            match end_to_end {
+                Some(d) => monitor.record(END_TO_END, d),
                 None => monitor.record_miss(END_TO_END),
             }
-            if let Some(times) = steps.get(&step) {
-                times.record(&mut monitor, report.header.publish_time_ns, received);
-            }
+            let stages = match steps.get(&step) {
+                Some(times) => times.record(&mut monitor, report.header.publish_time_ns, received),
+                None => StepStages::default(),
+            };
+            step_file.row(step, r.world_published_ns, end_to_end, &stages)?;
         }
         steps.retain(|k, _| *k > step);
         if status::is_terminal(r.status) {
             break;
         }
     }
+    step_file.out.flush().context("cannot write the per-step latencies")?;
     write_outputs(&p, &monitor)?;
     p.finish(step)
 }

@@ -45,6 +45,14 @@ pub struct RunArgs {
     /// A latency soak: keep stepping after the outcome until --steps (which it needs).
     #[arg(long, requires = "steps")]
     pub soak: bool,
+    /// Defenders and controller poll for their step's messages this long (yielding the
+    /// core between polls) before they sleep, µs; 0 sleeps at once (overrides the file).
+    #[arg(long, value_name = "US")]
+    pub collect_poll_us: Option<u64>,
+    /// Run the stage processes under SCHED_FIFO at this priority, 1-99; 0: normal
+    /// scheduling (overrides the file; needs root or CAP_SYS_NICE).
+    #[arg(long, value_name = "PRIO")]
+    pub realtime_priority: Option<u8>,
     /// Bernoulli packet loss on the defender links (replaces the file's packet_loss).
     #[arg(long, value_name = "P")]
     pub loss: Option<f64>,
@@ -95,6 +103,12 @@ pub fn constellation_of(args: &RunArgs) -> Result<Constellation> {
         c.seed = seed;
     }
     c.timing.soak |= args.soak;
+    if let Some(us) = args.collect_poll_us {
+        c.timing.collect_poll_us = us;
+    }
+    if let Some(priority) = args.realtime_priority {
+        c.timing.realtime_priority = priority;
+    }
     if let Some(scenario) = &args.scenario {
         c.scenario = scenario.clone();
     }
