@@ -1,4 +1,4 @@
-//! Real-time scheduling of the calling process.
+//! Real-time scheduling of the calling process: `SCHED_FIFO` and locked memory.
 //!
 //! On a machine with fewer cores than processes, a woken stage often waits behind
 //! other runnable ones; under `SCHED_FIFO` it preempts every normally scheduled task
@@ -23,6 +23,12 @@ pub enum SchedulingError {
     Refused {
         /// The priority asked for.
         priority: u8,
+        /// The OS error.
+        cause: std::io::Error,
+    },
+    /// `mlockall` failed (the RLIMIT_MEMLOCK of an unprivileged process, usually).
+    #[error("the kernel refused to lock the process's memory ({cause}; it needs root, CAP_IPC_LOCK or a larger `ulimit -l`)")]
+    LockRefused {
         /// The OS error.
         cause: std::io::Error,
     },
@@ -59,6 +65,20 @@ pub fn set_fifo_priority(priority: u8) -> Result<Scheduling, SchedulingError> {
         return Err(SchedulingError::Refused { priority, cause: std::io::Error::last_os_error() });
     }
     Ok(Scheduling::Fifo(priority))
+}
+
+/// Locks every page the calling process has mapped, and every page it maps later,
+/// into memory (`mlockall`), so that a step never waits on a page fault. Real-time
+/// processes do this because the kernel may drop pages that are cold for a while (a
+/// binary's rarely run code, read back from disk on the next use: tens of ms; this
+/// VM runs DAMON's `pageout` scheme on all physical memory).
+pub fn lock_memory() -> Result<(), SchedulingError> {
+    // SAFETY: mlockall only changes how this process's pages are kept.
+    let rc = unsafe { libc::mlockall(libc::MCL_CURRENT | libc::MCL_FUTURE) };
+    if rc != 0 {
+        return Err(SchedulingError::LockRefused { cause: std::io::Error::last_os_error() });
+    }
+    Ok(())
 }
 
 /// How the calling process is scheduled now.

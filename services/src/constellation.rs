@@ -83,9 +83,10 @@ pub struct Timing {
     /// than cores the data often comes within it, which saves a wake-up per message.
     #[serde(default)]
     pub collect_poll_us: u64,
-    /// Run every stage process under `SCHED_FIFO` at this priority, 1-99 (default 0:
-    /// normal scheduling). Needs root or CAP_SYS_NICE; where refused, each process says
-    /// so once and runs normally. See `herding_runtime::scheduling` for the 95 % throttle.
+    /// Run every stage process under `SCHED_FIFO` at this priority, 1-99, with its
+    /// memory locked (default 0: normal scheduling, pageable memory). Needs root (or
+    /// CAP_SYS_NICE and CAP_IPC_LOCK); where refused, each process says so once and runs
+    /// without. See `herding_runtime::scheduling` for the kernel's 95 % throttle.
     #[serde(default)]
     pub realtime_priority: u8,
 }

@@ -8,7 +8,7 @@ use std::time::Duration;
 use anyhow::{Context, Result};
 use clap::Parser;
 use herding_runtime::supervisor::ChildContext;
-use herding_runtime::scheduling::{self, Scheduling};
+use herding_runtime::scheduling;
 use herding_runtime::{FaultEvent, HeartbeatPublisher, RuntimeNode};
 
 use crate::constellation::{Constellation, Mission};
@@ -53,7 +53,7 @@ impl StageProcess {
         let heartbeat = child.heartbeat(&node)?;
         let ports = Ports::open(&node, mission.defenders())?;
         let mut stats = ProcessStats::new(&child.name, child.restarts);
-        stats.scheduling = apply_scheduling(&child.name, constellation.timing.realtime_priority).to_string();
+        stats.scheduling = apply_scheduling(&child.name, constellation.timing.realtime_priority);
         Ok(Self { constellation, mission, out: args.out.clone(), stats, ports, heartbeat, node, child })
     }
 
@@ -89,19 +89,24 @@ impl StageProcess {
     }
 }
 
-/// Puts this process under `SCHED_FIFO` at `priority` (0: leaves it as it is); a
-/// refusal is said once on stderr and the process runs with normal scheduling.
-fn apply_scheduling(name: &str, priority: u8) -> Scheduling {
+/// With `priority` > 0, puts this process under `SCHED_FIFO` at `priority` and locks
+/// its memory; a refusal is said once on stderr and the process runs without it.
+/// Returns what holds, e.g. `SCHED_FIFO 10, memory locked`.
+fn apply_scheduling(name: &str, priority: u8) -> String {
     if priority == 0 {
-        return scheduling::current();
+        return scheduling::current().to_string();
     }
-    match scheduling::set_fifo_priority(priority) {
-        Ok(s) => s,
+    if let Err(e) = scheduling::set_fifo_priority(priority) {
+        eprintln!("{name}: warning: {e}; running with normal scheduling");
+    }
+    let locked = match scheduling::lock_memory() {
+        Ok(()) => ", memory locked",
         Err(e) => {
-            eprintln!("{name}: warning: {e}; running with normal scheduling");
-            scheduling::current()
+            eprintln!("{name}: warning: {e}; running with pageable memory");
+            ""
         }
-    }
+    };
+    format!("{}{locked}", scheduling::current())
 }
 
 /// Asks the kernel to send SIGTERM when the supervisor (our parent) dies, so that a

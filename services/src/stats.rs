@@ -37,7 +37,7 @@ pub struct ProcessStats {
     pub links: Vec<LinkTally>,
     /// Injected faults this process applied (delays, sensor dropouts).
     pub faults: FaultLog,
-    /// How the process was scheduled (`normal`, `SCHED_FIFO 10`).
+    /// How the process was scheduled (`normal`, `SCHED_FIFO 10, memory locked`).
     #[serde(default)]
     pub scheduling: String,
 }

@@ -49,8 +49,8 @@ pub struct RunArgs {
     /// core between polls) before they sleep, µs; 0 sleeps at once (overrides the file).
     #[arg(long, value_name = "US")]
     pub collect_poll_us: Option<u64>,
-    /// Run the stage processes under SCHED_FIFO at this priority, 1-99; 0: normal
-    /// scheduling (overrides the file; needs root or CAP_SYS_NICE).
+    /// Run the stage processes under SCHED_FIFO at this priority, 1-99, with their
+    /// memory locked; 0: normal scheduling (overrides the file; needs root).
     #[arg(long, value_name = "PRIO")]
     pub realtime_priority: Option<u8>,
     /// Bernoulli packet loss on the defender links (replaces the file's packet_loss).
