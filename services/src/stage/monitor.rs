@@ -128,6 +128,7 @@ struct StepStages {
 /// `latency_steps.csv`: one row per step, µs, empty where a message was missing.
 struct StepFile {
     out: BufWriter<File>,
+    path: std::path::PathBuf,
     start_ns: Option<u64>,
 }
 
@@ -137,8 +138,8 @@ impl StepFile {
     fn create(path: &std::path::Path) -> Result<Self> {
         let file = File::create(path).with_context(|| format!("cannot write {}", path.display()))?;
         let mut out = BufWriter::new(file);
-        writeln!(out, "{}", Self::HEADER)?;
-        Ok(Self { out, start_ns: None })
+        writeln!(out, "{}", Self::HEADER).with_context(|| format!("cannot write {}", path.display()))?;
+        Ok(Self { out, path: path.to_path_buf(), start_ns: None })
     }
 
     fn row(&mut self, step: u64, world_ns: u64, end_to_end: Option<Duration>, s: &StepStages) -> Result<()> {
@@ -155,8 +156,12 @@ impl StepFile {
             us(s.control),
             us(s.delivery),
             us(s.plant)
-        )?;
-        Ok(())
+        )
+        .with_context(|| format!("cannot write {}", self.path.display()))
+    }
+
+    fn finish(mut self) -> Result<()> {
+        self.out.flush().with_context(|| format!("cannot write {}", self.path.display()))
     }
 }
 
@@ -229,7 +234,7 @@ pub fn run(args: &StageArgs) -> Result<()> {
             break;
         }
     }
-    step_file.out.flush().context("cannot write the per-step latencies")?;
+    step_file.finish()?;
     write_outputs(&p, &monitor)?;
     p.finish(step)
 }
