@@ -18,7 +18,7 @@
 //! - [`monitor`]: [`LatencyMonitor`], HdrHistogram per stage in µs, summary
 //!   JSON with a verdict against the step budget, interval log, percentile CSV.
 //! - [`supervisor`]: [`Supervisor`] spawns [`ChildSpec`]s, waits until all are
-//!   ready, watches (waitpid, node liveness, heartbeats), restarts under a
+//!   ready, signals start, watches (waitpid, node liveness, heartbeats), restarts under a
 //!   [`RestartPolicy`], shuts down cleanly and removes the run's shared memory;
 //!   children use [`ChildContext`] and [`HeartbeatPublisher`].
 //! - [`fault`]: [`LinkLoss`] (seeded per-link Bernoulli or Gilbert-Elliott loss,
@@ -75,5 +75,5 @@ pub use supervisor::{
     SupervisorReport, SupervisorStatus,
 };
 pub use topic::{
-    MessageHeader, Receive, Stamped, Topic, TopicPublisher, TopicQos, TopicSubscriber, WaitMode,
+    Connect, MessageHeader, Receive, Stamped, Topic, TopicPublisher, TopicQos, TopicSubscriber, WaitMode,
 };

@@ -71,7 +71,9 @@ pub fn set_fifo_priority(priority: u8) -> Result<Scheduling, SchedulingError> {
 /// into memory (`mlockall`), so that a step never waits on a page fault. Real-time
 /// processes do this because the kernel may drop pages that are cold for a while (a
 /// binary's rarely run code, read back from disk on the next use: tens of ms; this
-/// VM runs DAMON's `pageout` scheme on all physical memory).
+/// VM runs DAMON's `pageout` scheme on all physical memory). Every later mapping is
+/// populated whole when it is made, so map shared memory before the time-critical part
+/// ([`Connect`](crate::topic::Connect) the ports at start-up).
 pub fn lock_memory() -> Result<(), SchedulingError> {
     // SAFETY: mlockall only changes how this process's pages are kept.
     let rc = unsafe { libc::mlockall(libc::MCL_CURRENT | libc::MCL_FUTURE) };

@@ -120,6 +120,50 @@ fn children_that_finish_end_the_run_without_restarts() {
 }
 
 #[test]
+fn a_child_that_waits_for_the_start_signal_begins_only_after_every_child_is_ready() {
+    let config = config("startgate");
+    let prefix = config.prefix.clone();
+    let logs = std::env::temp_dir().join(format!("herd-startgate-{}", std::process::id()));
+    std::fs::create_dir_all(&logs).unwrap();
+    let logged = |n: &str| {
+        child(n)
+            .env("HERD_TEST_STEPS", "5")
+            .env("HERD_TEST_PERIOD_MS", "10")
+            .env("HERD_TEST_LOG_DIR", logs.display().to_string())
+    };
+    let pacer = logged("pacer").env("HERD_TEST_WAIT_START", "1");
+    let slow = logged("slow").env("HERD_TEST_READY_AFTER_MS", "300");
+    let mut supervisor = Supervisor::new(config, vec![pacer, slow]).unwrap();
+    supervisor.start().unwrap();
+    let footprint = RunFootprint::collect(&prefix);
+    let status = supervisor.run_until(|_| false);
+    assert_eq!(status, SupervisorStatus::AllFinished);
+    let report = supervisor.shutdown();
+    assert!(report.restarts.is_empty());
+    let time = |file: &str| -> u64 {
+        let path = logs.join(file);
+        std::fs::read_to_string(&path)
+            .unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+            .parse()
+            .unwrap()
+    };
+    let (pacer_ready, pacer_start, slow_ready) =
+        (time("pacer.ready"), time("pacer.start"), time("slow.ready"));
+    assert!(
+        slow_ready >= pacer_ready + 200_000_000,
+        "the slow child was ready {} ms after the pacer",
+        (slow_ready as i64 - pacer_ready as i64) / 1_000_000
+    );
+    assert!(
+        pacer_start > slow_ready,
+        "the pacer started {} ms before the slow child was ready",
+        (slow_ready as i64 - pacer_start as i64) / 1_000_000
+    );
+    std::fs::remove_dir_all(&logs).unwrap();
+    assert_no_files_left(&footprint, &prefix);
+}
+
+#[test]
 fn a_failing_child_without_restarts_left_makes_the_supervisor_give_up() {
     let config = config("giveup");
     let failing = child("f")

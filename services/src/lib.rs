@@ -10,6 +10,14 @@
 //! plant --StepReport(k)--> monitor (which also listens to every other topic)
 //! ```
 //!
+//! Start-up: every process opens its topics, waits until every process of the
+//! constellation has opened its own, connects its ports to all their peers (iceoryx2
+//! would otherwise map the peers' shared memory in the first step), and reports ready;
+//! a defender first makes one throwaway decision and negotiation ([`stage::defender::warm_up`]).
+//! The plant, which paces the run, begins step 0 only when the supervisor's start
+//! signal says every process is ready. (Without this, the first 15 Hz step of a 50 + 20
+//! constellation with locked memory took 172 ms.)
+//!
 //! - [`constellation`]: the constellation file and the mission every process derives from it;
 //! - [`ports`]: topic names and QoS; [`messages`]: the `#[repr(C)]` payloads;
 //! - [`stage`]: one module per process with its loop (the binaries only call them);

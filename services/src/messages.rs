@@ -292,6 +292,12 @@ pub struct Decision {
     pub theta_next: Formation,
 }
 
+impl From<&herding::world::DefenderDecision> for Decision {
+    fn from(d: &herding::world::DefenderDecision) -> Self {
+        Self { defender: d.defender, slot: d.slot, slot_velocity: d.slot_velocity, rate: d.rate, theta_next: d.theta_next }
+    }
+}
+
 impl DecisionMsg {
     pub fn from_decision(d: &Decision) -> Self {
         Self {

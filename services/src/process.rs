@@ -5,15 +5,19 @@
 use std::path::PathBuf;
 use std::time::Duration;
 
-use anyhow::{Context, Result};
+use anyhow::{Context, Result, bail};
 use clap::Parser;
+use herding_runtime::clock::MonotonicTime;
 use herding_runtime::supervisor::ChildContext;
 use herding_runtime::scheduling;
-use herding_runtime::{FaultEvent, HeartbeatPublisher, RuntimeNode};
+use herding_runtime::{Connect, FaultEvent, HeartbeatPublisher, RuntimeNode};
 
 use crate::constellation::{Constellation, Mission};
 use crate::ports::Ports;
 use crate::stats::ProcessStats;
+
+/// How long a stage waits for every process of the constellation to open its ports.
+const CONNECT_TIMEOUT: Duration = Duration::from_secs(30);
 
 /// The command line of every stage binary.
 #[derive(Debug, Clone, Parser)]
@@ -55,6 +59,25 @@ impl StageProcess {
         let mut stats = ProcessStats::new(&child.name, child.restarts);
         stats.scheduling = apply_scheduling(&child.name, constellation.timing.realtime_priority);
         Ok(Self { constellation, mission, out: args.out.clone(), stats, ports, heartbeat, node, child })
+    }
+
+    /// Waits until every process of the constellation has opened its ports, then
+    /// connects `ports` (this process's) to all their peers, so that the first step
+    /// does not map shared memory. `false` if SIGINT or SIGTERM came first.
+    pub fn connect(&self, ports: &[&dyn Connect]) -> Result<bool> {
+        let connect_by = MonotonicTime::now() + CONNECT_TIMEOUT;
+        while !self.ports.all_connected(self.mission.defenders()) {
+            if connect_by.has_passed() {
+                bail!("not every process of the constellation opened its ports within {CONNECT_TIMEOUT:?}");
+            }
+            if !self.node.wait(Duration::from_millis(2)) {
+                return Ok(false);
+            }
+        }
+        for port in ports {
+            port.connect()?;
+        }
+        Ok(true)
     }
 
     /// Reports ready to the supervisor.

@@ -40,6 +40,9 @@ pub struct ProcessStats {
     /// How the process was scheduled (`normal`, `SCHED_FIFO 10, memory locked`).
     #[serde(default)]
     pub scheduling: String,
+    /// How long the throwaway warm-up step before connecting took, in µs (defenders).
+    #[serde(default)]
+    pub warm_up_us: Option<u64>,
 }
 
 impl ProcessStats {

@@ -29,6 +29,12 @@ fn realtime_at_fifteen_hz_for_150_steps_misses_no_deadline() {
     assert_eq!(summary["mission"]["clock_misses"].as_u64(), Some(0));
     assert_eq!(summary["latency"]["total_misses"].as_u64(), Some(0));
     assert_eq!(summary["latency"]["verdict"], "pass");
+    // Every defender made its throwaway first step before it reported ready.
+    for i in 0..8 {
+        let path = out.join("processes").join(format!("defender-{i}.0.json"));
+        let stats: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
+        assert!(stats["warm_up_us"].is_u64(), "{}: no warm-up recorded", path.display());
+    }
     assert_no_new_iceoryx2_files(&before);
 }
 

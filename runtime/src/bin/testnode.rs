@@ -8,6 +8,10 @@
 //!   for `HERD_TEST_STEPS` steps (default: until SIGTERM), then Done.
 //!   `HERD_TEST_HANG_AT=k` stops beating (but stays alive) at step k on its
 //!   first start, `HERD_TEST_EXIT_CODE=c` exits with c at the end.
+//!   `HERD_TEST_READY_AFTER_MS=t` reports ready only after t ms;
+//!   `HERD_TEST_WAIT_START=1` waits for the supervisor's start signal after
+//!   reporting ready; with `HERD_TEST_LOG_DIR=d` it writes the CLOCK_MONOTONIC
+//!   time (ns) of its ready to `d/<name>.ready` and of its start to `d/<name>.start`.
 
 use std::process::ExitCode;
 use std::time::Duration;
@@ -76,7 +80,28 @@ fn child() -> Result<u8, String> {
     let ctx = ChildContext::from_env().map_err(|e| e.to_string())?;
     let node = RuntimeNode::create(&ctx.prefix, &ctx.name).map_err(|e| e.to_string())?;
     let heartbeat = ctx.heartbeat(&node).map_err(|e| e.to_string())?;
+    let mut gate = ctx.start_gate(&node).map_err(|e| e.to_string())?;
+    let log = |event: &str| -> Result<(), String> {
+        match std::env::var("HERD_TEST_LOG_DIR") {
+            Ok(dir) => std::fs::write(
+                std::path::Path::new(&dir).join(format!("{}.{event}", ctx.name)),
+                MonotonicTime::now().as_nanos().to_string(),
+            )
+            .map_err(|e| e.to_string()),
+            Err(_) => Ok(()),
+        }
+    };
+    if let Some(ms) = env_u64("HERD_TEST_READY_AFTER_MS") {
+        std::thread::sleep(Duration::from_millis(ms));
+    }
+    log("ready")?;
     heartbeat.ready().map_err(|e| e.to_string())?;
+    if env_u64("HERD_TEST_WAIT_START") == Some(1) {
+        if !gate.wait().map_err(|e| e.to_string())? {
+            return Ok(0);
+        }
+        log("start")?;
+    }
     let period = Duration::from_millis(env_u64("HERD_TEST_PERIOD_MS").unwrap_or(20));
     let steps = env_u64("HERD_TEST_STEPS");
     let hang_at = env_u64("HERD_TEST_HANG_AT").filter(|_| ctx.restarts == 0);

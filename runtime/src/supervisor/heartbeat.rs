@@ -3,7 +3,7 @@
 //! Each child publishes [`Heartbeat`]s on `herd/<run-id>/supervisor/heartbeat`:
 //! `Ready` once its ports are open, `Alive` with its step (once per step),
 //! and `Done` before a normal exit. The supervisor starts the episode when
-//! every child is ready, and treats a ready child that has not beaten for
+//! every child is ready (the start signal of `supervisor::start`), and treats a ready child that has not beaten for
 //! the heartbeat timeout as hung.
 //!
 //! A child learns who it is from the environment the supervisor sets

@@ -1,4 +1,5 @@
-//! The supervisor: spawn children, wait until all are ready, watch them,
+//! The supervisor: spawn children, wait until all are ready, say start
+//! ([`StartSignal`], which a child may wait for with a [`StartGate`]), watch them,
 //! restart the dead, stop everything cleanly, and remove the run's shared memory.
 //!
 //! Watching combines three signals, checked in every [`Supervisor::poll`]:
@@ -21,6 +22,7 @@ mod cleanup;
 mod heartbeat;
 mod run;
 mod spec;
+mod start;
 
 use std::path::PathBuf;
 
@@ -35,6 +37,7 @@ pub use heartbeat::{
     env, heartbeat_qos,
 };
 pub use run::Supervisor;
+pub use start::{START_TOPIC, StartGate, StartSignal, start_qos};
 pub use spec::{ChildSpec, RestartPolicy, SupervisorConfig};
 
 use crate::fault::FaultLog;

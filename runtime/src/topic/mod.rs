@@ -26,6 +26,18 @@ use crate::node::RuntimeNode;
 pub use publisher::TopicPublisher;
 pub use subscriber::{CollectEnd, Collected, Receive, TopicSubscriber, WaitMode};
 
+/// A port that can open its shared-memory connections to the peers that exist now.
+///
+/// iceoryx2 opens them lazily, on a publisher's first send to a new subscriber and a
+/// subscriber's first receive from a new publisher: it maps the peer's segments then,
+/// and where the process's memory is locked (`mlockall`) the kernel populates every
+/// page of them at once. A stage calls [`Connect::connect`] on its ports when all its
+/// peers are there, before it reports ready, so that the first step does not pay it.
+pub trait Connect {
+    /// Opens the connections to every peer of this port that exists now.
+    fn connect(&self) -> Result<(), TopicError>;
+}
+
 /// What a topic can carry: `#[repr(C)]`, `#[derive(ZeroCopySend, Clone, Copy, Debug)]` data.
 pub trait Message: ZeroCopySend + Copy + Debug + 'static {}
 impl<T: ZeroCopySend + Copy + Debug + 'static> Message for T {}

@@ -2,9 +2,10 @@
 
 use iceoryx2::port::notifier::Notifier;
 use iceoryx2::port::publisher::Publisher;
+use iceoryx2::port::update_connections::UpdateConnections;
 use iceoryx2::prelude::*;
 
-use super::{Message, MessageHeader, Topic, TopicError};
+use super::{Connect, Message, MessageHeader, Topic, TopicError};
 use crate::clock::MonotonicTime;
 
 /// Publishes `T` on one topic; every sample gets a [`MessageHeader`].
@@ -92,5 +93,18 @@ impl<T: Message> TopicPublisher<T> {
     /// The `source` index this publisher writes into its headers.
     pub fn source(&self) -> u32 {
         self.source
+    }
+}
+
+impl<T: Message> Connect for TopicPublisher<T> {
+    /// Connects the publisher to every subscriber and the notifier to every listener.
+    fn connect(&self) -> Result<(), TopicError> {
+        let io_err = |e: &dyn std::fmt::Debug| TopicError::Io {
+            topic: self.topic.clone(),
+            op: "connect",
+            reason: format!("{e:?}"),
+        };
+        self.publisher.update_connections().map_err(|e| io_err(&e))?;
+        self.notifier.update_connections().map_err(|e| io_err(&e))
     }
 }

@@ -11,10 +11,11 @@ use std::time::Duration;
 
 use iceoryx2::port::listener::Listener;
 use iceoryx2::port::subscriber::Subscriber;
+use iceoryx2::port::update_connections::UpdateConnections;
 use iceoryx2::prelude::*;
 use iceoryx2::waitset::WaitSetRunResult;
 
-use super::{Message, MessageHeader, Stamped, Topic, TopicError};
+use super::{Connect, Message, MessageHeader, Stamped, Topic, TopicError};
 use crate::clock::MonotonicTime;
 use crate::shutdown;
 
@@ -408,5 +409,16 @@ impl<T: Message> TopicSubscriber<T> {
                 reason: format!("{e:?}"),
             }),
         }
+    }
+}
+
+impl<T: Message> Connect for TopicSubscriber<T> {
+    /// Connects the subscriber to every publisher (maps their data segments).
+    fn connect(&self) -> Result<(), TopicError> {
+        self.subscriber.update_connections().map_err(|e| TopicError::Io {
+            topic: self.topic.clone(),
+            op: "connect",
+            reason: format!("{e:?}"),
+        })
     }
 }

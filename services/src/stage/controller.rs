@@ -22,6 +22,9 @@ pub fn run(args: &StageArgs) -> Result<()> {
     let mut decisions = p.ports.decision.subscriber()?;
     decisions.set_wait_mode(p.constellation.timing.collect_wait_mode());
     let commands = p.ports.command.publisher(0)?;
+    if !p.connect(&[&world_states, &decisions, &commands])? {
+        return p.finish(0);
+    }
     p.ready()?;
     let ctx = p.mission.context.clone();
     let sources: Vec<u32> = (0..n as u32).collect();

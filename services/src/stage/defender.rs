@@ -12,15 +12,19 @@
 //! A restarted defender rejoins at the first observation it sees: its θ_i is the mean of
 //! the estimates its neighbours sent at that step (θ_i(0) if none arrived).
 
+use std::time::Instant;
+
 use anyhow::{Context, Result, bail};
 use herding::metrics::mean_formation;
 use herding::negotiation::EstimateMessage;
-use herding::world::{DefenderStage, Observation, received_by};
+use herding::world::stages::estimate_message;
+use herding::world::{DefenderStage, DefenderStrategy, Observation, SensingStage, received_by};
 use herding_policy::choice::build_strategy;
 use herding_runtime::clock::MonotonicTime;
 use herding_runtime::{LinkLoss, TopicSubscriber};
 
 use super::next_message;
+use crate::constellation::{Constellation, Mission};
 use crate::messages::{Decision, DecisionMsg, EstimateMsg, status};
 use crate::process::{StageArgs, StageProcess};
 
@@ -47,6 +51,45 @@ fn collect_estimates(
     Ok(messages)
 }
 
+/// The strategy the constellation names (the shipped policy by default).
+fn strategy_of(c: &Constellation) -> Result<Box<dyn DefenderStrategy + Send>> {
+    build_strategy(c.strategy, c.model.as_deref())
+        .with_context(|| format!("cannot build the {:?} strategy (model {:?})", c.strategy, c.model))
+}
+
+/// One throwaway step of defender `i` on the mission's start: a decision and a
+/// negotiation with its neighbours' initial estimates, on a strategy, a sensing and a
+/// stage of its own, so that the run's seeded state is untouched (the trajectory stays
+/// the in-process World's). The first use of the code and data (allocations, the
+/// policy's first inference, pages not yet touched) is paid here, before the defender
+/// connects its ports, instead of in the first step: the plant starts stepping only
+/// when every port is connected. Without it, the first realtime step of a 50 + 20
+/// constellation took 172 ms, 2.6 periods at 15 Hz.
+///
+/// Returns how long it took.
+pub fn warm_up(i: usize, mission: &Mission, c: &Constellation) -> Result<std::time::Duration> {
+    let began = Instant::now();
+    let ctx = &mission.context;
+    let mut strategy = strategy_of(c)?;
+    strategy.reset(ctx);
+    let mut sensing = SensingStage::new(ctx, mission.attackers(), c.seed);
+    let (observation, _) = sensing.observe(0, &mission.start.defenders, &mission.start.attackers, ctx);
+    let initial = mission.initial_estimates(c.seed);
+    let mut stage = DefenderStage::new(i, initial[i]);
+    let own = stage.decide(&observation, strategy.as_mut(), ctx);
+    let mut arrived = vec![own];
+    for j in neighbours(i, &observation, ctx.model.comm_radius) {
+        let j = j as usize;
+        arrived.push(estimate_message(j, &initial[j], &observation.defenders, ctx.model.comm_radius));
+    }
+    let encoded: Vec<EstimateMsg> = arrived.iter().map(EstimateMsg::from_message).collect();
+    let decoded: Vec<EstimateMessage> = encoded.iter().map(EstimateMsg::to_message).collect::<Result<_, _>>()?;
+    let received = received_by(i, &decoded[1..], &observation, ctx.model.comm_radius, |_| true);
+    let decision = Decision::from(&stage.negotiate(&received, ctx));
+    std::hint::black_box(DecisionMsg::from_decision(&decision));
+    Ok(began.elapsed())
+}
+
 /// The defender process's life (`--index i`).
 pub fn run(args: &StageArgs) -> Result<()> {
     let Some(i) = args.index else { bail!("a defender needs --index i") };
@@ -55,14 +98,17 @@ pub fn run(args: &StageArgs) -> Result<()> {
     if i >= n {
         bail!("--index {i} is out of range: the constellation has {n} defenders");
     }
+    let mut strategy = strategy_of(&p.constellation)?;
     let mut observations = p.ports.observation.subscriber()?;
     let mut estimates = p.ports.estimate.subscriber()?;
     estimates.set_wait_mode(p.constellation.timing.collect_wait_mode());
     let estimate_out = p.ports.estimate.publisher(i as u32)?;
     let decision_out = p.ports.decision.publisher(i as u32)?;
+    if !p.connect(&[&observations, &estimates, &estimate_out, &decision_out])? {
+        return p.finish(0);
+    }
+    p.stats.warm_up_us = Some(warm_up(i, &p.mission, &p.constellation)?.as_micros() as u64);
     let c = &p.constellation;
-    let mut strategy = build_strategy(c.strategy, c.model.as_deref())
-        .with_context(|| format!("cannot build the {:?} strategy (model {:?})", c.strategy, c.model))?;
     p.ready()?;
     let ctx = p.mission.context.clone();
     strategy.reset(&ctx);
@@ -112,14 +158,7 @@ pub fn run(args: &StageArgs) -> Result<()> {
             if delivered { tally.delivered += 1 } else { tally.lost += 1 }
             delivered
         });
-        let d = own.negotiate(&received, &ctx);
-        let decision = Decision {
-            defender: i,
-            slot: d.slot,
-            slot_velocity: d.slot_velocity,
-            rate: d.rate,
-            theta_next: d.theta_next,
-        };
+        let decision = Decision::from(&own.negotiate(&received, &ctx));
         decision_out.publish(step, &DecisionMsg::from_decision(&decision))?;
     }
     p.finish(step)

@@ -186,6 +186,9 @@ pub fn run(args: &StageArgs) -> Result<()> {
     let mut decision = p.ports.decision.subscriber()?;
     let mut command = p.ports.command.subscriber()?;
     let mut reports = p.ports.step_report.subscriber()?;
+    if !p.connect(&[&world, &observation, &estimate, &decision, &command, &reports])? {
+        return p.finish(0);
+    }
     p.ready()?;
     let mut monitor = LatencyMonitor::new(p.constellation.timing.budget());
     let mut steps: BTreeMap<u64, StepTimes> = BTreeMap::new();

@@ -14,7 +14,7 @@ use std::io::{BufWriter, Write};
 use std::path::Path;
 use std::time::Duration;
 
-use anyhow::{Context, Result, bail};
+use anyhow::{Context, Result};
 use herding::connectivity::communication_graph_connected;
 use herding::dynamics::Robot;
 use herding::formation::Formation;
@@ -31,9 +31,6 @@ use crate::constellation::TimingMode;
 use crate::messages::{ObservationMsg, StepReportMsg, WorldStateMsg, status};
 use crate::process::{StageArgs, StageProcess};
 use crate::trajectory::{self, TrajectoryRow};
-
-/// How long the plant waits for every process to connect its ports.
-const CONNECT_TIMEOUT: Duration = Duration::from_secs(30);
 
 /// `plant.json`: the mission as the plant saw it.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
@@ -98,15 +95,14 @@ pub fn run(args: &StageArgs) -> Result<()> {
     let mut decisions = p.ports.decision.subscriber()?;
     let world_out = p.ports.world_state.publisher(0)?;
     let report_out = p.ports.step_report.publisher(0)?;
+    let mut start_gate = p.child.start_gate(&p.node)?;
+    if !p.connect(&[&commands, &observations, &decisions, &world_out, &report_out])? {
+        return p.finish(0);
+    }
     p.ready()?;
-    let connect_by = MonotonicTime::now() + CONNECT_TIMEOUT;
-    while !p.ports.all_connected(n) {
-        if connect_by.has_passed() {
-            bail!("not every process connected its ports within {CONNECT_TIMEOUT:?}");
-        }
-        if !p.node.wait(Duration::from_millis(2)) {
-            return p.finish(0);
-        }
+    // Every other process has connected and warmed up when the supervisor says start.
+    if !start_gate.wait()? {
+        return p.finish(0);
     }
     let ctx = p.mission.context.clone();
     let timing = p.constellation.timing.clone();

@@ -17,6 +17,9 @@ pub fn run(args: &StageArgs) -> Result<()> {
     let mut p = StageProcess::start(args)?;
     let mut world_states = p.ports.world_state.subscriber()?;
     let observations = p.ports.observation.publisher(0)?;
+    if !p.connect(&[&world_states, &observations])? {
+        return p.finish(0);
+    }
     p.ready()?;
     let ctx = p.mission.context.clone();
     let mut sensing = SensingStage::new(&ctx, p.mission.attackers(), p.constellation.seed);

@@ -10,6 +10,7 @@ use super::child::{DeathCause, Process};
 use super::cleanup::{self, DeadNodeCleanup, RunFootprint};
 use super::heartbeat::{ChildState, HEARTBEAT_TOPIC, Heartbeat, env, heartbeat_qos};
 use super::spec::{ChildSpec, SupervisorConfig};
+use super::start::StartAnnouncer;
 use super::{RestartRecord, SupervisorError, SupervisorStatus};
 use crate::clock::MonotonicTime;
 use crate::fault::{FaultEvent, FaultLog, KillSpec};
@@ -54,6 +55,7 @@ struct Slot {
 struct Ports {
     heartbeats: TopicSubscriber<Heartbeat>,
     _topic: Topic<Heartbeat>,
+    start: StartAnnouncer,
     node: RuntimeNode,
 }
 
@@ -99,6 +101,7 @@ impl Supervisor {
             &heartbeat_qos(children.len()),
         )?;
         let heartbeats = topic.subscriber()?;
+        let start = StartAnnouncer::open(&node, children.len())?;
         let now = MonotonicTime::now();
         let slots = children
             .into_iter()
@@ -121,6 +124,7 @@ impl Supervisor {
             slots,
             ports: Some(Ports {
                 heartbeats,
+                start,
                 _topic: topic,
                 node,
             }),
@@ -173,6 +177,9 @@ impl Supervisor {
                 .map(|s| s.spec.name.clone())
                 .collect();
             if missing.is_empty() {
+                if let Some(ports) = self.ports.as_mut() {
+                    ports.start.announce(self.slots.len())?;
+                }
                 self.footprint
                     .merge(&RunFootprint::collect(&self.config.prefix));
                 return Ok(());
