@@ -60,11 +60,12 @@ fn strategy_of(c: &Constellation) -> Result<Box<dyn DefenderStrategy + Send>> {
 /// One throwaway step of defender `i` on the mission's start: a decision and a
 /// negotiation with its neighbours' initial estimates, on a strategy, a sensing and a
 /// stage of its own, so that the run's seeded state is untouched (the trajectory stays
-/// the in-process World's). The first use of the code and data (allocations, the
-/// policy's first inference, pages not yet touched) is paid here, before the defender
-/// connects its ports, instead of in the first step: the plant starts stepping only
-/// when every port is connected. Without it, the first realtime step of a 50 + 20
-/// constellation took 172 ms, 2.6 periods at 15 Hz.
+/// the in-process World's). It is made after the defender has connected its ports and
+/// before it reports ready (the plant begins when every process is ready), so that the
+/// first use of the code and data (allocations, the policy's first inference) is not
+/// paid in step 0. It is cheap (0.1-0.3 ms); most of the cold first step (172 ms in a
+/// 50 + 20 soak with locked memory) was the mapping of shared memory that
+/// [`StageProcess::connect`] now does up front.
 ///
 /// Returns how long it took.
 pub fn warm_up(i: usize, mission: &Mission, c: &Constellation) -> Result<std::time::Duration> {
