@@ -51,33 +51,32 @@ fn collect_estimates(
     Ok(messages)
 }
 
-/// The strategy the constellation names (the shipped policy by default).
-fn strategy_of(c: &Constellation) -> Result<Box<dyn DefenderStrategy + Send>> {
-    build_strategy(c.strategy, c.model.as_deref())
-        .with_context(|| format!("cannot build the {:?} strategy (model {:?})", c.strategy, c.model))
-}
-
 /// One throwaway step of defender `i` on the mission's start: a decision and a
-/// negotiation with its neighbours' initial estimates, on a strategy, a sensing and a
-/// stage of its own, so that the run's seeded state is untouched (the trajectory stays
-/// the in-process World's). It is made after the defender has connected its ports and
-/// before it reports ready (the plant begins when every process is ready), so that the
-/// first use of the code and data (allocations, the policy's first inference) is not
-/// paid in step 0. It is cheap (0.1-0.3 ms); most of the cold first step (172 ms in a
-/// 50 + 20 soak with locked memory) was the mapping of shared memory that
+/// negotiation with its neighbours' initial estimates, on a sensing and a stage of its
+/// own and the defender's `strategy`, which the caller then `reset`s for the mission
+/// (the trait's contract: `reset` starts a new mission), so that the run's trajectory
+/// stays the in-process World's. It is made after the defender has connected its ports
+/// and before it reports ready (the plant begins when every process is ready), so that
+/// the first use of the code and data (allocations, the policy's first inference) is
+/// not paid in step 0. It is cheap (0.1-0.3 ms); most of the cold first step (172 ms in
+/// a 50 + 20 soak with locked memory) was the mapping of shared memory that
 /// [`StageProcess::connect`] now does up front.
 ///
 /// Returns how long it took.
-pub fn warm_up(i: usize, mission: &Mission, c: &Constellation) -> Result<std::time::Duration> {
+pub fn warm_up(
+    i: usize,
+    mission: &Mission,
+    c: &Constellation,
+    strategy: &mut dyn DefenderStrategy,
+) -> Result<std::time::Duration> {
     let began = Instant::now();
     let ctx = &mission.context;
-    let mut strategy = strategy_of(c)?;
     strategy.reset(ctx);
     let mut sensing = SensingStage::new(ctx, mission.attackers(), c.seed);
     let (observation, _) = sensing.observe(0, &mission.start.defenders, &mission.start.attackers, ctx);
     let initial = mission.initial_estimates(c.seed);
     let mut stage = DefenderStage::new(i, initial[i]);
-    let own = stage.decide(&observation, strategy.as_mut(), ctx);
+    let own = stage.decide(&observation, strategy, ctx);
     let mut arrived = vec![own];
     for j in neighbours(i, &observation, ctx.model.comm_radius) {
         let j = j as usize;
@@ -99,7 +98,9 @@ pub fn run(args: &StageArgs) -> Result<()> {
     if i >= n {
         bail!("--index {i} is out of range: the constellation has {n} defenders");
     }
-    let mut strategy = strategy_of(&p.constellation)?;
+    let c = &p.constellation;
+    let mut strategy = build_strategy(c.strategy, c.model.as_deref())
+        .with_context(|| format!("cannot build the {:?} strategy (model {:?})", c.strategy, c.model))?;
     let mut observations = p.ports.observation.subscriber()?;
     let mut estimates = p.ports.estimate.subscriber()?;
     estimates.set_wait_mode(p.constellation.timing.collect_wait_mode());
@@ -108,8 +109,7 @@ pub fn run(args: &StageArgs) -> Result<()> {
     if !p.connect(&[&observations, &estimates, &estimate_out, &decision_out])? {
         return p.finish(0);
     }
-    p.stats.warm_up_us = Some(warm_up(i, &p.mission, &p.constellation)?.as_micros() as u64);
-    let c = &p.constellation;
+    p.stats.warm_up_us = Some(warm_up(i, &p.mission, c, strategy.as_mut())?.as_micros() as u64);
     p.ready()?;
     let ctx = p.mission.context.clone();
     strategy.reset(&ctx);
