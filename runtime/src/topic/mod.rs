@@ -23,6 +23,10 @@ use iceoryx2::service::port_factory::{event, publish_subscribe};
 
 use crate::node::RuntimeNode;
 
+/// The largest event id of a topic's event service (a publisher notifies with the
+/// default id, 0).
+const EVENT_ID_MAX: usize = 1;
+
 pub use publisher::TopicPublisher;
 pub use subscriber::{CollectEnd, Collected, Receive, TopicSubscriber, WaitMode};
 
@@ -202,6 +206,10 @@ impl<T: Message> Topic<T> {
             .iceoryx2()
             .service_builder(&event_service_name)
             .event()
+            // One event id is all a topic uses (new data). Every wait drains the listener's
+            // per-id counters: iceoryx2's default of 256 ids made that 256 atomic swaps,
+            // 4 % of a 50 + 20 step's CPU (perf, 2026-12-16).
+            .event_id_max_value(EVENT_ID_MAX)
             .max_notifiers(qos.max_publishers)
             .max_listeners(qos.max_subscribers)
             .max_nodes(qos.max_nodes)

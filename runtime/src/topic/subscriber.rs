@@ -9,11 +9,10 @@
 use std::collections::VecDeque;
 use std::time::Duration;
 
-use iceoryx2::port::listener::Listener;
+use iceoryx2::port::listener::{Listener, ListenerWaitError};
 use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::port::update_connections::UpdateConnections;
 use iceoryx2::prelude::*;
-use iceoryx2::waitset::WaitSetRunResult;
 
 use super::{Connect, Message, MessageHeader, Stamped, Topic, TopicError};
 use crate::clock::MonotonicTime;
@@ -30,7 +29,7 @@ pub const COLLECT_RECHECK: std::time::Duration = std::time::Duration::from_milli
 /// How a subscriber waits for data.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum WaitMode {
-    /// Sleep in an iceoryx2 `WaitSet` until the publisher's notification
+    /// Sleep on the topic's iceoryx2 listener until the publisher's notification
     /// (no CPU while waiting; ~40 µs wake-up per hop on a VM).
     #[default]
     Block,
@@ -90,7 +89,6 @@ pub struct TopicSubscriber<T: Message> {
     topic: String,
     subscriber: Subscriber<ipc::Service, T, MessageHeader>,
     listener: Listener<ipc::Service>,
-    waitset: WaitSet<ipc::Service>,
     pending: VecDeque<Stamped<T>>,
     mode: WaitMode,
     stale_discarded: u64,
@@ -113,14 +111,10 @@ impl<T: Message> TopicSubscriber<T> {
             .listener_builder()
             .create()
             .map_err(|e| port_err("listener", &e))?;
-        let waitset = WaitSetBuilder::new()
-            .create::<ipc::Service>()
-            .map_err(|e| port_err("waitset", &e))?;
         Ok(Self {
             topic: topic.name.clone(),
             subscriber,
             listener,
-            waitset,
             pending: VecDeque::new(),
             mode: WaitMode::Block,
             stale_discarded: 0,
@@ -369,40 +363,19 @@ impl<T: Message> TopicSubscriber<T> {
         if self.subscriber_has_samples()? {
             return Ok(Woken::Maybe);
         }
-        let listener = &self.listener;
-        let guard = self
-            .waitset
-            .attach_notification(listener)
-            .map_err(|e| TopicError::Io {
-                topic: self.topic.clone(),
-                op: "attach",
-                reason: format!("{e:?}"),
-            })?;
-        let mut notified = false;
-        let result = self.waitset.wait_and_process_once_with_timeout(
-            |id| {
-                if id.has_event_from(&guard) {
-                    // Drain the notifications, or the WaitSet would wake again at once.
-                    let _ = listener.try_wait(|_| {});
-                    notified = true;
-                }
-                CallbackProgression::Continue
-            },
-            remaining,
-        );
-        drop(guard);
-        match result {
-            Ok(WaitSetRunResult::TerminationRequest) => {
-                shutdown::request_termination();
-                Ok(Woken::Terminated)
-            }
-            Ok(WaitSetRunResult::Interrupt) if shutdown::termination_requested() => {
-                Ok(Woken::Terminated)
-            }
-            // Notified but run only after the deadline (a busy core): the data is there.
-            Ok(_) if notified => Ok(Woken::Maybe),
+        // The listener's own timed wait, not a WaitSet. Attaching to a WaitSet for each
+        // sleep (the guard borrows both, so it cannot be kept) cost two epoll_ctl calls
+        // and an open, read and close of /proc/sys/fs/epoll/max_user_watches, which
+        // iceoryx2 reads on every attach: 5 % of a 50 + 20 step's CPU (perf, 2026-12-16).
+        // This wait is a dozen cheap calls on the socket (flags, timeout, receive).
+        match self.listener.timed_wait(|_| {}, remaining) {
+            // Notified, perhaps run only after the deadline (a busy core): the data is there.
+            Ok(notifications) if notifications > 0 => Ok(Woken::Maybe),
             Ok(_) if deadline.has_passed() => Ok(Woken::TimedOut),
             Ok(_) => Ok(Woken::Maybe),
+            // SIGINT/SIGTERM (the recorded signal) or another signal cut the wait short.
+            Err(_) if shutdown::termination_requested() => Ok(Woken::Terminated),
+            Err(ListenerWaitError::InterruptSignal) => Ok(Woken::Maybe),
             Err(e) => Err(TopicError::Io {
                 topic: self.topic.clone(),
                 op: "wait",

@@ -18,8 +18,11 @@ use crate::node::RuntimeNode;
 use crate::shutdown;
 use crate::topic::{Receive, Topic, TopicSubscriber};
 
-/// How often at most the node list is scanned for dead nodes.
-const NODE_SCAN_INTERVAL: Duration = Duration::from_millis(100);
+/// How often at most the node list is scanned for dead nodes. A scan reads every
+/// node's details file (TOML): with 55 nodes (50 + 20) a scan every 100 ms took a tenth
+/// of the 2 cores' time (perf, 2026-12-16). Waitpid sees a dead child at once; the scan
+/// is the second witness.
+const NODE_SCAN_INTERVAL: Duration = Duration::from_secs(1);
 
 #[derive(Debug, Clone, Copy, PartialEq)]
 enum Phase {
