@@ -53,6 +53,31 @@ impl TimingMode {
     }
 }
 
+/// How the defenders' estimates travel (`timing.estimate_exchange`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum EstimateExchange {
+    /// Every defender subscribes to every defender's Estimate_i(k) and keeps its
+    /// neighbours' (ARCHITECTURE.md): N² deliveries and up to N² wake-ups a step.
+    #[default]
+    Direct,
+    /// An `exchange` process, the shared radio medium, gathers the step's estimates
+    /// within the negotiation window and forwards them as one EstimateBatch(k); each
+    /// defender keeps its neighbours' from it. 2N deliveries a step, one more hop;
+    /// packet loss is still drawn per link at the receiver. For large teams.
+    Relay,
+}
+
+impl EstimateExchange {
+    /// "direct" or "relay".
+    pub fn name(self) -> &'static str {
+        match self {
+            EstimateExchange::Direct => "direct",
+            EstimateExchange::Relay => "relay",
+        }
+    }
+}
+
 /// `[timing]`.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -97,7 +122,15 @@ pub struct Timing {
     /// goes on without. See `herding_runtime::keep_awake`.
     #[serde(default)]
     pub keep_cores_awake: KeepAwake,
+    /// How the estimates travel between the defenders (default "direct"; "relay" adds
+    /// an `exchange` process that forwards each step's estimates as one message).
+    #[serde(default)]
+    pub estimate_exchange: EstimateExchange,
 }
+
+/// The part of a period a defender waits for the relayed estimates beyond the
+/// negotiation window ([`Timing::relayed_estimates_wait`]).
+const RELAY_GRACE: f64 = 0.05;
 
 fn default_rate() -> f64 {
     15.0
@@ -121,6 +154,7 @@ impl Default for Timing {
             collect_poll_us: 0,
             realtime_priority: 0,
             keep_cores_awake: KeepAwake::Off,
+            estimate_exchange: EstimateExchange::Direct,
         }
     }
 }
@@ -142,6 +176,17 @@ impl Timing {
         match self.collect_poll_us {
             0 => WaitMode::Block,
             us => WaitMode::YieldThenBlock(Duration::from_micros(us)),
+        }
+    }
+
+    /// How long a defender waits for the exchange's EstimateBatch(k) after its
+    /// observation arrived (`estimate_exchange = "relay"`): the exchange's own window
+    /// (which it starts on the same observation) and a grace of 5 % of a period for
+    /// its forwarding in realtime; two stall timeouts in lockstep.
+    pub fn relayed_estimates_wait(&self) -> Duration {
+        match self.mode {
+            TimingMode::Realtime => self.period().mul_f64((self.negotiation_window + RELAY_GRACE).min(0.95)),
+            TimingMode::Lockstep => self.input_wait(self.negotiation_window, 2),
         }
     }
 
@@ -329,15 +374,21 @@ impl Constellation {
         Ok(Mission { scenario, start, context, faults, options })
     }
 
-    /// The processes of this constellation, in start order: plant, sensing, defenders,
-    /// controller, monitor.
+    /// The processes of this constellation, in start order: plant, sensing, the
+    /// exchange (relayed estimates only), defenders, controller, monitor.
     pub fn process_names(&self, defenders: usize) -> Vec<String> {
         let mut names = vec!["plant".to_string(), "sensing".to_string()];
+        if self.timing.estimate_exchange == EstimateExchange::Relay {
+            names.push(EXCHANGE_PROCESS.to_string());
+        }
         names.extend((0..defenders).map(defender_name));
         names.extend(["controller".to_string(), "monitor".to_string()]);
         names
     }
 }
+
+/// The process name of the estimate exchange (`timing.estimate_exchange = "relay"`).
+pub const EXCHANGE_PROCESS: &str = "exchange";
 
 /// The process name of defender `i`: `defender-i`.
 pub fn defender_name(i: usize) -> String {
@@ -402,5 +453,24 @@ mod tests {
         let err = Constellation::parse("scenario = \"train\"\n[timing]\nkeep_cores_awake = \"always\"\n", "k.toml").unwrap_err();
         let text = err.to_string();
         assert!(text.contains("k.toml") && text.contains("keep_cores_awake") && text.contains("idle-poll"), "{text}");
+    }
+
+    #[test]
+    fn relayed_estimates_add_the_exchange_process_and_wait_a_little_past_its_window() {
+        let c = Constellation::default_embedded();
+        assert_eq!(c.timing.estimate_exchange, EstimateExchange::Direct);
+        assert!(!c.process_names(8).iter().any(|p| p == EXCHANGE_PROCESS));
+        let text = "scenario = \"train\"\n[timing]\nmode = \"realtime\"\nestimate_exchange = \"relay\"\n";
+        let c = Constellation::parse(text, "r.toml").unwrap();
+        assert_eq!(c.timing.estimate_exchange, EstimateExchange::Relay);
+        assert_eq!(Constellation::parse(&c.to_toml(), "copy").unwrap(), c);
+        assert_eq!(c.process_names(2), ["plant", "sensing", "exchange", "defender-0", "defender-1", "controller", "monitor"]);
+        // 15 Hz: the exchange closes its window at 0.5 T, a defender waits until 0.55 T.
+        let exchange = c.timing.input_wait(c.timing.negotiation_window, 1);
+        let grace = c.timing.relayed_estimates_wait() - exchange;
+        assert!(grace.abs_diff(Duration::from_micros(3_333)) < Duration::from_micros(1), "{grace:?}");
+        let err = Constellation::parse("scenario = \"train\"\n[timing]\nestimate_exchange = \"mesh\"\n", "e.toml").unwrap_err();
+        let text = err.to_string();
+        assert!(text.contains("e.toml") && text.contains("estimate_exchange") && text.contains("relay"), "{text}");
     }
 }

@@ -13,13 +13,13 @@ use herding_runtime::{
     SupervisorReport,
 };
 
-use crate::constellation::{Constellation, ConstellationError, defender_name};
+use crate::constellation::{Constellation, ConstellationError, EXCHANGE_PROCESS, EstimateExchange, defender_name};
 use crate::stage::monitor::files;
 use crate::stage::plant::PlantSummary;
 use crate::stats::ProcessStats;
 
 /// The stage programs, as built by cargo into one target folder.
-pub const PROGRAMS: [&str; 5] = ["plant", "sensing", "defender", "controller", "monitor"];
+pub const PROGRAMS: [&str; 6] = ["plant", "sensing", "defender", "controller", "monitor", "exchange"];
 /// The resolved constellation's file name in the run folder.
 pub const RESOLVED_FILE: &str = "constellation.toml";
 /// How long the other processes may take to end after the plant finished.
@@ -112,6 +112,9 @@ pub fn launch(constellation: &Constellation, out: &Path, bin_dir: &Path) -> Resu
     // A restarted plant would start the mission over: it is never restarted.
     let mut children = vec![spec("plant".into(), &programs[0], RestartPolicy::NEVER)];
     children.push(spec("sensing".into(), &programs[1], policy));
+    if constellation.timing.estimate_exchange == EstimateExchange::Relay {
+        children.push(spec(EXCHANGE_PROCESS.into(), &programs[5], policy));
+    }
     for i in 0..n {
         children.push(spec(defender_name(i), &programs[2], policy).args(["--index".to_string(), i.to_string()]));
     }

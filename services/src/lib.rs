@@ -10,6 +10,11 @@
 //! plant --StepReport(k)--> monitor (which also listens to every other topic)
 //! ```
 //!
+//! With `timing.estimate_exchange = "relay"` the estimates go through one more
+//! process, the shared medium: `defender i --Estimate_i(k)--> exchange
+//! --EstimateBatch(k)--> defenders`, 2N deliveries a step instead of N² (for large teams,
+//! where the direct exchange's N² deliveries and wake-ups fill the cores).
+//!
 //! Start-up: every process opens its topics, waits until every process of the
 //! constellation has opened its own, connects its ports to all their peers (iceoryx2
 //! would otherwise map the peers' shared memory in the first step), and reports ready;

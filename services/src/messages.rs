@@ -269,6 +269,38 @@ impl EstimateMsg {
     }
 }
 
+/// EstimateBatch(k): every Estimate_i(k) the exchange received within the negotiation
+/// window, in sender order (`timing.estimate_exchange = "relay"`). The first `count`
+/// entries are valid.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, ZeroCopySend)]
+#[type_name("herd::EstimateBatch")]
+pub struct EstimateBatchMsg {
+    pub count: u32,
+    pub _pad: u32,
+    pub estimates: [EstimateMsg; MAX_DEFENDERS],
+}
+
+impl EstimateBatchMsg {
+    /// The batch of `estimates`, sorted by sender (at most [`MAX_DEFENDERS`] are kept).
+    pub fn new(estimates: impl IntoIterator<Item = EstimateMsg>) -> Self {
+        let mut out = [EstimateMsg::default(); MAX_DEFENDERS];
+        let mut count = 0;
+        for (slot, e) in out.iter_mut().zip(estimates) {
+            *slot = e;
+            count += 1;
+        }
+        out[..count].sort_by_key(|e| e.sender);
+        Self { count: count as u32, _pad: 0, estimates: out }
+    }
+
+    /// The estimates of the senders in `sources`, in sender order, checked.
+    pub fn from_sources(&self, sources: &[u32]) -> Result<Vec<EstimateMessage>, MessageError> {
+        let n = within("EstimateBatch", "count", self.count, MAX_DEFENDERS)?;
+        self.estimates[..n].iter().filter(|e| sources.contains(&e.sender)).map(EstimateMsg::to_message).collect()
+    }
+}
+
 /// Decision_i(k): defender i's slot p_i*(k+1), slot velocity, its rate and θ_i(k+1).
 #[repr(C)]
 #[derive(Debug, Clone, Copy, Default, ZeroCopySend)]
@@ -371,6 +403,20 @@ mod tests {
         assert_eq!(m.to_commands().unwrap(), vec![vec2(1.0, 2.0)]);
         m.count = 65;
         assert!(matches!(m.to_commands(), Err(MessageError::OverCapacity { capacity: 64, .. })));
+    }
+
+    #[test]
+    fn an_estimate_batch_hands_out_the_asked_senders_in_sender_order() {
+        let estimate = |sender: u32| EstimateMsg { sender, neighbour_count: 2, theta: [sender as f64; 5] };
+        let batch = EstimateBatchMsg::new([estimate(5), estimate(1), estimate(3)]);
+        assert_eq!(batch.count, 3);
+        let senders: Vec<usize> = batch.from_sources(&[5, 1, 9]).unwrap().iter().map(|m| m.sender).collect();
+        assert_eq!(senders, vec![1, 5]);
+        let mut bad = batch;
+        bad.estimates[0].theta[4] = f64::INFINITY;
+        assert!(matches!(bad.from_sources(&[1]), Err(MessageError::NotFinite { field: "theta", .. })));
+        bad.count = 65;
+        assert!(matches!(bad.from_sources(&[1]), Err(MessageError::OverCapacity { capacity: 64, .. })));
     }
 
     #[test]

@@ -5,13 +5,15 @@
 use herding_runtime::topic::TopicError;
 use herding_runtime::{RuntimeNode, Topic, TopicQos};
 
-use crate::messages::{CommandMsg, DecisionMsg, EstimateMsg, ObservationMsg, StepReportMsg, WorldStateMsg};
+use crate::constellation::EstimateExchange;
+use crate::messages::{CommandMsg, DecisionMsg, EstimateBatchMsg, EstimateMsg, ObservationMsg, StepReportMsg, WorldStateMsg};
 
 /// Topic names under the run prefix.
 pub mod names {
     pub const WORLD_STATE: &str = "world_state";
     pub const OBSERVATION: &str = "observation";
     pub const ESTIMATE: &str = "estimate";
+    pub const ESTIMATE_BATCH: &str = "estimate_batch";
     pub const DECISION: &str = "decision";
     pub const COMMAND: &str = "command";
     pub const STEP_REPORT: &str = "step_report";
@@ -23,14 +25,14 @@ const STEPS_BEHIND: usize = 16;
 const SPARE: usize = 3;
 
 /// Every process of a constellation of `defenders` defenders: plant, sensing, N
-/// defenders, controller, monitor.
-pub fn process_count(defenders: usize) -> usize {
-    defenders + 4
+/// defenders, controller, monitor, and the exchange where the estimates are relayed.
+pub fn process_count(defenders: usize, exchange: EstimateExchange) -> usize {
+    defenders + 4 + usize::from(exchange == EstimateExchange::Relay)
 }
 
 fn qos(publishers: usize, subscribers: usize, defenders: usize) -> TopicQos {
     let mut q = TopicQos::for_counts(publishers + SPARE, subscribers + SPARE, STEPS_BEHIND);
-    q.max_nodes = process_count(defenders) + SPARE;
+    q.max_nodes = process_count(defenders, EstimateExchange::Relay) + SPARE;
     q
 }
 
@@ -41,8 +43,12 @@ pub struct Ports {
     pub world_state: Topic<WorldStateMsg>,
     /// Observation(k): sensing -> defenders, plant, monitor.
     pub observation: Topic<ObservationMsg>,
-    /// Estimate_i(k): defender i -> defenders, monitor (source = i).
+    /// Estimate_i(k): defender i -> defenders (direct) or the exchange (relay), monitor
+    /// (source = i).
     pub estimate: Topic<EstimateMsg>,
+    /// EstimateBatch(k): exchange -> defenders, monitor (relay only).
+    pub estimate_batch: Option<Topic<EstimateBatchMsg>>,
+    exchange: EstimateExchange,
     /// Decision_i(k): defender i -> controller, plant, monitor (source = i).
     pub decision: Topic<DecisionMsg>,
     /// Command(k): controller -> plant, monitor.
@@ -52,13 +58,21 @@ pub struct Ports {
 }
 
 impl Ports {
-    /// Opens (or creates) every topic for a constellation of `defenders` defenders.
-    pub fn open(node: &RuntimeNode, defenders: usize) -> Result<Self, TopicError> {
+    /// Opens (or creates) every topic for a constellation of `defenders` defenders
+    /// whose estimates travel by `exchange`.
+    pub fn open(node: &RuntimeNode, defenders: usize, exchange: EstimateExchange) -> Result<Self, TopicError> {
         let n = defenders;
+        let estimate_batch = match exchange {
+            EstimateExchange::Direct => None,
+            EstimateExchange::Relay => Some(Topic::open_or_create(node, names::ESTIMATE_BATCH, &qos(1, n + 1, n))?),
+        };
         Ok(Self {
             world_state: Topic::open_or_create(node, names::WORLD_STATE, &qos(1, 3, n))?,
-            observation: Topic::open_or_create(node, names::OBSERVATION, &qos(1, n + 2, n))?,
+            // The exchange subscribes too (one more than the direct exchange needs).
+            observation: Topic::open_or_create(node, names::OBSERVATION, &qos(1, n + 3, n))?,
             estimate: Topic::open_or_create(node, names::ESTIMATE, &qos(n, n + 1, n))?,
+            estimate_batch,
+            exchange,
             decision: Topic::open_or_create(node, names::DECISION, &qos(n, 3, n))?,
             command: Topic::open_or_create(node, names::COMMAND, &qos(1, 2, n))?,
             step_report: Topic::open_or_create(node, names::STEP_REPORT, &qos(1, 1, n))?,
@@ -69,11 +83,22 @@ impl Ports {
     /// starts step 0 only then, so no message of the first step is missed).
     pub fn all_connected(&self, defenders: usize) -> bool {
         let n = defenders;
+        let (estimate_readers, relayed) = match (self.exchange, &self.estimate_batch) {
+            (EstimateExchange::Relay, Some(batch)) => {
+                // The exchange and the monitor read the estimates; the defenders and the
+                // monitor read the batches.
+                (2, batch.publisher_count() >= 1 && batch.subscriber_count() >= n + 1)
+            }
+            // The defenders and the monitor.
+            _ => (n + 1, true),
+        };
+        let exchange_reader = usize::from(self.exchange == EstimateExchange::Relay);
         self.world_state.subscriber_count() >= 3
-            && self.observation.subscriber_count() >= n + 2
+            && self.observation.subscriber_count() >= n + 2 + exchange_reader
             && self.observation.publisher_count() >= 1
-            && self.estimate.subscriber_count() >= n + 1
+            && self.estimate.subscriber_count() >= estimate_readers
             && self.estimate.publisher_count() >= n
+            && relayed
             && self.decision.subscriber_count() >= 3
             && self.decision.publisher_count() >= n
             && self.command.subscriber_count() >= 2

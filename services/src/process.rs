@@ -55,7 +55,7 @@ impl StageProcess {
         let child = ChildContext::from_env().context("a stage process runs under `herd run`")?;
         let node = RuntimeNode::create(&child.prefix, &child.name)?;
         let heartbeat = child.heartbeat(&node)?;
-        let ports = Ports::open(&node, mission.defenders())?;
+        let ports = Ports::open(&node, mission.defenders(), constellation.timing.estimate_exchange)?;
         let mut stats = ProcessStats::new(&child.name, child.restarts);
         stats.scheduling = apply_scheduling(&child.name, constellation.timing.realtime_priority);
         Ok(Self { constellation, mission, out: args.out.clone(), stats, ports, heartbeat, node, child })

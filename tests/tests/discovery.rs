@@ -8,18 +8,21 @@ use std::process::Command;
 use std::time::{Duration, Instant};
 
 use herding_runtime::RunPrefix;
+use herding_runtime::supervisor::{HEARTBEAT_TOPIC, START_TOPIC};
+use herding_services::ports::names;
 use support::*;
 
-/// The topics of a constellation (ARCHITECTURE.md) and the supervisor's two.
+/// The topics of a constellation with direct estimates (ARCHITECTURE.md) and the
+/// supervisor's two.
 const TOPICS: [&str; 8] = [
-    "command",
-    "decision",
-    "estimate",
-    "observation",
-    "step_report",
-    "supervisor/heartbeat",
-    "supervisor/start",
-    "world_state",
+    names::COMMAND,
+    names::DECISION,
+    names::ESTIMATE,
+    names::OBSERVATION,
+    names::STEP_REPORT,
+    HEARTBEAT_TOPIC,
+    START_TOPIC,
+    names::WORLD_STATE,
 ];
 
 #[test]

@@ -11,7 +11,9 @@ fn lockstep_constellation_reproduces_the_in_process_trajectory_exactly() {
     // The last run waits the low-latency way (polling, SCHED_FIFO where allowed): how a
     // stage waits must not change what it computes.
     let low_latency: &[&str] = &["--collect-poll-us", "300", "--realtime-priority", "10"];
-    for (seed, waiting) in [(0_u64, &[][..]), (1, &[]), (7, &[]), (1, low_latency)] {
+    // Nor must the route of the estimates (the exchange hands them on in sender order).
+    let relayed: &[&str] = &["--estimate-exchange", "relay"];
+    for (seed, waiting) in [(0_u64, &[][..]), (1, &[]), (7, &[]), (1, low_latency), (7, relayed)] {
         let before = iceoryx2_files();
         let out = out_dir(&format!("equivalence-{seed}-{}", waiting.len()));
         let (seed_arg, steps_arg) = (seed.to_string(), steps.to_string());

@@ -36,6 +36,32 @@ fn killed_defender_is_restarted_counted_and_the_mission_completes() {
     let out = out_dir("kill");
     let file = constellation_with(&out, "[[fault]]\nkill = { process = \"defender-3\", step = 50 }\n");
     let summary = herd_summary(&[&file, "--steps", "150"], &out, 0);
+    assert_restarted_and_rejoined(&summary, &out);
+    assert_no_new_iceoryx2_files(&before);
+}
+
+/// The same kill with the estimates relayed by the exchange, over 40 % lossy links: the
+/// loss is still drawn per link at the receiver, and the restarted defender rejoins from
+/// the relayed estimates.
+#[test]
+fn relayed_estimates_keep_the_link_loss_and_the_restart() {
+    let _one = exclusive();
+    let before = iceoryx2_files();
+    let out = out_dir("kill-relay");
+    let file = constellation_with(&out, "[[fault]]\nkill = { process = \"defender-3\", step = 50 }\n");
+    let summary = herd_summary(&[&file, "--steps", "150", "--loss", "0.4", "--estimate-exchange", "relay"], &out, 0);
+    assert_restarted_and_rejoined(&summary, &out);
+    let rate = summary["links"]["drop_rate"].as_f64().unwrap();
+    assert!((rate - 0.4).abs() <= 0.03, "measured drop rate {rate}");
+    let exchange: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("processes/exchange.0.json")).unwrap()).unwrap();
+    assert!(exchange["steps"].as_u64().unwrap() >= 150, "{exchange}");
+    assert_no_new_iceoryx2_files(&before);
+}
+
+/// defender-3, killed at step 50, was restarted once, counted, rejoined from its
+/// neighbours' estimates and worked to step 150.
+fn assert_restarted_and_rejoined(summary: &serde_json::Value, out: &std::path::Path) {
     assert_eq!(summary["outcome"], "step-limit", "{summary:#}");
     assert_eq!(summary["steps"].as_u64(), Some(150));
     assert_eq!(summary["restart_count"].as_u64(), Some(1));
@@ -52,5 +78,4 @@ fn killed_defender_is_restarted_counted_and_the_mission_completes() {
     let joined = stats["joined_at"].as_u64().expect("the restarted defender records where it joined");
     assert!((50..150).contains(&joined), "joined at {joined}");
     assert!(stats["steps"].as_u64().unwrap() >= 140, "{stats}");
-    assert_no_new_iceoryx2_files(&before);
 }

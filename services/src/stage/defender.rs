@@ -4,6 +4,8 @@
 //! Observation(k) -> decide: a_i, Estimate_i(k) out
 //!                -> collect the neighbours' Estimate_j(k) within the negotiation window
 //!                   (late ones count as lost), drop lost ones with the seeded LinkLoss
+//!                   (straight from the defenders, or from the exchange's batch:
+//!                   `timing.estimate_exchange`)
 //!                -> negotiate: θ_i(k+1), slot -> Decision_i(k) out
 //! ```
 //!
@@ -21,11 +23,11 @@ use herding::world::stages::estimate_message;
 use herding::world::{DefenderStage, DefenderStrategy, Observation, SensingStage, received_by};
 use herding_policy::choice::build_strategy;
 use herding_runtime::clock::MonotonicTime;
-use herding_runtime::{LinkLoss, TopicSubscriber};
+use herding_runtime::{Connect, LinkLoss, Receive, TopicSubscriber};
 
 use super::next_message;
-use crate::constellation::{Constellation, Mission};
-use crate::messages::{Decision, DecisionMsg, EstimateMsg, status};
+use crate::constellation::{Constellation, EstimateExchange, Mission};
+use crate::messages::{Decision, DecisionMsg, EstimateBatchMsg, EstimateMsg, status};
 use crate::process::{StageArgs, StageProcess};
 
 /// The neighbours of `i` within r_com by the observed positions (what it waits for).
@@ -37,18 +39,55 @@ pub fn neighbours(i: usize, observation: &Observation, comm_radius: f64) -> Vec<
         .collect()
 }
 
-/// The estimates of `step` from `sources` that arrive before `deadline`, in sender order.
-fn collect_estimates(
-    subscriber: &mut TopicSubscriber<EstimateMsg>,
-    step: u64,
-    sources: &[u32],
-    deadline: MonotonicTime,
-) -> Result<Vec<EstimateMessage>> {
-    let collected = subscriber.collect_step(step, sources, deadline)?;
-    let mut messages: Vec<EstimateMessage> =
-        collected.messages.iter().map(|m| m.payload.to_message()).collect::<Result<_, _>>()?;
-    messages.sort_by_key(|m| m.sender);
-    Ok(messages)
+/// Where a defender's neighbours' estimates come from (`timing.estimate_exchange`).
+enum EstimateInbox {
+    /// Straight from every defender's Estimate_i(k).
+    Direct(TopicSubscriber<EstimateMsg>),
+    /// From the exchange's EstimateBatch(k).
+    Relayed(TopicSubscriber<EstimateBatchMsg>),
+}
+
+impl EstimateInbox {
+    fn open(p: &StageProcess) -> Result<Self> {
+        let timing = &p.constellation.timing;
+        Ok(match (timing.estimate_exchange, &p.ports.estimate_batch) {
+            (EstimateExchange::Relay, Some(batches)) => {
+                let mut batch = batches.subscriber()?;
+                batch.set_wait_mode(timing.collect_wait_mode());
+                Self::Relayed(batch)
+            }
+            _ => {
+                let mut estimates = p.ports.estimate.subscriber()?;
+                estimates.set_wait_mode(timing.collect_wait_mode());
+                Self::Direct(estimates)
+            }
+        })
+    }
+
+    fn port(&self) -> &dyn Connect {
+        match self {
+            Self::Direct(s) => s,
+            Self::Relayed(s) => s,
+        }
+    }
+
+    /// The estimates of `step` from `sources` that arrive before `deadline`, in sender
+    /// order (the relayed batch comes sorted).
+    fn collect(&mut self, step: u64, sources: &[u32], deadline: MonotonicTime) -> Result<Vec<EstimateMessage>> {
+        match self {
+            Self::Direct(subscriber) => {
+                let collected = subscriber.collect_step(step, sources, deadline)?;
+                let mut messages: Vec<EstimateMessage> =
+                    collected.messages.iter().map(|m| m.payload.to_message()).collect::<Result<_, _>>()?;
+                messages.sort_by_key(|m| m.sender);
+                Ok(messages)
+            }
+            Self::Relayed(subscriber) => match subscriber.receive_step(step, deadline)? {
+                Receive::Message(batch) => Ok(batch.payload.from_sources(sources)?),
+                Receive::TimedOut | Receive::Terminated => Ok(Vec::new()),
+            },
+        }
+    }
 }
 
 /// One throwaway step of defender `i` on the mission's start: a decision and a
@@ -102,11 +141,10 @@ pub fn run(args: &StageArgs) -> Result<()> {
     let mut strategy = build_strategy(c.strategy, c.model.as_deref())
         .with_context(|| format!("cannot build the {:?} strategy (model {:?})", c.strategy, c.model))?;
     let mut observations = p.ports.observation.subscriber()?;
-    let mut estimates = p.ports.estimate.subscriber()?;
-    estimates.set_wait_mode(p.constellation.timing.collect_wait_mode());
+    let mut inbox = EstimateInbox::open(&p)?;
     let estimate_out = p.ports.estimate.publisher(i as u32)?;
     let decision_out = p.ports.decision.publisher(i as u32)?;
-    if !p.connect(&[&observations, &estimates, &estimate_out, &decision_out])? {
+    if !p.connect(&[&observations, inbox.port(), &estimate_out, &decision_out])? {
         return p.finish(0);
     }
     p.stats.warm_up_us = Some(warm_up(i, &p.mission, c, strategy.as_mut())?.as_micros() as u64);
@@ -114,7 +152,11 @@ pub fn run(args: &StageArgs) -> Result<()> {
     let ctx = p.mission.context.clone();
     strategy.reset(&ctx);
     let initial = p.mission.initial_estimates(c.seed)[i];
-    let window = p.constellation.timing.input_wait(p.constellation.timing.negotiation_window, 1);
+    let timing = &p.constellation.timing;
+    let window = match timing.estimate_exchange {
+        EstimateExchange::Direct => timing.input_wait(timing.negotiation_window, 1),
+        EstimateExchange::Relay => timing.relayed_estimates_wait(),
+    };
     let mut link_loss: LinkLoss = p.mission.faults.link_loss().clone();
     let rejoining = p.child.restarts > 0;
     let mut stage = (!rejoining).then(|| DefenderStage::new(i, initial));
@@ -134,10 +176,10 @@ pub fn run(args: &StageArgs) -> Result<()> {
             Some(stage) => {
                 let own = stage.decide(&observation, strategy.as_mut(), &ctx);
                 estimate_out.publish(step, &EstimateMsg::from_message(&own))?;
-                (stage, collect_estimates(&mut estimates, step, &sources, deadline)?)
+                (stage, inbox.collect(step, &sources, deadline)?)
             }
             None => {
-                let arrived = collect_estimates(&mut estimates, step, &sources, deadline)?;
+                let arrived = inbox.collect(step, &sources, deadline)?;
                 let thetas: Vec<_> = arrived.iter().map(|m| m.theta).collect();
                 let theta = if thetas.is_empty() { initial } else { mean_formation(&thetas) };
                 p.stats.joined_at = Some(step);

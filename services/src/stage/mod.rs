@@ -3,6 +3,7 @@
 
 pub mod controller;
 pub mod defender;
+pub mod exchange;
 pub mod monitor;
 pub mod plant;
 pub mod sensing;

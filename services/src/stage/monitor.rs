@@ -4,6 +4,7 @@
 //! - `sensing`: Observation(k) − WorldState(k);
 //! - `decision`: Estimate_i(k) − Observation(k), per defender;
 //! - `negotiation`: Decision_i(k) − Estimate_i(k), per defender;
+//! - `exchange` (relayed estimates only): EstimateBatch(k) − the last Estimate_i(k);
 //! - `control`: Command(k) − the last Decision_i(k);
 //! - `plant`: StepReport(k) − Command(k) received by the plant;
 //! - `end_to_end`: WorldState(k) published -> Command(k) received by the plant (a held
@@ -22,7 +23,7 @@ use anyhow::{Context, Result};
 use herding_runtime::clock::MonotonicTime;
 use herding_runtime::monitor::END_TO_END;
 use herding_runtime::topic::{Message, TopicError};
-use herding_runtime::{LatencyMonitor, Receive, TopicSubscriber};
+use herding_runtime::{Connect, LatencyMonitor, Receive, TopicSubscriber};
 
 use crate::messages::status;
 use crate::process::{StageArgs, StageProcess};
@@ -41,6 +42,7 @@ struct StepTimes {
     world: Option<u64>,
     observation: Option<u64>,
     estimates: Vec<Option<u64>>,
+    batch: Option<u64>,
     decisions: Vec<Option<u64>>,
     command: Option<u64>,
 }
@@ -55,6 +57,7 @@ enum Source {
     World,
     Observation,
     Estimate,
+    Batch,
     Decision,
     Command,
 }
@@ -70,6 +73,7 @@ impl StepTimes {
             Source::World => Some(&mut self.world),
             Source::Observation => Some(&mut self.observation),
             Source::Estimate => self.estimates.get_mut(sender),
+            Source::Batch => Some(&mut self.batch),
             Source::Decision => self.decisions.get_mut(sender),
             Source::Command => Some(&mut self.command),
         };
@@ -98,6 +102,10 @@ impl StepTimes {
                 monitor.record("negotiation", x);
                 stages.negotiation = stages.negotiation.max(Some(x));
             }
+        }
+        let last_estimate = self.estimates.iter().flatten().max().copied();
+        if let Some(d) = gap(last_estimate, self.batch) {
+            monitor.record("exchange", d);
         }
         let last_decision = self.decisions.iter().flatten().max().copied();
         stages.control = gap(last_decision, self.command);
@@ -186,7 +194,10 @@ pub fn run(args: &StageArgs) -> Result<()> {
     let mut decision = p.ports.decision.subscriber()?;
     let mut command = p.ports.command.subscriber()?;
     let mut reports = p.ports.step_report.subscriber()?;
-    if !p.connect(&[&world, &observation, &estimate, &decision, &command, &reports])? {
+    let mut batch = p.ports.estimate_batch.as_ref().map(|t| t.subscriber()).transpose()?;
+    let mut ports: Vec<&dyn Connect> = vec![&world, &observation, &estimate, &decision, &command, &reports];
+    ports.extend(batch.as_ref().map(|b| b as &dyn Connect));
+    if !p.connect(&ports)? {
         return p.finish(0);
     }
     p.ready()?;
@@ -205,6 +216,9 @@ pub fn run(args: &StageArgs) -> Result<()> {
         drain(&mut world, |k, s, t| events.push((Source::World, k, s, t)))?;
         drain(&mut observation, |k, s, t| events.push((Source::Observation, k, s, t)))?;
         drain(&mut estimate, |k, s, t| events.push((Source::Estimate, k, s, t)))?;
+        if let Some(batch) = batch.as_mut() {
+            drain(batch, |k, s, t| events.push((Source::Batch, k, s, t)))?;
+        }
         drain(&mut decision, |k, s, t| events.push((Source::Decision, k, s, t)))?;
         drain(&mut command, |k, s, t| events.push((Source::Command, k, s, t)))?;
         for (source, k, s, t) in events {

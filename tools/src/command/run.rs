@@ -13,7 +13,7 @@ use anyhow::{Context, Result, bail};
 use clap::{Args, ValueEnum};
 use herding_runtime::fault::{LossModelKind, PacketLossSpec};
 use herding_runtime::{AwakeReport, FaultSpec, KeepAwake, LatencySummary};
-use herding_services::constellation::{Constellation, TimingMode};
+use herding_services::constellation::{Constellation, EstimateExchange, TimingMode};
 use herding_services::launch::{launch, programs_next_to_current_exe};
 use herding_services::stage::monitor::files;
 use herding_services::summary::RunSummary;
@@ -58,6 +58,10 @@ pub struct RunArgs {
     /// them to the kernel (overrides the file). For 15 Hz soaks on a virtual machine.
     #[arg(long, value_enum, value_name = "HOW")]
     pub keep_cores_awake: Option<AwakeArg>,
+    /// How the estimates travel: direct (every defender to every defender) or relay
+    /// (through an exchange process, one batch a step: for large teams) (overrides the file).
+    #[arg(long, value_enum, value_name = "HOW")]
+    pub estimate_exchange: Option<ExchangeArg>,
     /// Bernoulli packet loss on the defender links (replaces the file's packet_loss).
     #[arg(long, value_name = "P")]
     pub loss: Option<f64>,
@@ -100,6 +104,22 @@ impl From<AwakeArg> for KeepAwake {
     }
 }
 
+/// `--estimate-exchange`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum ExchangeArg {
+    Direct,
+    Relay,
+}
+
+impl From<ExchangeArg> for EstimateExchange {
+    fn from(arg: ExchangeArg) -> Self {
+        match arg {
+            ExchangeArg::Direct => EstimateExchange::Direct,
+            ExchangeArg::Relay => EstimateExchange::Relay,
+        }
+    }
+}
+
 /// The constellation of the arguments: the file (or the embedded default) with the
 /// command-line overrides applied, validated.
 pub fn constellation_of(args: &RunArgs) -> Result<Constellation> {
@@ -135,6 +155,9 @@ pub fn constellation_of(args: &RunArgs) -> Result<Constellation> {
     if let Some(how) = args.keep_cores_awake {
         c.timing.keep_cores_awake = how.into();
     }
+    if let Some(how) = args.estimate_exchange {
+        c.timing.estimate_exchange = how.into();
+    }
     if let Some(scenario) = &args.scenario {
         c.scenario = scenario.clone();
     }
@@ -157,11 +180,20 @@ pub fn constellation_of(args: &RunArgs) -> Result<Constellation> {
 }
 
 fn graph_text(c: &Constellation, defenders: usize) -> String {
+    let estimates = match c.timing.estimate_exchange {
+        EstimateExchange::Direct => "defender-i --estimate--> defenders within r_com, monitor\n".to_string(),
+        EstimateExchange::Relay => format!(
+            "defender-i --estimate--> exchange, monitor\n\
+             exchange --estimate_batch--> defender-0..{last} (each keeps its neighbours'), monitor\n",
+            last = defenders.saturating_sub(1)
+        ),
+    };
+    let exchange = if c.timing.estimate_exchange == EstimateExchange::Relay { ", exchange" } else { "" };
     format!(
         "constellation {name}: {n} defender processes\n\
          plant --world_state--> sensing, controller, monitor\n\
-         sensing --observation--> defender-0..{last}, plant, monitor\n\
-         defender-i --estimate--> defenders within r_com, monitor\n\
+         sensing --observation--> defender-0..{last}{exchange}, plant, monitor\n\
+         {estimates}\
          defender-i --decision--> controller, plant, monitor\n\
          controller --command--> plant, monitor\n\
          plant --step_report--> monitor\n\
@@ -408,6 +440,20 @@ mod tests {
         assert_eq!(c.timing.keep_cores_awake, KeepAwake::IdlePoll);
         let err = Wrapper::try_parse_from(["run", "--keep-cores-awake", "always"]).err().unwrap().to_string();
         assert!(err.contains("always") && err.contains("spin"), "{err}");
+    }
+
+    #[test]
+    fn the_estimate_route_on_the_command_line_replaces_the_files_and_the_graph_shows_the_exchange() {
+        let c = constellation_of(&parse(&[])).unwrap();
+        assert_eq!(c.timing.estimate_exchange, EstimateExchange::Direct);
+        assert!(!graph_text(&c, 8).contains("exchange"));
+        let c = constellation_of(&parse(&["--estimate-exchange", "relay"])).unwrap();
+        assert_eq!(c.timing.estimate_exchange, EstimateExchange::Relay);
+        let graph = graph_text(&c, 8);
+        assert!(graph.contains("defender-i --estimate--> exchange, monitor"), "{graph}");
+        assert!(graph.contains("processes: plant, sensing, exchange, defender-0"), "{graph}");
+        let err = Wrapper::try_parse_from(["run", "--estimate-exchange", "mesh"]).err().unwrap().to_string();
+        assert!(err.contains("mesh") && err.contains("relay"), "{err}");
     }
 
     #[test]
