@@ -68,16 +68,6 @@ pub enum EstimateExchange {
     Relay,
 }
 
-impl EstimateExchange {
-    /// "direct" or "relay".
-    pub fn name(self) -> &'static str {
-        match self {
-            EstimateExchange::Direct => "direct",
-            EstimateExchange::Relay => "relay",
-        }
-    }
-}
-
 /// `[timing]`.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]

@@ -48,7 +48,6 @@ pub struct Ports {
     pub estimate: Topic<EstimateMsg>,
     /// EstimateBatch(k): exchange -> defenders, monitor (relay only).
     pub estimate_batch: Option<Topic<EstimateBatchMsg>>,
-    exchange: EstimateExchange,
     /// Decision_i(k): defender i -> controller, plant, monitor (source = i).
     pub decision: Topic<DecisionMsg>,
     /// Command(k): controller -> plant, monitor.
@@ -72,7 +71,6 @@ impl Ports {
             observation: Topic::open_or_create(node, names::OBSERVATION, &qos(1, n + 3, n))?,
             estimate: Topic::open_or_create(node, names::ESTIMATE, &qos(n, n + 1, n))?,
             estimate_batch,
-            exchange,
             decision: Topic::open_or_create(node, names::DECISION, &qos(n, 3, n))?,
             command: Topic::open_or_create(node, names::COMMAND, &qos(1, 2, n))?,
             step_report: Topic::open_or_create(node, names::STEP_REPORT, &qos(1, 1, n))?,
@@ -83,16 +81,13 @@ impl Ports {
     /// starts step 0 only then, so no message of the first step is missed).
     pub fn all_connected(&self, defenders: usize) -> bool {
         let n = defenders;
-        let (estimate_readers, relayed) = match (self.exchange, &self.estimate_batch) {
-            (EstimateExchange::Relay, Some(batch)) => {
-                // The exchange and the monitor read the estimates; the defenders and the
-                // monitor read the batches.
-                (2, batch.publisher_count() >= 1 && batch.subscriber_count() >= n + 1)
-            }
+        let (estimate_readers, exchange_reader, relayed) = match &self.estimate_batch {
+            // The exchange and the monitor read the estimates; the defenders and the
+            // monitor read the batches.
+            Some(batch) => (2, 1, batch.publisher_count() >= 1 && batch.subscriber_count() >= n + 1),
             // The defenders and the monitor.
-            _ => (n + 1, true),
+            None => (n + 1, 0, true),
         };
-        let exchange_reader = usize::from(self.exchange == EstimateExchange::Relay);
         self.world_state.subscriber_count() >= 3
             && self.observation.subscriber_count() >= n + 2 + exchange_reader
             && self.observation.publisher_count() >= 1

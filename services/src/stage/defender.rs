@@ -50,13 +50,14 @@ enum EstimateInbox {
 impl EstimateInbox {
     fn open(p: &StageProcess) -> Result<Self> {
         let timing = &p.constellation.timing;
-        Ok(match (timing.estimate_exchange, &p.ports.estimate_batch) {
-            (EstimateExchange::Relay, Some(batches)) => {
+        // The batch topic is open exactly where the estimates are relayed.
+        Ok(match &p.ports.estimate_batch {
+            Some(batches) => {
                 let mut batch = batches.subscriber()?;
                 batch.set_wait_mode(timing.collect_wait_mode());
                 Self::Relayed(batch)
             }
-            _ => {
+            None => {
                 let mut estimates = p.ports.estimate.subscriber()?;
                 estimates.set_wait_mode(timing.collect_wait_mode());
                 Self::Direct(estimates)
