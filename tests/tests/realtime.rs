@@ -26,7 +26,8 @@ fn realtime_at_fifteen_hz_for_150_steps_misses_no_deadline() {
     for (name, count, steps) in misses(&summary) {
         assert_eq!(count, 0, "{name} missed steps {steps:?}");
     }
-    assert_eq!(summary["mission"]["clock_misses"].as_u64(), Some(0));
+    let mission = &summary["mission"];
+    assert_eq!(mission["clock_misses"].as_u64(), Some(0), "the plant overran steps {}", mission["clock_missed_steps"]);
     assert_eq!(summary["latency"]["total_misses"].as_u64(), Some(0));
     assert_eq!(summary["latency"]["verdict"], "pass");
     // Every defender made its throwaway first step before it reported ready.
@@ -56,7 +57,11 @@ fn a_100_ms_stall_of_the_controller_costs_exactly_one_held_command() {
             assert_eq!(count, 0, "{name} missed steps {steps:?}");
         }
     }
-    assert_eq!(summary["mission"]["clock_misses"].as_u64(), Some(0));
+    // The hold at 0.9 T leaves the plant 0.1 T = 6.7 ms to end step 40: a wait that
+    // returned a kernel tick late (the listener's SO_RCVTIMEO, 4-8 ms at HZ = 250) made
+    // step 40 itself overrun, once in CI on 2026-12-17.
+    let mission = &summary["mission"];
+    assert_eq!(mission["clock_misses"].as_u64(), Some(0), "the plant overran steps {}", mission["clock_missed_steps"]);
     let stages = summary["latency"]["stages"].as_array().unwrap();
     let e2e = stages.iter().find(|s| s["stage"] == "end_to_end").unwrap();
     assert_eq!(e2e["misses"].as_u64(), Some(1));

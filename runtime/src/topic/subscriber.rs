@@ -9,10 +9,11 @@
 use std::collections::VecDeque;
 use std::time::Duration;
 
-use iceoryx2::port::listener::{Listener, ListenerWaitError};
+use iceoryx2::port::listener::Listener;
 use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::port::update_connections::UpdateConnections;
 use iceoryx2::prelude::*;
+use iceoryx2_bb_posix::file_descriptor::FileDescriptorBased;
 
 use super::{Connect, Message, MessageHeader, Stamped, Topic, TopicError};
 use crate::clock::MonotonicTime;
@@ -89,6 +90,8 @@ pub struct TopicSubscriber<T: Message> {
     topic: String,
     subscriber: Subscriber<ipc::Service, T, MessageHeader>,
     listener: Listener<ipc::Service>,
+    /// The listener's socket, owned by `listener` and open as long as it lives.
+    listener_fd: i32,
     pending: VecDeque<Stamped<T>>,
     mode: WaitMode,
     stale_discarded: u64,
@@ -111,10 +114,14 @@ impl<T: Message> TopicSubscriber<T> {
             .listener_builder()
             .create()
             .map_err(|e| port_err("listener", &e))?;
+        // SAFETY: the descriptor is only polled, never closed or read from here; the
+        // listener keeps it open for as long as it, and so `Self`, lives.
+        let listener_fd = unsafe { listener.file_descriptor().native_handle() };
         Ok(Self {
             topic: topic.name.clone(),
             subscriber,
             listener,
+            listener_fd,
             pending: VecDeque::new(),
             mode: WaitMode::Block,
             stale_discarded: 0,
@@ -363,25 +370,49 @@ impl<T: Message> TopicSubscriber<T> {
         if self.subscriber_has_samples()? {
             return Ok(Woken::Maybe);
         }
-        // The listener's own timed wait, not a WaitSet. Attaching to a WaitSet for each
-        // sleep (the guard borrows both, so it cannot be kept) cost two epoll_ctl calls
-        // and an open, read and close of /proc/sys/fs/epoll/max_user_watches, which
-        // iceoryx2 reads on every attach: 5 % of a 50 + 20 step's CPU (perf, 2026-12-16).
-        // This wait is a dozen cheap calls on the socket (flags, timeout, receive).
-        match self.listener.timed_wait(|_| {}, remaining) {
-            // Notified, perhaps run only after the deadline (a busy core): the data is there.
-            Ok(notifications) if notifications > 0 => Ok(Woken::Maybe),
-            Ok(_) if deadline.has_passed() => Ok(Woken::TimedOut),
-            Ok(_) => Ok(Woken::Maybe),
+        // Sleep until the listener's socket has a notification, with `ppoll`. Not the
+        // listener's own `timed_wait`: it sets the timeout as SO_RCVTIMEO, which the
+        // kernel counts in whole jiffies and rounds up, so a wait that times out returns
+        // 1 to 2 ticks late: 6.0 ms p50, 11.5 ms max at HZ = 250 (the wait_deadline
+        // example, 2026-12-17), past the end of a realtime step whose plant held the
+        // command at 0.9 T. `ppoll` sleeps on a high-resolution timer. Not a WaitSet
+        // either: attaching to one for each sleep (the guard borrows both, so it cannot
+        // be kept) cost two epoll_ctl calls and an open, read and close of
+        // /proc/sys/fs/epoll/max_user_watches, 5 % of a 50 + 20 step's CPU (perf,
+        // 2026-12-16). The notification is left in the socket: the next wait's
+        // `try_wait` above takes it.
+        match wait_readable(self.listener_fd, remaining) {
+            Ok(true) => Ok(Woken::Maybe),
+            Ok(false) if deadline.has_passed() => Ok(Woken::TimedOut),
+            Ok(false) => Ok(Woken::Maybe),
             // SIGINT/SIGTERM (the recorded signal) or another signal cut the wait short.
             Err(_) if shutdown::termination_requested() => Ok(Woken::Terminated),
-            Err(ListenerWaitError::InterruptSignal) => Ok(Woken::Maybe),
+            Err(e) if e.kind() == std::io::ErrorKind::Interrupted => Ok(Woken::Maybe),
             Err(e) => Err(TopicError::Io {
                 topic: self.topic.clone(),
                 op: "wait",
-                reason: format!("{e:?}"),
+                reason: e.to_string(),
             }),
         }
+    }
+}
+
+/// Sleeps until `fd` is readable (true) or `timeout` has passed (false), on a
+/// high-resolution timer (`ppoll`). An error, `Interrupted` included, is the OS's.
+fn wait_readable(fd: i32, timeout: Duration) -> std::io::Result<bool> {
+    let mut poll_fd = libc::pollfd { fd, events: libc::POLLIN, revents: 0 };
+    let timeout = libc::timespec {
+        tv_sec: timeout.as_secs().min(libc::time_t::MAX as u64) as libc::time_t,
+        tv_nsec: timeout.subsec_nanos() as libc::c_long,
+    };
+    // SAFETY: one valid pollfd and a valid timespec, both alive for the call; no
+    // signal mask is changed (null).
+    let ready = unsafe { libc::ppoll(&mut poll_fd, 1, &timeout, std::ptr::null()) };
+    match ready {
+        -1 => Err(std::io::Error::last_os_error()),
+        0 => Ok(false),
+        // Readable, or an error or hang-up that the next `try_wait` reports.
+        _ => Ok(true),
     }
 }
 
