@@ -398,7 +398,9 @@ impl<T: Message> TopicSubscriber<T> {
 }
 
 /// Sleeps until `fd` is readable (true) or `timeout` has passed (false), on a
-/// high-resolution timer (`ppoll`). An error, `Interrupted` included, is the OS's.
+/// high-resolution timer (`ppoll`). An error, `Interrupted` included, is the OS's; a
+/// descriptor that polls as failed, hung up or not open is an error too (it would
+/// otherwise wake every wait at once until the deadline).
 fn wait_readable(fd: i32, timeout: Duration) -> std::io::Result<bool> {
     let mut poll_fd = libc::pollfd { fd, events: libc::POLLIN, revents: 0 };
     let timeout = libc::timespec {
@@ -411,8 +413,74 @@ fn wait_readable(fd: i32, timeout: Duration) -> std::io::Result<bool> {
     match ready {
         -1 => Err(std::io::Error::last_os_error()),
         0 => Ok(false),
-        // Readable, or an error or hang-up that the next `try_wait` reports.
-        _ => Ok(true),
+        _ if poll_fd.revents & libc::POLLIN != 0 => Ok(true),
+        _ => Err(std::io::Error::other(format!(
+            "the listener's socket polls as {} (events {:#x})",
+            if poll_fd.revents & libc::POLLNVAL != 0 { "not open" } else { "failed or hung up" },
+            poll_fd.revents
+        ))),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A pipe (read end, write end), closed on drop.
+    struct Pipe(i32, i32);
+
+    impl Pipe {
+        fn new() -> Self {
+            let mut fds = [0_i32; 2];
+            // SAFETY: a valid array of two descriptors for the kernel to fill.
+            assert_eq!(unsafe { libc::pipe(fds.as_mut_ptr()) }, 0, "pipe");
+            Pipe(fds[0], fds[1])
+        }
+
+        fn close_write_end(&mut self) {
+            // SAFETY: the write end is this pipe's own; -1 keeps Drop from closing it again.
+            unsafe { libc::close(self.1) };
+            self.1 = -1;
+        }
+    }
+
+    impl Drop for Pipe {
+        fn drop(&mut self) {
+            // SAFETY: both descriptors are this pipe's own and closed only here (a
+            // closed write end is -1, which close refuses).
+            unsafe {
+                libc::close(self.0);
+                libc::close(self.1);
+            }
+        }
+    }
+
+    #[test]
+    fn a_silent_descriptor_times_out_no_earlier_than_asked() {
+        let pipe = Pipe::new();
+        let start = MonotonicTime::now();
+        assert!(!wait_readable(pipe.0, Duration::from_millis(5)).unwrap());
+        assert!(MonotonicTime::now().saturating_since(start) >= Duration::from_millis(5));
+    }
+
+    #[test]
+    fn a_readable_descriptor_wakes_the_wait_and_stays_readable() {
+        let pipe = Pipe::new();
+        // SAFETY: one byte from a live buffer into the pipe's write end.
+        assert_eq!(unsafe { libc::write(pipe.1, [1_u8].as_ptr().cast(), 1) }, 1);
+        assert!(wait_readable(pipe.0, Duration::from_secs(5)).unwrap());
+        // The byte is not taken: the next wait sees it too (the next `try_wait` takes it).
+        assert!(wait_readable(pipe.0, Duration::ZERO).unwrap());
+    }
+
+    #[test]
+    fn a_hung_up_or_closed_descriptor_is_an_error_not_a_wake_up() {
+        let mut pipe = Pipe::new();
+        pipe.close_write_end();
+        let hung_up = wait_readable(pipe.0, Duration::from_secs(5)).unwrap_err();
+        assert!(hung_up.to_string().contains("hung up"), "{hung_up}");
+        let closed = wait_readable(i32::MAX, Duration::from_secs(5)).unwrap_err();
+        assert!(closed.to_string().contains("not open"), "{closed}");
     }
 }
 
