@@ -51,8 +51,24 @@ fn run(waits: u64) -> Result<Histogram<u64>, String> {
     Ok(lateness)
 }
 
+fn waits_from_args() -> Result<u64, String> {
+    match std::env::args().nth(1) {
+        None => Ok(DEFAULT_WAITS),
+        Some(text) => match text.parse() {
+            Ok(waits) if waits > 0 => Ok(waits),
+            _ => Err(format!("WAITS must be a whole number of at least 1, not {text:?}")),
+        },
+    }
+}
+
 fn main() -> ExitCode {
-    let waits = std::env::args().nth(1).and_then(|a| a.parse().ok()).unwrap_or(DEFAULT_WAITS);
+    let waits = match waits_from_args() {
+        Ok(waits) => waits,
+        Err(e) => {
+            eprintln!("wait_deadline: {e}");
+            return ExitCode::from(2);
+        }
+    };
     match run(waits) {
         Ok(h) => {
             println!(
