@@ -16,6 +16,12 @@ fn misses(summary: &serde_json::Value) -> Vec<(String, u64, Vec<u64>)> {
         .collect()
 }
 
+/// The plant began every step on its tick: no step of its own ran past its period.
+fn assert_plant_kept_its_clock(summary: &serde_json::Value) {
+    let mission = &summary["mission"];
+    assert_eq!(mission["clock_misses"].as_u64(), Some(0), "the plant overran steps {}", mission["clock_missed_steps"]);
+}
+
 #[test]
 fn realtime_at_fifteen_hz_for_150_steps_misses_no_deadline() {
     let _one = exclusive();
@@ -26,8 +32,7 @@ fn realtime_at_fifteen_hz_for_150_steps_misses_no_deadline() {
     for (name, count, steps) in misses(&summary) {
         assert_eq!(count, 0, "{name} missed steps {steps:?}");
     }
-    let mission = &summary["mission"];
-    assert_eq!(mission["clock_misses"].as_u64(), Some(0), "the plant overran steps {}", mission["clock_missed_steps"]);
+    assert_plant_kept_its_clock(&summary);
     assert_eq!(summary["latency"]["total_misses"].as_u64(), Some(0));
     assert_eq!(summary["latency"]["verdict"], "pass");
     // Every defender made its throwaway first step before it reported ready.
@@ -60,8 +65,7 @@ fn a_100_ms_stall_of_the_controller_costs_exactly_one_held_command() {
     // The hold at 0.9 T leaves the plant 0.1 T = 6.7 ms to end step 40: a wait that
     // returned a kernel tick late (the listener's SO_RCVTIMEO, 4-8 ms at HZ = 250) made
     // step 40 itself overrun, once in CI on 2026-12-17.
-    let mission = &summary["mission"];
-    assert_eq!(mission["clock_misses"].as_u64(), Some(0), "the plant overran steps {}", mission["clock_missed_steps"]);
+    assert_plant_kept_its_clock(&summary);
     let stages = summary["latency"]["stages"].as_array().unwrap();
     let e2e = stages.iter().find(|s| s["stage"] == "end_to_end").unwrap();
     assert_eq!(e2e["misses"].as_u64(), Some(1));
