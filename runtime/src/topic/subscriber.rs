@@ -90,7 +90,8 @@ pub struct TopicSubscriber<T: Message> {
     topic: String,
     subscriber: Subscriber<ipc::Service, T, MessageHeader>,
     listener: Listener<ipc::Service>,
-    /// The listener's socket, owned by `listener` and open as long as it lives.
+    /// The listener's socket, owned by `listener` and open as long as it lives (read
+    /// once: `file_descriptor()` takes the listener's lock on every call).
     listener_fd: i32,
     pending: VecDeque<Stamped<T>>,
     mode: WaitMode,
