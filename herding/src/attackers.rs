@@ -112,11 +112,7 @@ fn kernel_branch(r: Real, r1: Real, r2: Real) -> Real {
 /// E.g. g(1.5; 1, 2) = (1 + cos(π/2))/0.5 = 2. Expects 0 < r1 and 1.01 r1 < r2.
 #[inline]
 pub fn kernel(r: Real, r1: Real, r2: Real) -> Real {
-    if r > r2 {
-        0.0
-    } else {
-        kernel_branch(r.max(PLATEAU_FACTOR * r1), r1, r2)
-    }
+    if r > r2 { 0.0 } else { kernel_branch(r.max(PLATEAU_FACTOR * r1), r1, r2) }
 }
 
 /// g'(r; r1, r2): the Eq. 2 branch's derivative at max(r, 1.01 r1) for r <= r2, else 0
@@ -328,8 +324,20 @@ mod tests {
         assert!(min < 8.1 && max > 11.9, "k_ad spans [{min}, {max}]");
     }
 
-    fn inputs<'a>(attackers: &'a [Robot], defenders: &'a [Vec2], strings: &'a Strings, obstacles: &'a [Disk]) -> AttackerInputs<'a> {
-        AttackerInputs { attackers, defenders, strings, protected_centre: vec2(0.0, 0.0), obstacles, avoid_obstacles: true }
+    fn inputs<'a>(
+        attackers: &'a [Robot],
+        defenders: &'a [Vec2],
+        strings: &'a Strings,
+        obstacles: &'a [Disk],
+    ) -> AttackerInputs<'a> {
+        AttackerInputs {
+            attackers,
+            defenders,
+            strings,
+            protected_centre: vec2(0.0, 0.0),
+            obstacles,
+            avoid_obstacles: true,
+        }
     }
 
     #[test]
@@ -391,15 +399,22 @@ mod tests {
         // A closed ring of 12 defenders round p_p, radius 5.5 m: chords 2.85 m <= 3.15 m.
         let n = 12;
         let radius = 5.5;
-        let defenders: Vec<Vec2> =
-            (0..n).map(|i| heading_vector(2.0 * PI * i as Real / n as Real) * radius).collect();
+        let defenders: Vec<Vec2> = (0..n).map(|i| heading_vector(2.0 * PI * i as Real / n as Real) * radius).collect();
         let strings = Strings { present: vec![true; n] };
         let inradius = radius * (PI / n as Real).cos();
         let mut rng = ChaCha8Rng::seed_from_u64(3);
         let mut sets = vec![AttackerParams::fixed()];
         sets.extend((0..5).map(|_| HiddenRanges::default().sample(&mut rng)));
         // Weakest repulsion against the strongest pull in Table II.
-        sets.push(AttackerParams { k_ad: 8.0, k_ap: 8.0, k_aa: 4.0, r_aa_safe: 2.0, r_aa_avo: 5.0, r_ad_safe: 0.9, r_ad_avo: 7.0 });
+        sets.push(AttackerParams {
+            k_ad: 8.0,
+            k_ap: 8.0,
+            k_aa: 4.0,
+            r_aa_safe: 2.0,
+            r_aa_avo: 5.0,
+            r_ad_safe: 0.9,
+            r_ad_avo: 7.0,
+        });
         for params in sets {
             // Three attackers aimed at a vertex, a string's middle and in between.
             let mut attackers: Vec<Robot> = [0.0, PI / 12.0, PI / 24.0]

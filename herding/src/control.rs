@@ -317,7 +317,8 @@ mod tests {
         let mut rng = ChaCha8Rng::seed_from_u64(5);
         for trial in 0..500 {
             let n = 2 + trial % 7;
-            let points: Vec<Vec2> = (0..n).map(|_| vec2(rng.random_range(0.0..4.0), rng.random_range(0.0..4.0))).collect();
+            let points: Vec<Vec2> =
+                (0..n).map(|_| vec2(rng.random_range(0.0..4.0), rng.random_range(0.0..4.0))).collect();
             assert!(lambda2_lower_bound(&points, R_COM) <= clique_algebraic_connectivity(&points, R_COM) + 1e-12);
         }
     }
@@ -341,10 +342,16 @@ mod tests {
                 };
                 let mut graph = ProtectedGraph::default();
                 for _ in 0..60 {
-                    let rate = FormationRate::from_array(std::array::from_fn(|c| rng.random_range(-1.0..1.0) * rates.scale()[c]));
+                    let rate = FormationRate::from_array(std::array::from_fn(|c| {
+                        rng.random_range(-1.0..1.0) * rates.scale()[c]
+                    }));
                     theta = integrate_formation(&theta, &rates.clip(rate), 0.1, &bounds, Vec2::zeros());
-                    let deployment =
-                        Deployment { centroid: theta.centroid, heading: theta.heading, chord: theta.chord, opening: theta.opening };
+                    let deployment = Deployment {
+                        centroid: theta.centroid,
+                        heading: theta.heading,
+                        chord: theta.chord,
+                        opening: theta.opening,
+                    };
                     let positions = slots(&deployment, n, 1.0);
                     graph.update(&positions, R_COM, 0.8);
                     let mut team = Team::at(&positions);

@@ -167,7 +167,16 @@ mod tests {
     }
 
     fn steer(obstacles: &[Disk], protected: &Disk, loop_centre: Vec2, swarm_centre: Vec2) -> Vec2 {
-        guiding_velocity(loop_centre, LOOP_RADIUS, swarm_centre, &safe(), protected, obstacles, 1.0, &GuidingConfig::default())
+        guiding_velocity(
+            loop_centre,
+            LOOP_RADIUS,
+            swarm_centre,
+            &safe(),
+            protected,
+            obstacles,
+            1.0,
+            &GuidingConfig::default(),
+        )
     }
 
     #[test]
@@ -245,12 +254,14 @@ mod tests {
     fn boxed_in_loop_trades_contact_time_against_the_reference() {
         // A ring of obstacles 0.9 m beyond the inflated radius (every candidate reaches one
         // within 5 s) and one 0.1 m straight ahead, on the reference's path.
-        let mut obstacles: Vec<Disk> = (0..12)
-            .map(|m| Disk { centre: 4.9 * heading_vector(2.0 * PI * m as Real / 12.0), radius: 2.0 })
-            .collect();
+        let mut obstacles: Vec<Disk> =
+            (0..12).map(|m| Disk { centre: 4.9 * heading_vector(2.0 * PI * m as Real / 12.0), radius: 2.0 }).collect();
         obstacles.push(Disk { centre: vec2(4.1, 0.0), radius: 2.0 });
         let contact = |v: Vec2| {
-            obstacles.iter().map(|o| time_to_contact(-o.centre, v, o.radius + LOOP_RADIUS, 5.0)).fold(Real::INFINITY, Real::min)
+            obstacles
+                .iter()
+                .map(|o| time_to_contact(-o.centre, v, o.radius + LOOP_RADIUS, 5.0))
+                .fold(Real::INFINITY, Real::min)
         };
         let reference = vec2(1.0, 0.0);
         assert!(candidate_velocities(1.0).all(|v| contact(v).is_finite()), "no admissible candidate");

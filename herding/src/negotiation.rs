@@ -47,12 +47,7 @@ pub struct EstimateMessage {
 /// The defenders within `comm_radius` of defender `i` (excluding i), by actual positions.
 pub fn neighbours_within(i: usize, positions: &[Vec2], comm_radius: Real) -> Vec<usize> {
     let Some(&own) = positions.get(i) else { return Vec::new() };
-    positions
-        .iter()
-        .enumerate()
-        .filter(|&(j, p)| j != i && (p - own).norm() <= comm_radius)
-        .map(|(j, _)| j)
-        .collect()
+    positions.iter().enumerate().filter(|&(j, p)| j != i && (p - own).norm() <= comm_radius).map(|(j, _)| j).collect()
 }
 
 /// θ_i(k+1) for one defender from its own θ_i(k), its own rate π(s_i(k)), and the
@@ -98,8 +93,14 @@ mod tests {
     const DT: Real = 0.1;
 
     /// One synchronous negotiation step of the whole team with π = 0 and no packet loss.
-    fn consensus_step(thetas: &[Formation], positions: &[Vec2], comm_radius: Real, bounds: &FormationBounds) -> Vec<Formation> {
-        let neighbours: Vec<Vec<usize>> = (0..positions.len()).map(|i| neighbours_within(i, positions, comm_radius)).collect();
+    fn consensus_step(
+        thetas: &[Formation],
+        positions: &[Vec2],
+        comm_radius: Real,
+        bounds: &FormationBounds,
+    ) -> Vec<Formation> {
+        let neighbours: Vec<Vec<usize>> =
+            (0..positions.len()).map(|i| neighbours_within(i, positions, comm_radius)).collect();
         (0..thetas.len())
             .map(|i| {
                 let received: Vec<EstimateMessage> = neighbours[i]
@@ -107,7 +108,16 @@ mod tests {
                     .map(|&j| EstimateMessage { sender: j, theta: thetas[j], neighbour_count: neighbours[j].len() })
                     .collect();
                 let cfg = NegotiationConfig::default();
-                negotiate(&thetas[i], &FormationRate::default(), neighbours[i].len(), &received, DT, &cfg, bounds, Vec2::zeros())
+                negotiate(
+                    &thetas[i],
+                    &FormationRate::default(),
+                    neighbours[i].len(),
+                    &received,
+                    DT,
+                    &cfg,
+                    bounds,
+                    Vec2::zeros(),
+                )
             })
             .collect()
     }
@@ -153,7 +163,16 @@ mod tests {
         let b = Formation { centroid: vec2(1.0, 2.0), heading: 0.5, chord: 2.0, opening: 3.0 };
         // d_i = 1, d_j = 3: w = min(0.1, 1/4) = 0.1.
         let msg = EstimateMessage { sender: 1, theta: b, neighbour_count: 3 };
-        let next = negotiate(&a, &FormationRate::default(), 1, &[msg], DT, &NegotiationConfig::default(), &bounds, Vec2::zeros());
+        let next = negotiate(
+            &a,
+            &FormationRate::default(),
+            1,
+            &[msg],
+            DT,
+            &NegotiationConfig::default(),
+            &bounds,
+            Vec2::zeros(),
+        );
         let expected = Formation { centroid: vec2(0.1, 0.2), heading: 0.05, chord: 1.1, opening: 2.1 };
         assert!(max_deviation_from(&[next], expected.to_array()) < 1e-12);
         // With c_θ = 0.5 the cap is 0.05; with d_j = 19 the weight is 1/20 = 0.05 too.
@@ -161,7 +180,16 @@ mod tests {
         let next = negotiate(&a, &FormationRate::default(), 1, &[msg], DT, &slow, &bounds, Vec2::zeros());
         assert!((next.chord - 1.05).abs() < 1e-12);
         let crowded = EstimateMessage { neighbour_count: 19, ..msg };
-        let next = negotiate(&a, &FormationRate::default(), 1, &[crowded], DT, &NegotiationConfig::default(), &bounds, Vec2::zeros());
+        let next = negotiate(
+            &a,
+            &FormationRate::default(),
+            1,
+            &[crowded],
+            DT,
+            &NegotiationConfig::default(),
+            &bounds,
+            Vec2::zeros(),
+        );
         assert!((next.chord - 1.05).abs() < 1e-12);
     }
 
@@ -169,7 +197,8 @@ mod tests {
     fn own_rate_moves_the_centroid_in_the_formation_frame_and_is_clipped() {
         let bounds = FormationBounds::default();
         let own = Formation { centroid: vec2(0.0, 0.0), heading: PI / 2.0, chord: 2.99, opening: 2.0 };
-        let rate = FormationRate { centroid_velocity: vec2(1.0, 0.0), heading_rate: 0.2, chord_rate: 0.4, opening_rate: 0.0 };
+        let rate =
+            FormationRate { centroid_velocity: vec2(1.0, 0.0), heading_rate: 0.2, chord_rate: 0.4, opening_rate: 0.0 };
         let next = negotiate(&own, &rate, 0, &[], DT, &NegotiationConfig::default(), &bounds, Vec2::zeros());
         assert!((next.centroid - vec2(0.0, 0.1)).norm() < 1e-12, "formation x is world +y at φ = π/2");
         assert!((next.heading - (PI / 2.0 + 0.02)).abs() < 1e-12);
@@ -181,7 +210,16 @@ mod tests {
         let bounds = FormationBounds::default();
         let a = Formation { centroid: vec2(0.0, 0.0), heading: 0.0, chord: 1.0, opening: 2.0 };
         let msg = EstimateMessage { sender: 1, theta: Formation { chord: 2.0, ..a }, neighbour_count: 1 };
-        let next = negotiate(&a, &FormationRate::default(), 1, &[msg], DT, &NegotiationConfig { gain: 0.0 }, &bounds, Vec2::zeros());
+        let next = negotiate(
+            &a,
+            &FormationRate::default(),
+            1,
+            &[msg],
+            DT,
+            &NegotiationConfig { gain: 0.0 },
+            &bounds,
+            Vec2::zeros(),
+        );
         assert_eq!(next, a);
     }
 

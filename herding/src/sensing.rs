@@ -260,9 +260,10 @@ impl Navigation {
                 }
                 *f
             }
-            slot @ None => {
-                *slot.insert(AttackerFilter { x: AxisFilter::start(along(0), variances), y: AxisFilter::start(along(1), variances) })
-            }
+            slot @ None => *slot.insert(AttackerFilter {
+                x: AxisFilter::start(along(0), variances),
+                y: AxisFilter::start(along(1), variances),
+            }),
         };
         filter.estimate()
     }

@@ -4,7 +4,9 @@ use herding::InitKind;
 use herding::formation::FormationRate;
 use herding::scenario::{HiddenSource, Scenario};
 use herding::scripted::ScriptedStrategy;
-use herding::world::{DefenderStrategy, MissionContext, Observation, PerfectLinks, START_STREAM, World, WorldOptions, mission_rng};
+use herding::world::{
+    DefenderStrategy, MissionContext, Observation, PerfectLinks, START_STREAM, World, WorldOptions, mission_rng,
+};
 use herding::{Outcome, formation::Formation};
 
 fn start_world(scenario: &Scenario, seed: u64, init: InitKind) -> World {
@@ -82,8 +84,10 @@ fn scripted_strategy_surrounds_noise_free_train_starts() {
         let mut surrounded = 0;
         let trials = 40;
         for seed in 0..trials {
-            let start = scenario.sample_start(&mut mission_rng(seed, START_STREAM), Some(init), Some(HiddenSource::Drawn));
-            let mut world = World::new(&scenario, start, seed, WorldOptions { end_on_surround: true, ..Default::default() });
+            let start =
+                scenario.sample_start(&mut mission_rng(seed, START_STREAM), Some(init), Some(HiddenSource::Drawn));
+            let mut world =
+                World::new(&scenario, start, seed, WorldOptions { end_on_surround: true, ..Default::default() });
             if world.run(&mut ScriptedStrategy::default(), &mut PerfectLinks) == Outcome::Surrounded {
                 surrounded += 1;
             }

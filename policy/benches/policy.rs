@@ -23,7 +23,13 @@ fn random_batch(rng: &mut ChaCha8Rng) -> Batch {
         let s2 = random_state(rng);
         let a: Vec<f32> = (0..5).map(|_| rng.random_range(-1.0..1.0)).collect();
         let terminal = rng.random_bool(0.01);
-        replay.push(Transition { state: &s, action: &a, reward: rng.random_range(-2.0..0.0), next_state: &s2, terminal });
+        replay.push(Transition {
+            state: &s,
+            action: &a,
+            reward: rng.random_range(-2.0..0.0),
+            next_state: &s2,
+            terminal,
+        });
     }
     replay.sample(64, rng)
 }

@@ -114,7 +114,12 @@ mod tests {
     #[test]
     fn normalised_round_trip_inside_the_box() {
         let map = ActionMap::default();
-        let rate = FormationRate { centroid_velocity: vec2(0.6, -0.9), heading_rate: 0.1, chord_rate: -0.4, opening_rate: 0.5 };
+        let rate = FormationRate {
+            centroid_velocity: vec2(0.6, -0.9),
+            heading_rate: 0.1,
+            chord_rate: -0.4,
+            opening_rate: 0.5,
+        };
         let back = map.to_rate(&map.to_normalised(&rate)).to_array();
         for (a, b) in back.iter().zip(&rate.to_array()) {
             assert!((a - b).abs() < 1e-6);

@@ -189,8 +189,8 @@ pub fn load_metadata(dir: &Path) -> Result<CheckpointMetadata, CheckpointError> 
     }
     let text = std::fs::read_to_string(&path)
         .map_err(|e| CheckpointError::Corrupt { path: path.clone(), reason: e.to_string() })?;
-    let metadata: CheckpointMetadata =
-        serde_json::from_str(&text).map_err(|e| CheckpointError::Corrupt { path: path.clone(), reason: e.to_string() })?;
+    let metadata: CheckpointMetadata = serde_json::from_str(&text)
+        .map_err(|e| CheckpointError::Corrupt { path: path.clone(), reason: e.to_string() })?;
     metadata.validate(dir)?;
     Ok(metadata)
 }

@@ -267,9 +267,7 @@ impl HerdingEnv {
             return StepOutcome { state: self.state.to_vec(), reward: 0.0, terminal: true, truncated: false, info };
         };
         world.step(&mut self.team, &mut PerfectLinks);
-        let Some(record) = world.last.as_ref() else {
-            unreachable!("World::step leaves its record")
-        };
+        let Some(record) = world.last.as_ref() else { unreachable!("World::step leaves its record") };
         let event = if record.breach {
             StepEvent::Breach
         } else if record.surrounded {

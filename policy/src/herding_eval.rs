@@ -50,7 +50,8 @@ pub fn evaluate_herding(
     episodes: usize,
     first_seed: u64,
 ) -> EvaluationSummary {
-    let config = HerdingEnvConfig { init, reward, fixed_hidden_episodes: 0, step_cap: u32::MAX, ..HerdingEnvConfig::default() };
+    let config =
+        HerdingEnvConfig { init, reward, fixed_hidden_episodes: 0, step_cap: u32::MAX, ..HerdingEnvConfig::default() };
     let mut env = HerdingEnv::new(scenario.clone(), config);
     env.set_team_actor(actor.clone());
     let mut policy = actor.clone();
@@ -59,11 +60,8 @@ pub fn evaluate_herding(
     let dt = scenario.model.dt;
     let count = |o: Outcome| reports.iter().filter(|r| r.last_info.and_then(|i| i.outcome) == Some(o)).count();
     let n = reports.len().max(1) as f64;
-    let times = reports
-        .iter()
-        .filter(|r| r.last_info.is_some_and(|i| i.surrounded()))
-        .map(|r| r.steps as f64 * dt)
-        .collect();
+    let times =
+        reports.iter().filter(|r| r.last_info.is_some_and(|i| i.surrounded())).map(|r| r.steps as f64 * dt).collect();
     EvaluationSummary {
         episodes: reports.len(),
         first_seed,

@@ -443,7 +443,8 @@ mod tests {
             assert!((p - a).abs() < 0.1);
         }
         // The target actor follows the cloned actor exactly.
-        let target = tensor_values(learner.target_actor().forward(matrix(states, 16, 1, &ComputeBackend::default().device())));
+        let target =
+            tensor_values(learner.target_actor().forward(matrix(states, 16, 1, &ComputeBackend::default().device())));
         assert_eq!(target, predicted);
     }
 }

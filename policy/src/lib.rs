@@ -41,6 +41,6 @@ pub mod pipeline;
 pub mod replay;
 pub mod reward;
 pub mod state_encoding;
+pub mod strategy;
 pub mod toy;
 pub mod training;
-pub mod strategy;

@@ -246,7 +246,13 @@ impl PipelineRun {
     /// A run that continues from trained networks after `episodes_done` episodes: no
     /// behaviour cloning, no frozen phase and no random warm-up; td3bc collects fresh
     /// demonstrations for its BC term.
-    pub fn resume(config: PipelineConfig, env: HerdingEnv, actor: Actor, critics: Option<CriticSet>, episodes_done: usize) -> Self {
+    pub fn resume(
+        config: PipelineConfig,
+        env: HerdingEnv,
+        actor: Actor,
+        critics: Option<CriticSet>,
+        episodes_done: usize,
+    ) -> Self {
         Self::build(config, env, Some((actor, critics)), episodes_done)
     }
 
@@ -265,7 +271,12 @@ impl PipelineRun {
         let mut learner = match networks {
             Some((actor, critics)) => {
                 let critics = critics.unwrap_or_else(|| {
-                    CriticSet::new(shape, learner_config.critic_count(), config.seed.wrapping_add(1000), &backend.device())
+                    CriticSet::new(
+                        shape,
+                        learner_config.critic_count(),
+                        config.seed.wrapping_add(1000),
+                        &backend.device(),
+                    )
                 });
                 Learner::from_networks(actor, critics, learner_config, backend, config.seed)
             }
@@ -302,7 +313,8 @@ impl PipelineRun {
         let config_now = if frozen { frozen_config(learner_config) } else { learner_config };
         learner = Learner::from_networks(learner.actor(), learner.critics(), config_now, backend, config.seed);
         env.set_episodes_started(episodes_done);
-        let random_warmup = if resumed || config.pipeline.uses_demonstrations() { 0 } else { config.random_warmup_steps };
+        let random_warmup =
+            if resumed || config.pipeline.uses_demonstrations() { 0 } else { config.random_warmup_steps };
         let policy = ActorInference::from_actor(&learner.actor());
         Self {
             episode_seeds: ChaCha8Rng::seed_from_u64(config.seed ^ 0xe915_0de5 ^ episodes_done as u64),

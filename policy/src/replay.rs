@@ -164,7 +164,13 @@ mod tests {
 
     fn push_numbered(buffer: &mut ReplayBuffer, k: usize) {
         let x = k as f32;
-        buffer.push(Transition { state: &[x], action: &[-x], reward: 10.0 * x, next_state: &[x + 0.5], terminal: k % 2 != 1 });
+        buffer.push(Transition {
+            state: &[x],
+            action: &[-x],
+            reward: 10.0 * x,
+            next_state: &[x + 0.5],
+            terminal: k % 2 != 1,
+        });
     }
 
     #[test]

@@ -20,8 +20,18 @@ pub const STATE_FEATURES: usize = 12;
 
 /// The features' names, in order (for logs and checkpoint metadata).
 pub const FEATURE_NAMES: [&str; STATE_FEATURES] = [
-    "zeta", "beta", "r_att_pi", "r_dp", "cos_phi_dp", "sin_phi_dp", "r_ad", "cos_phi_ad", "sin_phi_ad", "v_rel",
-    "cos_phi_v", "sin_phi_v",
+    "zeta",
+    "beta",
+    "r_att_pi",
+    "r_dp",
+    "cos_phi_dp",
+    "sin_phi_dp",
+    "r_ad",
+    "cos_phi_ad",
+    "sin_phi_ad",
+    "v_rel",
+    "cos_phi_v",
+    "sin_phi_v",
 ];
 
 /// What one defender knows when it decides, at policy scale.

@@ -205,7 +205,8 @@ mod tests {
             notes: String::new(),
         };
         save_checkpoint(&dir, &metadata, &actor, None).unwrap();
-        let mut strategy = PolicyStrategy::from_checkpoint(&load_checkpoint(&dir, ComputeBackend::default()).unwrap()).unwrap();
+        let mut strategy =
+            PolicyStrategy::from_checkpoint(&load_checkpoint(&dir, ComputeBackend::default()).unwrap()).unwrap();
         assert!(!strategy.encoder().velocity_observation);
         strategy.reset(&context());
         let inputs = strategy.state_inputs(&observation(), &own()).unwrap();

@@ -332,7 +332,8 @@ mod tests {
     fn stores_executed_actions_scaled_rewards_and_only_true_terminals() {
         let shape = NetworkShape { state_dim: 1, action_dim: 1, hidden: 4 };
         let learner = Learner::new(shape, LearnerConfig::ddpg(), ComputeBackend::default(), 0);
-        let config = TrainingConfig { episodes: 8, warmup_steps: 1000, reward_scale: 0.5, seed: 3, ..TrainingConfig::default() };
+        let config =
+            TrainingConfig { episodes: 8, warmup_steps: 1000, reward_scale: 0.5, seed: 3, ..TrainingConfig::default() };
         let mut trainer = Trainer::new(learner, config);
         let mut env = ThreeSteps { seed: 0, steps: 0 };
         let mut reports = Vec::new();
@@ -364,7 +365,8 @@ mod tests {
     #[test]
     fn updates_start_after_the_warm_up() {
         let shape = NetworkShape { state_dim: 1, action_dim: 1, hidden: 4 };
-        let learner = Learner::new(shape, LearnerConfig { batch_size: 4, ..LearnerConfig::ddpg() }, ComputeBackend::default(), 0);
+        let learner =
+            Learner::new(shape, LearnerConfig { batch_size: 4, ..LearnerConfig::ddpg() }, ComputeBackend::default(), 0);
         let config = TrainingConfig { episodes: 4, warmup_steps: 6, seed: 1, ..TrainingConfig::default() };
         let mut trainer = Trainer::new(learner, config);
         let mut env = ThreeSteps { seed: 0, steps: 0 };

@@ -57,7 +57,8 @@ fn run(args: &[String]) -> Result<(), String> {
         lateness.max()
     );
     for limit_us in [1_000, 10_000, (0.1 * period_us) as u64] {
-        let over: u64 = lateness.iter_recorded().filter(|v| v.value_iterated_to() > limit_us).map(|v| v.count_at_value()).sum();
+        let over: u64 =
+            lateness.iter_recorded().filter(|v| v.value_iterated_to() > limit_us).map(|v| v.count_at_value()).sum();
         println!("ticks later than {limit_us} us: {over}");
     }
     println!("latest ticks (lateness us, tick, wall-clock s):");

@@ -116,7 +116,11 @@ enum Hold {
     Nothing,
     /// The request lasts while the file is open.
     LatencyRequest(#[allow(dead_code)] File),
-    Spinners { stop: Arc<AtomicBool>, threads: Vec<JoinHandle<Duration>>, tids: Vec<i32> },
+    Spinners {
+        stop: Arc<AtomicBool>,
+        threads: Vec<JoinHandle<Duration>>,
+        tids: Vec<i32>,
+    },
 }
 
 impl AwakeCores {

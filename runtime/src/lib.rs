@@ -75,9 +75,7 @@ pub use keep_awake::{AwakeCores, AwakeReport, KeepAwake};
 pub use monitor::{LatencyMonitor, LatencySummary, Verdict};
 pub use node::{RunPrefix, RuntimeNode};
 pub use supervisor::{
-    ChildContext, ChildSpec, HeartbeatPublisher, RestartPolicy, Supervisor, SupervisorConfig,
-    SupervisorReport, SupervisorStatus,
+    ChildContext, ChildSpec, HeartbeatPublisher, RestartPolicy, Supervisor, SupervisorConfig, SupervisorReport,
+    SupervisorStatus,
 };
-pub use topic::{
-    Connect, MessageHeader, Receive, Stamped, Topic, TopicPublisher, TopicQos, TopicSubscriber, WaitMode,
-};
+pub use topic::{Connect, MessageHeader, Receive, Stamped, Topic, TopicPublisher, TopicQos, TopicSubscriber, WaitMode};

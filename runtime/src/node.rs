@@ -44,16 +44,12 @@ pub enum NameError {
 impl RunPrefix {
     /// A prefix for run `run_id` (characters `[A-Za-z0-9_.-]`).
     pub fn new(run_id: &str) -> Result<Self, NameError> {
-        let valid = !run_id.is_empty()
-            && run_id
-                .chars()
-                .all(|c| c.is_ascii_alphanumeric() || matches!(c, '_' | '.' | '-'));
+        let valid =
+            !run_id.is_empty() && run_id.chars().all(|c| c.is_ascii_alphanumeric() || matches!(c, '_' | '.' | '-'));
         if !valid {
             return Err(NameError::BadRunId(run_id.to_owned()));
         }
-        Ok(Self {
-            run_id: run_id.to_owned(),
-        })
+        Ok(Self { run_id: run_id.to_owned() })
     }
 
     /// A prefix no other live process uses: `<tag>-<pid>-<counter>`.
@@ -63,17 +59,9 @@ impl RunPrefix {
         let n = COUNTER.fetch_add(1, Ordering::Relaxed);
         let tag: String = tag
             .chars()
-            .map(|c| {
-                if c.is_ascii_alphanumeric() || matches!(c, '_' | '.' | '-') {
-                    c
-                } else {
-                    '_'
-                }
-            })
+            .map(|c| if c.is_ascii_alphanumeric() || matches!(c, '_' | '.' | '-') { c } else { '_' })
             .collect();
-        Self {
-            run_id: format!("{tag}-{}-{n}", std::process::id()),
-        }
+        Self { run_id: format!("{tag}-{}-{n}", std::process::id()) }
     }
 
     /// The run id alone.
@@ -93,8 +81,7 @@ impl RunPrefix {
 
     /// Whether a service or node name belongs to this run.
     pub fn owns(&self, name: &str) -> bool {
-        name.strip_prefix(&self.as_path())
-            .is_some_and(|rest| rest.starts_with('/'))
+        name.strip_prefix(&self.as_path()).is_some_and(|rest| rest.starts_with('/'))
     }
 
     /// The names of the services iceoryx2 lists under this prefix now, sorted:
@@ -116,9 +103,9 @@ impl RunPrefix {
 
     /// A stable 64-bit id of the run (FNV-1a of the run id), for message headers.
     pub fn numeric_id(&self) -> u64 {
-        self.run_id.bytes().fold(0xcbf2_9ce4_8422_2325_u64, |h, b| {
-            (h ^ u64::from(b)).wrapping_mul(0x0000_0100_0000_01b3)
-        })
+        self.run_id
+            .bytes()
+            .fold(0xcbf2_9ce4_8422_2325_u64, |h, b| (h ^ u64::from(b)).wrapping_mul(0x0000_0100_0000_01b3))
     }
 }
 
@@ -174,15 +161,8 @@ impl RuntimeNode {
         let node = NodeBuilder::new()
             .name(&name)
             .create::<ipc::Service>()
-            .map_err(|e| NodeError::Create {
-                name: full.clone(),
-                reason: format!("{e:?}"),
-            })?;
-        Ok(Self {
-            node,
-            prefix: prefix.clone(),
-            process_name: process_name.to_owned(),
-        })
+            .map_err(|e| NodeError::Create { name: full.clone(), reason: format!("{e:?}") })?;
+        Ok(Self { node, prefix: prefix.clone(), process_name: process_name.to_owned() })
     }
 
     /// The run prefix.

@@ -27,7 +27,9 @@ pub enum SchedulingError {
         cause: std::io::Error,
     },
     /// `mlockall` failed (the RLIMIT_MEMLOCK of an unprivileged process, usually).
-    #[error("the kernel refused to lock the process's memory ({cause}; it needs root, CAP_IPC_LOCK or a larger `ulimit -l`)")]
+    #[error(
+        "the kernel refused to lock the process's memory ({cause}; it needs root, CAP_IPC_LOCK or a larger `ulimit -l`)"
+    )]
     LockRefused {
         /// The OS error.
         cause: std::io::Error,

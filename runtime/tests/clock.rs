@@ -24,10 +24,7 @@ fn fifteen_hertz_for_thirty_steps_has_no_misses_and_keeps_the_grid() {
     assert_eq!(starts.len(), 30);
     for (k, t) in &starts {
         let late = t.saturating_since(clock.step_start(*k));
-        assert!(
-            late < Duration::from_millis(30),
-            "step {k} started {late:?} late"
-        );
+        assert!(late < Duration::from_millis(30), "step {k} started {late:?} late");
         assert!(*t >= clock.step_start(*k), "step {k} started early");
     }
     let span = starts[29].1.saturating_since(starts[0].1);
@@ -57,10 +54,7 @@ fn shared_epoch_puts_two_clocks_on_one_grid() {
     let a = RealtimeClock::with_epoch(epoch, 15.0, None);
     let b = RealtimeClock::with_epoch(epoch, 15.0, None).starting_at(5);
     assert_eq!(a.step_start(5), b.step_start(5));
-    assert_eq!(
-        a.step_start(3).saturating_since(epoch),
-        Duration::from_nanos(200_000_000)
-    );
+    assert_eq!(a.step_start(3).saturating_since(epoch), Duration::from_nanos(200_000_000));
 }
 
 #[test]

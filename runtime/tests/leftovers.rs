@@ -22,9 +22,7 @@ fn a_sigkilled_runs_leftovers_are_removed_by_the_next_run() {
         .spawn()
         .unwrap();
     let mut line = String::new();
-    std::io::BufReader::new(echo.stdout.take().unwrap())
-        .read_line(&mut line)
-        .unwrap();
+    std::io::BufReader::new(echo.stdout.take().unwrap()).read_line(&mut line).unwrap();
     assert_eq!(line, "ready\n", "echo never opened its topics");
     let mut footprint = RunFootprint::default();
     assert!(eventually(Duration::from_secs(2), || {
@@ -34,29 +32,18 @@ fn a_sigkilled_runs_leftovers_are_removed_by_the_next_run() {
     echo.kill().unwrap(); // SIGKILL: no cleanup by the process itself
     echo.wait().unwrap();
     let leaked = footprint.files();
-    assert!(
-        leaked.len() >= 10,
-        "SIGKILL should leave files behind: {leaked:?}"
-    );
+    assert!(leaked.len() >= 10, "SIGKILL should leave files behind: {leaked:?}");
     assert_eq!(dead_node_pids(&crashed).len(), 1);
 
     let mut config = SupervisorConfig::new(RunPrefix::unique("next"));
     config.log_to_stderr = false;
     let next_prefix = config.prefix.clone();
     let supervisor = Supervisor::new(config, vec![]).unwrap();
-    assert!(
-        footprint.files().is_empty(),
-        "left after the next run started: {:#?}",
-        footprint.files()
-    );
+    assert!(footprint.files().is_empty(), "left after the next run started: {:#?}", footprint.files());
     assert!(dead_node_pids(&crashed).is_empty());
     let next_footprint = RunFootprint::collect(&next_prefix);
     let report = supervisor.shutdown();
     assert!(report.files_left.is_empty());
     assert!(!next_footprint.is_empty());
-    assert!(
-        next_footprint.files().is_empty(),
-        "{:#?}",
-        next_footprint.files()
-    );
+    assert!(next_footprint.files().is_empty(), "{:#?}", next_footprint.files());
 }

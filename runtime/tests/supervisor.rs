@@ -8,8 +8,7 @@ use common::{TESTNODE, assert_no_files_left};
 use herding_runtime::fault::{FaultEvent, KillSpec};
 use herding_runtime::node::RunPrefix;
 use herding_runtime::supervisor::{
-    ChildSpec, DeathCause, RestartPolicy, RunFootprint, Supervisor, SupervisorConfig,
-    SupervisorError, SupervisorStatus,
+    ChildSpec, DeathCause, RestartPolicy, RunFootprint, Supervisor, SupervisorConfig, SupervisorError, SupervisorStatus,
 };
 
 fn child(name: &str) -> ChildSpec {
@@ -27,15 +26,11 @@ fn a_killed_child_is_restarted_counted_and_logged_with_its_step() {
     let config = config("restart");
     let prefix = config.prefix.clone();
     let mut supervisor = Supervisor::new(config, vec![child("a"), child("b")]).unwrap();
-    supervisor.schedule_kills([KillSpec {
-        process: "b".into(),
-        step: 10,
-    }]);
+    supervisor.schedule_kills([KillSpec { process: "b".into(), step: 10 }]);
     supervisor.start().unwrap();
     let first_pid = supervisor.pid("b").unwrap();
     let footprint = RunFootprint::collect(&prefix);
-    let status = supervisor
-        .run_until(|s| s.restart_count("b") == 1 && s.is_ready("b") && s.current_step() > Some(15));
+    let status = supervisor.run_until(|s| s.restart_count("b") == 1 && s.is_ready("b") && s.current_step() > Some(15));
     assert_eq!(status, SupervisorStatus::Running);
     assert_ne!(supervisor.pid("b"), Some(first_pid));
     let report = supervisor.shutdown();
@@ -44,37 +39,15 @@ fn a_killed_child_is_restarted_counted_and_logged_with_its_step() {
     assert_eq!(restart.process, "b");
     assert_eq!(restart.attempt, 1);
     assert_eq!(restart.cause, DeathCause::Signaled { signal: 9 });
-    assert!(
-        restart.step.is_some_and(|s| (10..15).contains(&s)),
-        "{:?}",
-        restart.step
-    );
+    assert!(restart.step.is_some_and(|s| (10..15).contains(&s)), "{:?}", restart.step);
     let kinds: Vec<&FaultEvent> = report.fault_log.records.iter().map(|r| &r.event).collect();
     assert_eq!(
         kinds,
-        [
-            &FaultEvent::Kill {
-                process: "b".into()
-            },
-            &FaultEvent::Restart {
-                process: "b".into(),
-                attempt: 1
-            }
-        ]
+        [&FaultEvent::Kill { process: "b".into() }, &FaultEvent::Restart { process: "b".into(), attempt: 1 }]
     );
     assert!(report.fault_log.records[0].step >= 10);
-    assert!(
-        report.stragglers_killed.is_empty(),
-        "children honour SIGTERM"
-    );
-    assert!(
-        report
-            .children
-            .iter()
-            .all(|c| c.end == Some(DeathCause::Exited { code: 0 })),
-        "{:?}",
-        report.children
-    );
+    assert!(report.stragglers_killed.is_empty(), "children honour SIGTERM");
+    assert!(report.children.iter().all(|c| c.end == Some(DeathCause::Exited { code: 0 })), "{:?}", report.children);
     assert!(report.files_left.is_empty(), "{:?}", report.files_left);
     assert_no_files_left(&footprint, &prefix);
 }
@@ -91,11 +64,7 @@ fn a_silent_child_is_killed_after_the_heartbeat_timeout_and_restarted() {
     supervisor.run_until(|s| s.restart_count("h") == 1 && s.is_ready("h"));
     let report = supervisor.shutdown();
     assert_eq!(report.restarts[0].cause, DeathCause::HeartbeatTimeout);
-    assert_eq!(
-        report.restarts[0].step,
-        Some(2),
-        "last step beaten before hanging at 3"
-    );
+    assert_eq!(report.restarts[0].step, Some(2), "last step beaten before hanging at 3");
     assert_no_files_left(&footprint, &prefix);
 }
 
@@ -103,11 +72,7 @@ fn a_silent_child_is_killed_after_the_heartbeat_timeout_and_restarted() {
 fn children_that_finish_end_the_run_without_restarts() {
     let config = config("finish");
     let prefix = config.prefix.clone();
-    let short = |n: &str| {
-        child(n)
-            .env("HERD_TEST_STEPS", "5")
-            .env("HERD_TEST_PERIOD_MS", "10")
-    };
+    let short = |n: &str| child(n).env("HERD_TEST_STEPS", "5").env("HERD_TEST_PERIOD_MS", "10");
     let mut supervisor = Supervisor::new(config, vec![short("x"), short("y")]).unwrap();
     supervisor.start().unwrap();
     let footprint = RunFootprint::collect(&prefix);
@@ -142,13 +107,9 @@ fn a_child_that_waits_for_the_start_signal_begins_only_after_every_child_is_read
     assert!(report.restarts.is_empty());
     let time = |file: &str| -> u64 {
         let path = logs.join(file);
-        std::fs::read_to_string(&path)
-            .unwrap_or_else(|e| panic!("{}: {e}", path.display()))
-            .parse()
-            .unwrap()
+        std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display())).parse().unwrap()
     };
-    let (pacer_ready, pacer_start, slow_ready) =
-        (time("pacer.ready"), time("pacer.start"), time("slow.ready"));
+    let (pacer_ready, pacer_start, slow_ready) = (time("pacer.ready"), time("pacer.start"), time("slow.ready"));
     assert!(
         slow_ready >= pacer_ready + 200_000_000,
         "the slow child was ready {} ms after the pacer",
@@ -170,27 +131,13 @@ fn a_failing_child_without_restarts_left_makes_the_supervisor_give_up() {
         .env("HERD_TEST_STEPS", "3")
         .env("HERD_TEST_PERIOD_MS", "10")
         .env("HERD_TEST_EXIT_CODE", "3")
-        .restart(RestartPolicy {
-            max: 1,
-            window_s: 60.0,
-            backoff_ms: 10,
-        });
+        .restart(RestartPolicy { max: 1, window_s: 60.0, backoff_ms: 10 });
     let mut supervisor = Supervisor::new(config, vec![failing]).unwrap();
     supervisor.start().unwrap();
     let status = supervisor.run_until(|_| false);
-    assert_eq!(
-        status,
-        SupervisorStatus::GaveUp {
-            process: "f".into(),
-            cause: DeathCause::Exited { code: 3 }
-        }
-    );
+    assert_eq!(status, SupervisorStatus::GaveUp { process: "f".into(), cause: DeathCause::Exited { code: 3 } });
     let report = supervisor.shutdown();
-    assert_eq!(
-        report.restarts.len(),
-        1,
-        "one restart allowed, then give up"
-    );
+    assert_eq!(report.restarts.len(), 1, "one restart allowed, then give up");
     assert!(report.files_left.is_empty());
 }
 
@@ -199,17 +146,12 @@ fn a_child_that_never_reports_ready_is_named_in_the_error() {
     let mut config = config("notready");
     config.ready_timeout = Duration::from_millis(400);
     config.shutdown_grace = Duration::from_millis(300);
-    let sleeper = ChildSpec::new("sleeper", "/bin/sleep")
-        .args(["30"])
-        .restart(RestartPolicy::NEVER);
+    let sleeper = ChildSpec::new("sleeper", "/bin/sleep").args(["30"]).restart(RestartPolicy::NEVER);
     let mut supervisor = Supervisor::new(config, vec![child("ok"), sleeper]).unwrap();
     match supervisor.start() {
         Err(SupervisorError::NotReady { missing }) => assert_eq!(missing, ["sleeper"]),
         Err(SupervisorError::GaveUpDuringStart { process, cause }) => {
-            assert_eq!(
-                (process.as_str(), cause),
-                ("sleeper", DeathCause::ReadyTimeout)
-            );
+            assert_eq!((process.as_str(), cause), ("sleeper", DeathCause::ReadyTimeout));
         }
         other => panic!("{other:?}"),
     }

@@ -29,10 +29,7 @@ fn round_trip(mode: WaitMode) {
             .stdout(std::process::Stdio::null())
             .spawn()
             .unwrap();
-        assert!(
-            eventually(Duration::from_secs(10), || ping.subscriber_count() == 1),
-            "echo never subscribed"
-        );
+        assert!(eventually(Duration::from_secs(10), || ping.subscriber_count() == 1), "echo never subscribed");
         footprint = RunFootprint::collect(&prefix);
         assert!(footprint.files().len() > 5, "{:#?}", footprint.files());
         let mut clock = LockstepClock::new(Some(STEPS));
@@ -71,8 +68,7 @@ fn steps_are_delivered_in_step_order_and_stale_ones_dropped() {
     let footprint;
     {
         let node = RuntimeNode::create(&prefix, "test").unwrap();
-        let topic =
-            Topic::<Probe>::open_or_create(&node, "t", &TopicQos::for_counts(1, 1, 8)).unwrap();
+        let topic = Topic::<Probe>::open_or_create(&node, "t", &TopicQos::for_counts(1, 1, 8)).unwrap();
         let publisher = topic.publisher(0).unwrap();
         let mut subscriber = topic.subscriber().unwrap();
         footprint = RunFootprint::collect(&prefix);
@@ -82,29 +78,18 @@ fn steps_are_delivered_in_step_order_and_stale_ones_dropped() {
         let soon = || MonotonicTime::now() + Duration::from_millis(200);
         let mut got = vec![];
         for k in 0..3 {
-            let Receive::Message(m) = subscriber.receive_step(k, soon()).unwrap() else {
-                panic!("step {k} missing")
-            };
+            let Receive::Message(m) = subscriber.receive_step(k, soon()).unwrap() else { panic!("step {k} missing") };
             got.push(m.payload.value);
         }
         assert_eq!(got, [0, 1, 2]);
         // step 3 never comes: time out after the deadline, keep step 5
         let start = MonotonicTime::now();
-        assert!(matches!(
-            subscriber.receive_step(3, soon()).unwrap(),
-            Receive::TimedOut
-        ));
+        assert!(matches!(subscriber.receive_step(3, soon()).unwrap(), Receive::TimedOut));
         assert!(MonotonicTime::now().saturating_since(start) >= Duration::from_millis(190));
         publisher.publish(4, &Probe::new(4)).unwrap();
-        let Receive::Message(m) = subscriber.receive_step(5, soon()).unwrap() else {
-            panic!("step 5 missing")
-        };
+        let Receive::Message(m) = subscriber.receive_step(5, soon()).unwrap() else { panic!("step 5 missing") };
         assert_eq!(m.payload.value, 5);
-        assert_eq!(
-            subscriber.stale_discarded(),
-            1,
-            "step 4 arrived after step 5 was asked for"
-        );
+        assert_eq!(subscriber.stale_discarded(), 1, "step 4 arrived after step 5 was asked for");
     }
     assert_no_files_left(&footprint, &prefix);
 }
@@ -115,9 +100,7 @@ fn collect_step_gathers_one_message_per_source_until_the_deadline() {
     let footprint;
     {
         let node = RuntimeNode::create(&prefix, "test").unwrap();
-        let topic =
-            Topic::<Probe>::open_or_create(&node, "estimates", &TopicQos::for_counts(3, 1, 4))
-                .unwrap();
+        let topic = Topic::<Probe>::open_or_create(&node, "estimates", &TopicQos::for_counts(3, 1, 4)).unwrap();
         let publishers: Vec<_> = (0..3).map(|i| topic.publisher(i).unwrap()).collect();
         let mut subscriber = topic.subscriber().unwrap();
         footprint = RunFootprint::collect(&prefix);
@@ -131,12 +114,9 @@ fn collect_step_gathers_one_message_per_source_until_the_deadline() {
         values.sort();
         assert_eq!(values, [70, 72]);
         for p in &publishers {
-            p.publish(8, &Probe::new(80 + u64::from(p.source())))
-                .unwrap();
+            p.publish(8, &Probe::new(80 + u64::from(p.source()))).unwrap();
         }
-        let full = subscriber
-            .collect_step(8, &[0, 1, 2], MonotonicTime::now() + Duration::from_secs(1))
-            .unwrap();
+        let full = subscriber.collect_step(8, &[0, 1, 2], MonotonicTime::now() + Duration::from_secs(1)).unwrap();
         assert_eq!(full.end, CollectEnd::Complete);
         assert_eq!(full.messages.len(), 3);
     }

@@ -21,9 +21,9 @@
 use std::path::{Path, PathBuf};
 use std::time::Duration;
 
+use herding::formation::Formation;
 use herding::scenario::{InitialState, MAX_ATTACKERS, MAX_DEFENDERS, Scenario, ScenarioError};
 use herding::world::{MissionContext, START_STREAM, WorldOptions, initial_estimates, mission_rng};
-use herding::formation::Formation;
 use herding_policy::choice::StrategyKind;
 use herding_runtime::fault::FaultSpecError;
 use herding_runtime::{FaultPlan, FaultSpec, KeepAwake, RestartPolicy, WaitMode};
@@ -348,7 +348,9 @@ impl Constellation {
         if n == 0 || n > MAX_DEFENDERS || m > MAX_ATTACKERS {
             return Err(ConstellationError::Invalid {
                 origin: origin.into(),
-                message: format!("{n} defenders and {m} attackers exceed the message capacities ({MAX_DEFENDERS}, {MAX_ATTACKERS})"),
+                message: format!(
+                    "{n} defenders and {m} attackers exceed the message capacities ({MAX_DEFENDERS}, {MAX_ATTACKERS})"
+                ),
             });
         }
         if let Some(p) = self.perturb_estimates
@@ -360,7 +362,8 @@ impl Constellation {
             });
         }
         let context = MissionContext::of(&scenario, &start);
-        let options = WorldOptions { perturb_estimates: self.perturb_estimates.filter(|&p| p > 0.0), ..WorldOptions::default() };
+        let options =
+            WorldOptions { perturb_estimates: self.perturb_estimates.filter(|&p| p > 0.0), ..WorldOptions::default() };
         Ok(Mission { scenario, start, context, faults, options })
     }
 
@@ -426,7 +429,8 @@ mod tests {
         let c = Constellation::parse(text, "fast.toml").unwrap();
         assert_eq!(c.timing.collect_wait_mode(), WaitMode::YieldThenBlock(Duration::from_micros(300)));
         assert_eq!(c.timing.realtime_priority, 10);
-        let err = Constellation::parse("scenario = \"train\"\n[timing]\nrealtime_priority = 100\n", "p.toml").unwrap_err();
+        let err =
+            Constellation::parse("scenario = \"train\"\n[timing]\nrealtime_priority = 100\n", "p.toml").unwrap_err();
         assert!(err.to_string().contains("p.toml") && err.to_string().contains("realtime_priority"), "{err}");
         let err = Constellation::parse("scenario = \"train\"\n[timing]\ncollect_poll_us = 2000000\n", "q").unwrap_err();
         assert!(err.to_string().contains("collect_poll_us"), "{err}");
@@ -436,11 +440,14 @@ mod tests {
     fn cores_are_left_to_the_kernel_unless_the_file_says_how_to_keep_them_awake() {
         assert_eq!(Constellation::default_embedded().timing.keep_cores_awake, KeepAwake::Off);
         for (text, method) in [("idle-poll", KeepAwake::IdlePoll), ("spin", KeepAwake::Spin), ("off", KeepAwake::Off)] {
-            let c = Constellation::parse(&format!("scenario = \"train\"\n[timing]\nkeep_cores_awake = \"{text}\"\n"), "a").unwrap();
+            let c =
+                Constellation::parse(&format!("scenario = \"train\"\n[timing]\nkeep_cores_awake = \"{text}\"\n"), "a")
+                    .unwrap();
             assert_eq!(c.timing.keep_cores_awake, method);
             assert_eq!(Constellation::parse(&c.to_toml(), "copy").unwrap(), c);
         }
-        let err = Constellation::parse("scenario = \"train\"\n[timing]\nkeep_cores_awake = \"always\"\n", "k.toml").unwrap_err();
+        let err = Constellation::parse("scenario = \"train\"\n[timing]\nkeep_cores_awake = \"always\"\n", "k.toml")
+            .unwrap_err();
         let text = err.to_string();
         assert!(text.contains("k.toml") && text.contains("keep_cores_awake") && text.contains("idle-poll"), "{text}");
     }
@@ -454,12 +461,16 @@ mod tests {
         let c = Constellation::parse(text, "r.toml").unwrap();
         assert_eq!(c.timing.estimate_exchange, EstimateExchange::Relay);
         assert_eq!(Constellation::parse(&c.to_toml(), "copy").unwrap(), c);
-        assert_eq!(c.process_names(2), ["plant", "sensing", "exchange", "defender-0", "defender-1", "controller", "monitor"]);
+        assert_eq!(
+            c.process_names(2),
+            ["plant", "sensing", "exchange", "defender-0", "defender-1", "controller", "monitor"]
+        );
         // 15 Hz: the exchange closes its window at 0.5 T, a defender waits until 0.55 T.
         let exchange = c.timing.input_wait(c.timing.negotiation_window, 1);
         let grace = c.timing.relayed_estimates_wait() - exchange;
         assert!(grace.abs_diff(Duration::from_micros(3_333)) < Duration::from_micros(1), "{grace:?}");
-        let err = Constellation::parse("scenario = \"train\"\n[timing]\nestimate_exchange = \"mesh\"\n", "e.toml").unwrap_err();
+        let err = Constellation::parse("scenario = \"train\"\n[timing]\nestimate_exchange = \"mesh\"\n", "e.toml")
+            .unwrap_err();
         let text = err.to_string();
         assert!(text.contains("e.toml") && text.contains("estimate_exchange") && text.contains("relay"), "{text}");
     }

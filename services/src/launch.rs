@@ -32,7 +32,9 @@ pub enum LaunchError {
     Constellation(#[from] ConstellationError),
     #[error("the stage program `{program}` is missing at {path} (build it with `cargo build -p herding-services`)")]
     MissingProgram { program: &'static str, path: String },
-    #[error("the policy strategy needs a trained model at {model}: {reason} (train one with `herd train`, or set strategy = \"scripted\")")]
+    #[error(
+        "the policy strategy needs a trained model at {model}: {reason} (train one with `herd train`, or set strategy = \"scripted\")"
+    )]
     MissingModel { model: String, reason: String },
     #[error("cannot prepare the output folder {path}: {source}")]
     Output { path: String, source: std::io::Error },
@@ -104,7 +106,8 @@ pub fn launch(constellation: &Constellation, out: &Path, bin_dir: &Path) -> Resu
     std::fs::write(&resolved, constellation.to_toml()).map_err(output_error(&resolved))?;
 
     let n = mission.defenders();
-    let common = ["--constellation".to_string(), resolved.display().to_string(), "--out".into(), out.display().to_string()];
+    let common =
+        ["--constellation".to_string(), resolved.display().to_string(), "--out".into(), out.display().to_string()];
     let spec = |name: String, program: &Path, restart: RestartPolicy| {
         ChildSpec::new(name, program).args(common.clone()).restart(restart)
     };
@@ -151,8 +154,7 @@ pub fn launch(constellation: &Constellation, out: &Path, bin_dir: &Path) -> Resu
     let report = supervisor.shutdown();
     let awake = awake.map_or_else(|refused| refused, AwakeCores::release);
     let plant = PlantSummary::read(&out).ok();
-    let latency = std::fs::read_to_string(out.join(files::SUMMARY))
-        .ok()
-        .and_then(|text| serde_json::from_str(&text).ok());
+    let latency =
+        std::fs::read_to_string(out.join(files::SUMMARY)).ok().and_then(|text| serde_json::from_str(&text).ok());
     Ok(RunResult { run_id, plant, latency, supervisor: report, awake, processes: ProcessStats::read_all(&out) })
 }

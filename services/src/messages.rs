@@ -65,10 +65,7 @@ fn pack<const C: usize>(robots: &[Robot]) -> [RobotState; C] {
 }
 
 fn unpack(message: &'static str, field: &'static str, states: &[RobotState]) -> Result<Vec<Robot>, MessageError> {
-    states
-        .iter()
-        .map(|s| finite(message, field, &s.values()).map(|_| s.to_robot()))
-        .collect()
+    states.iter().map(|s| finite(message, field, &s.values()).map(|_| s.to_robot())).collect()
 }
 
 /// Mission status carried by the world state.
@@ -141,7 +138,10 @@ impl WorldStateMsg {
     pub fn robots(&self) -> Result<(Vec<Robot>, Vec<Robot>), MessageError> {
         let n = within("WorldState", "defender_count", self.defender_count, MAX_DEFENDERS)?;
         let m = within("WorldState", "attacker_count", self.attacker_count, MAX_ATTACKERS)?;
-        Ok((unpack("WorldState", "defenders", &self.defenders[..n])?, unpack("WorldState", "attackers", &self.attackers[..m])?))
+        Ok((
+            unpack("WorldState", "defenders", &self.defenders[..n])?,
+            unpack("WorldState", "attackers", &self.attackers[..m])?,
+        ))
     }
 }
 
@@ -211,7 +211,13 @@ impl ObservationMsg {
     pub fn to_observation(&self) -> Result<Observation, MessageError> {
         let n = within("Observation", "defender_count", self.defender_count, MAX_DEFENDERS)?;
         let m = within("Observation", "attacker_count", self.attacker_count, MAX_ATTACKERS)?;
-        let swarm_values = [self.swarm_centre[0], self.swarm_centre[1], self.swarm_velocity[0], self.swarm_velocity[1], self.swarm_radius];
+        let swarm_values = [
+            self.swarm_centre[0],
+            self.swarm_centre[1],
+            self.swarm_velocity[0],
+            self.swarm_velocity[1],
+            self.swarm_radius,
+        ];
         finite("Observation", "swarm", &swarm_values)?;
         Ok(Observation {
             step: self.step,
@@ -326,7 +332,13 @@ pub struct Decision {
 
 impl From<&herding::world::DefenderDecision> for Decision {
     fn from(d: &herding::world::DefenderDecision) -> Self {
-        Self { defender: d.defender, slot: d.slot, slot_velocity: d.slot_velocity, rate: d.rate, theta_next: d.theta_next }
+        Self {
+            defender: d.defender,
+            slot: d.slot,
+            slot_velocity: d.slot_velocity,
+            rate: d.rate,
+            theta_next: d.theta_next,
+        }
     }
 }
 
@@ -378,10 +390,7 @@ impl CommandMsg {
 
     pub fn to_commands(&self) -> Result<Vec<Vec2>, MessageError> {
         let n = within("Command", "count", self.count, MAX_DEFENDERS)?;
-        self.commands[..n]
-            .iter()
-            .map(|c| finite("Command", "commands", c).map(|_| vec2(c[0], c[1])))
-            .collect()
+        self.commands[..n].iter().map(|c| finite("Command", "commands", c).map(|_| vec2(c[0], c[1]))).collect()
     }
 }
 

@@ -6,7 +6,9 @@ use herding_runtime::topic::TopicError;
 use herding_runtime::{RuntimeNode, Topic, TopicQos};
 
 use crate::constellation::EstimateExchange;
-use crate::messages::{CommandMsg, DecisionMsg, EstimateBatchMsg, EstimateMsg, ObservationMsg, StepReportMsg, WorldStateMsg};
+use crate::messages::{
+    CommandMsg, DecisionMsg, EstimateBatchMsg, EstimateMsg, ObservationMsg, StepReportMsg, WorldStateMsg,
+};
 
 /// Topic names under the run prefix.
 pub mod names {

@@ -8,8 +8,8 @@ use std::time::Duration;
 use anyhow::{Context, Result, bail};
 use clap::Parser;
 use herding_runtime::clock::MonotonicTime;
-use herding_runtime::supervisor::ChildContext;
 use herding_runtime::scheduling;
+use herding_runtime::supervisor::ChildContext;
 use herding_runtime::{Connect, FaultEvent, HeartbeatPublisher, RuntimeNode};
 
 use crate::constellation::{Constellation, Mission};
@@ -94,10 +94,9 @@ impl StageProcess {
     /// Stalls for the injected delay of this process at `step`, if any (logged).
     pub fn injected_delay(&mut self, step: u64) {
         if let Some(d) = self.mission.faults.delay_at(&self.child.name, step) {
-            self.stats.faults.record(
-                step,
-                FaultEvent::Delay { process: self.child.name.clone(), delay_ms: d.as_millis() as u64 },
-            );
+            self.stats
+                .faults
+                .record(step, FaultEvent::Delay { process: self.child.name.clone(), delay_ms: d.as_millis() as u64 });
             std::thread::sleep(d);
         }
     }

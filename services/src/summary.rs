@@ -32,7 +32,8 @@ impl LinkSummary {
     pub fn of<'a>(tallies: impl IntoIterator<Item = &'a LinkTally>) -> Self {
         let mut per_link: BTreeMap<(usize, usize), LinkTally> = BTreeMap::new();
         for t in tallies {
-            let e = per_link.entry((t.from, t.to)).or_insert(LinkTally { from: t.from, to: t.to, ..LinkTally::default() });
+            let e =
+                per_link.entry((t.from, t.to)).or_insert(LinkTally { from: t.from, to: t.to, ..LinkTally::default() });
             e.delivered += t.delivered;
             e.lost += t.lost;
             e.late += t.late;

@@ -35,10 +35,8 @@ fn the_runs_services_are_listed_while_it_runs_and_gone_after() {
     let child = spawn_herd(&["--mode", "realtime", "--steps", "60", "--out", &out_text]);
     // `herd run` names its run `run-<its pid>-0` (RunPrefix::unique).
     let prefix = RunPrefix::new(&format!("run-{}-0", child.id())).unwrap();
-    let mut expected: Vec<String> = TOPICS
-        .iter()
-        .flat_map(|t| [prefix.service_name(t), format!("{}.event", prefix.service_name(t))])
-        .collect();
+    let mut expected: Vec<String> =
+        TOPICS.iter().flat_map(|t| [prefix.service_name(t), format!("{}.event", prefix.service_name(t))]).collect();
     expected.sort();
     let start = Instant::now();
     let mut listed = Vec::new();

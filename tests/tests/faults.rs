@@ -68,8 +68,12 @@ fn assert_restarted_and_rejoined(summary: &serde_json::Value, out: &std::path::P
     let restart = &summary["restarts"][0];
     assert_eq!(restart["process"], "defender-3");
     assert!(restart["step"].as_u64().unwrap() >= 50, "{restart}");
-    let kinds: Vec<String> =
-        summary["faults"]["records"].as_array().unwrap().iter().map(|r| format!("{}:{}", r["kind"], r["step"])).collect();
+    let kinds: Vec<String> = summary["faults"]["records"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|r| format!("{}:{}", r["kind"], r["step"]))
+        .collect();
     assert!(kinds.iter().any(|k| k.starts_with("\"kill\"")), "{kinds:?}");
     assert!(kinds.iter().any(|k| k.starts_with("\"restart\"")), "{kinds:?}");
     // The new incarnation rejoined from its neighbours' estimates and worked to the end.

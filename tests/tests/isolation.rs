@@ -21,7 +21,8 @@ fn two_constellations_at_once_give_the_same_results_as_alone() {
         assert!(trajectory == in_process_trajectory(seed, 120), "seed {seed}: differs from the run alone");
     }
     let run_id = |dir: &std::path::Path| {
-        let s: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+        let s: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
         s["run_id"].as_str().unwrap().to_string()
     };
     assert_ne!(run_id(&a), run_id(&b));

@@ -7,13 +7,13 @@ use std::time::{Duration, Instant};
 use std::path::Path;
 
 use anyhow::{Context, Result, anyhow};
+use herding::Outcome;
+use herding::scenario::{HiddenSource, InitKind, InitialState, Scenario};
+use herding::world::{DefenderStrategy, PerfectLinks, START_STREAM, StepRecord, World, WorldOptions, mission_rng};
 use herding_policy::checkpoint::load_checkpoint;
 use herding_policy::choice::{StrategyKind as ChoiceKind, build_strategy, shipped_model_dir};
 use herding_policy::network::ComputeBackend;
 use herding_policy::strategy::PolicyStrategy;
-use herding::scenario::{HiddenSource, InitKind, InitialState, Scenario};
-use herding::world::{DefenderStrategy, PerfectLinks, START_STREAM, StepRecord, World, WorldOptions, mission_rng};
-use herding::Outcome;
 
 use crate::cli::{MissionArgs, StrategyKind};
 

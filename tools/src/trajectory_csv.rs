@@ -36,8 +36,16 @@ pub fn header(defenders: usize, attackers: usize) -> String {
         columns.push(format!("consensus_{p}"));
     }
     columns.extend(
-        ["min_defender_distance", "tracking_error", "strings", "surrounded_flag", "surrounded", "breach", "barrier_crossings"]
-            .map(String::from),
+        [
+            "min_defender_distance",
+            "tracking_error",
+            "strings",
+            "surrounded_flag",
+            "surrounded",
+            "breach",
+            "barrier_crossings",
+        ]
+        .map(String::from),
     );
     columns.join(",")
 }

@@ -76,7 +76,8 @@ fn a_malformed_override_exits_2() {
 fn a_missing_or_corrupt_policy_checkpoint_is_a_clear_error() {
     let dir = temp_dir("policy");
     let missing = dir.join("no-model");
-    let output = herd(&["sim", "--strategy", "policy", "--model", missing.to_str().unwrap(), "--out", dir.to_str().unwrap()]);
+    let output =
+        herd(&["sim", "--strategy", "policy", "--model", missing.to_str().unwrap(), "--out", dir.to_str().unwrap()]);
     let line = assert_bad_input(&output);
     assert!(line.contains("no-model"), "{line}");
     let corrupt = dir.join("corrupt");
@@ -139,7 +140,9 @@ fn sim_writes_summary_trajectory_and_figures() {
     let csv = std::fs::read_to_string(dir.join("trajectory.csv")).unwrap();
     let mut lines = csv.lines();
     let header: Vec<&str> = lines.next().unwrap().split(',').collect();
-    for column in ["step", "phase", "d7_x", "a2_y", "est0_x", "theta0_beta", "D_S", "D_P", "S_R", "consensus_x", "surrounded"] {
+    for column in
+        ["step", "phase", "d7_x", "a2_y", "est0_x", "theta0_beta", "D_S", "D_P", "S_R", "consensus_x", "surrounded"]
+    {
         assert!(header.contains(&column), "trajectory.csv lacks {column}");
     }
     assert_eq!(lines.clone().count() as u64, steps, "one row per step");

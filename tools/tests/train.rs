@@ -18,8 +18,25 @@ fn temp_dir(test: &str) -> PathBuf {
 /// most 40 steps, 2 evaluation episodes per start.
 fn tiny_train(out: &str, extra: &[&str]) -> Output {
     let mut args = vec![
-        "train", "--episodes", "3", "--seed", "1", "--out", out, "--demo-episodes", "3", "--bc-steps", "50",
-        "--frozen-steps", "30", "--step-cap", "40", "--eval-episodes", "2", "--checkpoint-every", "2",
+        "train",
+        "--episodes",
+        "3",
+        "--seed",
+        "1",
+        "--out",
+        out,
+        "--demo-episodes",
+        "3",
+        "--bc-steps",
+        "50",
+        "--frozen-steps",
+        "30",
+        "--step-cap",
+        "40",
+        "--eval-episodes",
+        "2",
+        "--checkpoint-every",
+        "2",
     ];
     args.extend_from_slice(extra);
     herd(&args)
@@ -43,21 +60,41 @@ fn a_tiny_td3bc_run_writes_log_checkpoints_figure_and_evaluation() {
         let steps: u32 = fields[1].parse().unwrap();
         assert!((1..=40).contains(&steps), "{row}");
     }
-    for file in ["model/metadata.json", "model/actor.bpk", "checkpoints/ep000002/actor.bpk", "learning_curve.png", "learning_curve.svg", "eval.json"] {
+    for file in [
+        "model/metadata.json",
+        "model/actor.bpk",
+        "checkpoints/ep000002/actor.bpk",
+        "learning_curve.png",
+        "learning_curve.svg",
+        "eval.json",
+    ] {
         assert!(dir.join(file).is_file(), "{file} missing; stderr: {stderr}");
     }
-    let meta: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(dir.join("model/metadata.json")).unwrap()).unwrap();
+    let meta: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("model/metadata.json")).unwrap()).unwrap();
     assert_eq!(meta["team_size"], 8);
     assert_eq!(meta["episodes"], 3);
     assert_eq!(meta["state_bounds"].as_array().unwrap().len(), 12);
     assert!(meta["command_line"].as_str().unwrap().contains("--episodes 3"));
-    let eval: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(dir.join("eval.json")).unwrap()).unwrap();
+    let eval: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("eval.json")).unwrap()).unwrap();
     assert_eq!(eval["eval_front"]["episodes"], 2);
     assert_eq!(eval["reward_scale"], 0.01);
 
     // The model drives `herd eval`.
     let model = dir.join("model");
-    let output = herd(&["eval", "--trials", "2", "--threads", "1", "--strategy", "policy", "--model", model.to_str().unwrap(), "--json"]);
+    let output = herd(&[
+        "eval",
+        "--trials",
+        "2",
+        "--threads",
+        "1",
+        "--strategy",
+        "policy",
+        "--model",
+        model.to_str().unwrap(),
+        "--json",
+    ]);
     assert_eq!(output.status.code(), Some(0), "{}", String::from_utf8_lossy(&output.stderr));
     let report: serde_json::Value = serde_json::from_slice(&output.stdout).unwrap();
     assert_eq!(report["strategy"], "policy");

@@ -100,9 +100,7 @@ mod tests {
     }
 
     fn is_clique(set: u64, adjacency: &[u64]) -> bool {
-        (0..adjacency.len())
-            .filter(|&v| set & (1 << v) != 0)
-            .all(|v| (set & !(1u64 << v)) & !adjacency[v] == 0)
+        (0..adjacency.len()).filter(|&v| set & (1 << v) != 0).all(|v| (set & !(1u64 << v)) & !adjacency[v] == 0)
     }
 
     /// Reference: every subset containing `vertex` that is a clique and cannot be extended.

@@ -39,7 +39,12 @@ pub fn edge_weight_derivative(distance: Real, comm_radius: Real) -> Real {
 ///
 /// `k` is an index into `positions` (a defender); when it is not one of `members` the
 /// gradient is zero. Cliques of fewer than two members have λ2 = 0 and no gradient.
-pub fn algebraic_connectivity_gradient(members: &[usize], positions: &[Vec2], comm_radius: Real, k: usize) -> (Real, Vec2) {
+pub fn algebraic_connectivity_gradient(
+    members: &[usize],
+    positions: &[Vec2],
+    comm_radius: Real,
+    k: usize,
+) -> (Real, Vec2) {
     let member_positions: Vec<Vec2> = members.iter().map(|&m| positions[m]).collect();
     match members.iter().position(|&m| m == k) {
         Some(local) => clique_algebraic_connectivity_gradient(&member_positions, comm_radius, local),
@@ -136,7 +141,8 @@ mod tests {
             let mut minus = points.to_vec();
             plus[local][axis] += step;
             minus[local][axis] -= step;
-            gradient[axis] = (clique_algebraic_connectivity(&plus, R_COM) - clique_algebraic_connectivity(&minus, R_COM))
+            gradient[axis] = (clique_algebraic_connectivity(&plus, R_COM)
+                - clique_algebraic_connectivity(&minus, R_COM))
                 / (2.0 * step);
         }
         gradient
@@ -178,7 +184,8 @@ mod tests {
         assert!((gradient.normalize() - toward_centroid).norm() < 1e-9);
         // Σ over an orthonormal eigenbasis of (v_0 − v_j)² = |e_0 − e_j|² = 2, averaged over
         // the two modes: 1, so ∇ = Σ_j h'(2)(p_0 − p_j)/2.
-        let expected = -edge_weight_derivative(2.0, R_COM) * ((points[1] - points[0]) + (points[2] - points[0])).norm() / 2.0;
+        let expected =
+            -edge_weight_derivative(2.0, R_COM) * ((points[1] - points[0]) + (points[2] - points[0])).norm() / 2.0;
         assert!((gradient.norm() - expected).abs() < 1e-9, "{} vs {expected}", gradient.norm());
     }
 

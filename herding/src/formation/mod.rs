@@ -64,22 +64,11 @@ pub struct FormationRate {
 impl FormationRate {
     /// The action as five numbers (vx, vy, φ̇, ζ̇, β̇).
     pub fn to_array(&self) -> [Real; 5] {
-        [
-            self.centroid_velocity.x,
-            self.centroid_velocity.y,
-            self.heading_rate,
-            self.chord_rate,
-            self.opening_rate,
-        ]
+        [self.centroid_velocity.x, self.centroid_velocity.y, self.heading_rate, self.chord_rate, self.opening_rate]
     }
 
     /// The action from five numbers (vx, vy, φ̇, ζ̇, β̇).
     pub fn from_array(a: [Real; 5]) -> Self {
-        Self {
-            centroid_velocity: vec2(a[0], a[1]),
-            heading_rate: a[2],
-            chord_rate: a[3],
-            opening_rate: a[4],
-        }
+        Self { centroid_velocity: vec2(a[0], a[1]), heading_rate: a[2], chord_rate: a[3], opening_rate: a[4] }
     }
 }

@@ -99,7 +99,11 @@ mod tests {
         let mut i = 0;
         while i < n {
             if c[i] < i {
-                if i % 2 == 0 { perm.swap(0, i) } else { perm.swap(c[i], i) }
+                if i % 2 == 0 {
+                    perm.swap(0, i)
+                } else {
+                    perm.swap(c[i], i)
+                }
                 best = best.min(total(cost, &perm));
                 c[i] += 1;
                 i = 0;
@@ -133,8 +137,9 @@ mod tests {
         for i in (1..64).rev() {
             hidden.swap(i, rng.random_range(0..=i));
         }
-        let cost: Vec<Vec<Real>> =
-            (0..64).map(|i| (0..64).map(|j| if hidden[i] == j { 0.0 } else { 1.0 + rng.random::<Real>() }).collect()).collect();
+        let cost: Vec<Vec<Real>> = (0..64)
+            .map(|i| (0..64).map(|j| if hidden[i] == j { 0.0 } else { 1.0 + rng.random::<Real>() }).collect())
+            .collect();
         assert_eq!(min_cost_assignment(&cost), hidden);
         assert!(min_cost_assignment(&[]).is_empty());
     }

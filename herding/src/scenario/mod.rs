@@ -256,8 +256,8 @@ impl Scenario {
 
     /// A scenario from a TOML file, with `key.path=value` overrides.
     pub fn load_with(path: &Path, overrides: &[String]) -> Result<Self, ScenarioError> {
-        let text = std::fs::read_to_string(path)
-            .map_err(|source| ScenarioError::Read { path: path.to_path_buf(), source })?;
+        let text =
+            std::fs::read_to_string(path).map_err(|source| ScenarioError::Read { path: path.to_path_buf(), source })?;
         Self::parse(&text, &path.display().to_string(), overrides)
     }
 
@@ -288,7 +288,12 @@ impl Scenario {
 
     /// Samples one start (SPEC.md §11), passing the kinematic check; `init` overrides the
     /// scenario's default; `hidden` overrides the scenario's hidden-parameter source.
-    pub fn sample_start(&self, rng: &mut impl rand::Rng, init: Option<InitKind>, hidden: Option<HiddenSource>) -> InitialState {
+    pub fn sample_start(
+        &self,
+        rng: &mut impl rand::Rng,
+        init: Option<InitKind>,
+        hidden: Option<HiddenSource>,
+    ) -> InitialState {
         sample::sample_start(self, rng, init, hidden)
     }
 }

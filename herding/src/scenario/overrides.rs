@@ -9,7 +9,11 @@ use super::ScenarioError;
 use super::file::ScenarioFile;
 
 /// The scenario file of `text` with `overrides` applied.
-pub(super) fn parse_with_overrides(text: &str, origin: &str, overrides: &[String]) -> Result<ScenarioFile, ScenarioError> {
+pub(super) fn parse_with_overrides(
+    text: &str,
+    origin: &str,
+    overrides: &[String],
+) -> Result<ScenarioFile, ScenarioError> {
     let parse_error = |message: String| ScenarioError::Parse { origin: origin.to_string(), message };
     let file: ScenarioFile = toml::from_str(text).map_err(|e| parse_error(e.to_string()))?;
     if overrides.is_empty() {

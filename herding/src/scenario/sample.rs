@@ -18,9 +18,9 @@ use super::assignment::min_cost_assignment;
 use super::{ExplicitStart, HiddenSource, InitKind, InitialState, ObstaclePlacement, SafePlacement, Scenario};
 use crate::attackers::AttackerParams;
 use crate::dynamics::Robot;
+use crate::formation::Formation;
 use crate::formation::slots::slots;
 use crate::formation::transfer::deploy;
-use crate::formation::Formation;
 use crate::geometry::Disk;
 use crate::math::{Real, Vec2, bearing, heading_vector, unit, vec2, wrap_angle};
 use crate::sensing::SwarmEstimate;
@@ -51,7 +51,13 @@ const SEPARATION_TRIES: usize = 100;
 /// // The attacker needs (27 − 2)/2.5 = 10 s; the formation (6 + 2)/1.5 = 5.3 s.
 /// assert!(barrier_can_block(vec2(-6.0, 0.0), &protected, &[vec2(27.0, 0.0)], 1.5, 2.5));
 /// ```
-pub fn barrier_can_block(centroid: Vec2, protected: &Disk, attackers: &[Vec2], formation_speed: Real, attacker_speed: Real) -> bool {
+pub fn barrier_can_block(
+    centroid: Vec2,
+    protected: &Disk,
+    attackers: &[Vec2],
+    formation_speed: Real,
+    attacker_speed: Real,
+) -> bool {
     let Some(nearest) = attackers
         .iter()
         .copied()
@@ -80,7 +86,12 @@ struct Attempt {
 }
 
 /// [`Scenario::sample_start`].
-pub(super) fn sample_start(s: &Scenario, rng: &mut impl rand::Rng, init: Option<InitKind>, hidden: Option<HiddenSource>) -> InitialState {
+pub(super) fn sample_start(
+    s: &Scenario,
+    rng: &mut impl rand::Rng,
+    init: Option<InitKind>,
+    hidden: Option<HiddenSource>,
+) -> InitialState {
     let attacker_params = match hidden.unwrap_or(s.hidden) {
         HiddenSource::Fixed => s.fixed_params,
         HiddenSource::Drawn => s.hidden_ranges.sample(rng),
@@ -182,7 +193,14 @@ fn place_safe(s: &Scenario, rng: &mut impl rand::Rng, psi: Real) -> Disk {
     }
 }
 
-fn obstacle_centre(s: &Scenario, rng: &mut impl rand::Rng, placement: &ObstaclePlacement, psi: Real, swarm_centre: Vec2, safe: &Disk) -> Vec2 {
+fn obstacle_centre(
+    s: &Scenario,
+    rng: &mut impl rand::Rng,
+    placement: &ObstaclePlacement,
+    psi: Real,
+    swarm_centre: Vec2,
+    safe: &Disk,
+) -> Vec2 {
     match *placement {
         ObstaclePlacement::World(centre) => centre,
         ObstaclePlacement::AttackFrame { along, across } => {
@@ -199,7 +217,8 @@ fn acceptable(s: &Scenario, attempt: &Attempt) -> bool {
     let state = &attempt.state;
     let attackers: Vec<Vec2> = state.attackers.iter().map(|a| a.position).collect();
     let formation_speed = s.model.action_bounds.centroid_speed.min(s.defender_limits.v_max);
-    if !barrier_can_block(state.formation.centroid, &s.protected, &attackers, formation_speed, s.attacker_limits.v_max) {
+    if !barrier_can_block(state.formation.centroid, &s.protected, &attackers, formation_speed, s.attacker_limits.v_max)
+    {
         return false;
     }
     let apart = |a: &Disk, b: &Disk, gap: Real| (a.centre - b.centre).norm() >= a.radius + b.radius + gap;
@@ -225,7 +244,12 @@ fn acceptable(s: &Scenario, attempt: &Attempt) -> bool {
 }
 
 /// The explicit start, with its safe area and obstacles placed for the swarm's bearing.
-fn explicit_start(s: &Scenario, e: &ExplicitStart, attacker_params: AttackerParams, rng: &mut impl rand::Rng) -> Attempt {
+fn explicit_start(
+    s: &Scenario,
+    e: &ExplicitStart,
+    attacker_params: AttackerParams,
+    rng: &mut impl rand::Rng,
+) -> Attempt {
     let swarm_centre = SwarmEstimate::exact(&e.attackers).centre;
     let psi = bearing(swarm_centre - s.protected.centre);
     let safe = place_safe(s, rng, psi);
@@ -315,7 +339,9 @@ mod tests {
         // Swarm: a square of the given side; its centre U[25, 30] m out.
         let xs = start.attackers.iter().map(|a| a.position.x);
         let ys = start.attackers.iter().map(|a| a.position.y);
-        let span = |v: Vec<Real>| v.iter().cloned().fold(Real::NEG_INFINITY, Real::max) - v.iter().cloned().fold(Real::INFINITY, Real::min);
+        let span = |v: Vec<Real>| {
+            v.iter().cloned().fold(Real::NEG_INFINITY, Real::max) - v.iter().cloned().fold(Real::INFINITY, Real::min)
+        };
         let side = st.swarm_square_side;
         assert!(span(xs.collect()) <= side + 1e-9 && span(ys.collect()) <= side + 1e-9);
         assert!(start.attackers.iter().all(|a| a.velocity == Vec2::zeros()));
@@ -330,8 +356,13 @@ mod tests {
         let across = (f.centroid - p_p).perp(&ahead).abs();
         let slack = half_diagonal; // the bearing is the square's centre's, not the mean's
         match start.init {
-            InitKind::Front => assert!(along >= st.front_distance[0] - slack && along <= st.front_distance[1] + slack, "along {along}"),
-            InitKind::Behind => assert!(-along >= st.behind_distance[0] - slack && -along <= st.behind_distance[1] + slack, "along {along}"),
+            InitKind::Front => {
+                assert!(along >= st.front_distance[0] - slack && along <= st.front_distance[1] + slack, "along {along}")
+            }
+            InitKind::Behind => assert!(
+                -along >= st.behind_distance[0] - slack && -along <= st.behind_distance[1] + slack,
+                "along {along}"
+            ),
             InitKind::Mixed => panic!("a drawn start is never mixed"),
         }
         assert!(across <= st.lateral + slack, "across {across}");
@@ -340,7 +371,8 @@ mod tests {
         assert!(f.chord >= st.chord[0] && f.chord <= st.chord[1]);
         assert!(f.opening >= st.opening[0] && f.opening <= st.opening[1]);
         // Defenders: at rest, each within the jitter box of some slot, labels of minimum cost.
-        let deployment = deploy(f, SwarmEstimate::exact(&start.attackers).radius, &s.model.transfer_context(n), &s.model.transfer);
+        let deployment =
+            deploy(f, SwarmEstimate::exact(&start.attackers).radius, &s.model.transfer_context(n), &s.model.transfer);
         let targets = slots(&deployment, n, s.model.slot_spacing);
         let within = |p: Vec2, q: Vec2| (p - q).abs().max() <= st.slot_jitter + 1e-9;
         for d in &start.defenders {
@@ -366,7 +398,13 @@ mod tests {
         }
         // Obstacles clear of every robot and of both areas.
         for o in &start.obstacles {
-            assert!(start.defenders.iter().chain(&start.attackers).all(|r| (r.position - o.centre).norm() >= o.radius + ROBOT_CLEARANCE));
+            assert!(
+                start
+                    .defenders
+                    .iter()
+                    .chain(&start.attackers)
+                    .all(|r| (r.position - o.centre).norm() >= o.radius + ROBOT_CLEARANCE)
+            );
             assert!((o.centre - start.safe.centre).norm() >= o.radius + start.safe.radius);
             assert!((o.centre - p_p).norm() >= o.radius + s.protected.radius);
         }
@@ -396,7 +434,8 @@ mod tests {
     #[test]
     fn slow_formations_are_redrawn_until_they_can_block() {
         // At 0.5 m/s many front starts lose the race; the sampler must skip them.
-        let bounds = "model.action_bounds={ centroid_speed = 0.5, heading_rate = 0.25, chord_rate = 0.4, opening_rate = 0.6 }";
+        let bounds =
+            "model.action_bounds={ centroid_speed = 0.5, heading_rate = 0.25, chord_rate = 0.4, opening_rate = 0.6 }";
         let s = Scenario::builtin_with("train", &[bounds.into(), "start.init=front".into()]).unwrap();
         let mut rng = ChaCha8Rng::seed_from_u64(9);
         let rejected = (0..200)

@@ -52,7 +52,9 @@ fn builtins_hold_the_spec_table() {
     let c1 = Scenario::builtin("compare-c1").unwrap();
     assert_eq!((c1.defender_count, c1.attacker_count, c1.attacker_limits.v_max), (9, 3, 1.5));
     assert_eq!(Scenario::builtin("compare-c2").unwrap().attacker_limits.v_max, 2.5);
-    for (name, n, m) in [("scale-15v10", 15, 10), ("scale-30v15", 30, 15), ("scale-40v15", 40, 15), ("scale-50v20", 50, 20)] {
+    for (name, n, m) in
+        [("scale-15v10", 15, 10), ("scale-30v15", 30, 15), ("scale-40v15", 40, 15), ("scale-50v20", 50, 20)]
+    {
         let s = Scenario::builtin(name).unwrap();
         assert_eq!((s.defender_count, s.attacker_count), (n, m));
         assert!((s.start.swarm_square_side - 2.5 * (m as Real / 3.0).sqrt()).abs() < 1e-3, "{name}");
@@ -136,7 +138,9 @@ fn model_values_are_checked() {
 fn safe_area_is_either_fixed_or_along_the_bearing() {
     let s = with(&["safe.centre=[35.0, 0.0]", "safe.distance=[]"]);
     assert!(s.is_err(), "an empty distance is not a range");
-    let text = train_text().replace("distance = [30.0, 40.0]", "centre = [35.0, 5.0]").replace("bearing_spread_deg = 20.0", "");
+    let text = train_text()
+        .replace("distance = [30.0, 40.0]", "centre = [35.0, 5.0]")
+        .replace("bearing_spread_deg = 20.0", "");
     let s = Scenario::parse(&text, "fixed-safe", &[]).unwrap();
     assert_eq!(s.safe, SafePlacement::Fixed(Disk { centre: vec2(35.0, 5.0), radius: 2.0 }));
     let both = train_text().replace("distance = [30.0, 40.0]", "distance = [30.0, 40.0]\ncentre = [1.0, 1.0]");
@@ -145,7 +149,9 @@ fn safe_area_is_either_fixed_or_along_the_bearing() {
 
 #[test]
 fn set_overrides_change_values() {
-    let s = with(&["defenders.count=12", "start.init=front", "attackers.hidden=fixed", "attackers.ranges.k_ad=[9, 10]"]).unwrap();
+    let s =
+        with(&["defenders.count=12", "start.init=front", "attackers.hidden=fixed", "attackers.ranges.k_ad=[9, 10]"])
+            .unwrap();
     assert_eq!(s.defender_count, 12);
     assert_eq!(s.init, InitKind::Front);
     assert_eq!(s.hidden, HiddenSource::Fixed);

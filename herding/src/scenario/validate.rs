@@ -107,7 +107,11 @@ impl Checker<'_> {
     }
 
     fn point(&self, field: &str, p: [Real; 2]) -> Result<Vec2, ScenarioError> {
-        if p.iter().all(|x| x.is_finite()) { Ok(vec2(p[0], p[1])) } else { Err(self.invalid(field, p, "must be finite")) }
+        if p.iter().all(|x| x.is_finite()) {
+            Ok(vec2(p[0], p[1]))
+        } else {
+            Err(self.invalid(field, p, "must be finite"))
+        }
     }
 
     /// A finite, ordered [lo, hi].
@@ -156,7 +160,9 @@ impl Checker<'_> {
         self.non_negative(&f("k_ad"), p.k_ad)?;
         self.non_negative(&f("k_ap"), p.k_ap)?;
         self.non_negative(&f("k_aa"), p.k_aa)?;
-        for (safe, avo, r1, r2) in [("r_aa_safe", "r_aa_avo", p.r_aa_safe, p.r_aa_avo), ("r_ad_safe", "r_ad_avo", p.r_ad_safe, p.r_ad_avo)] {
+        for (safe, avo, r1, r2) in
+            [("r_aa_safe", "r_aa_avo", p.r_aa_safe, p.r_aa_avo), ("r_ad_safe", "r_ad_avo", p.r_ad_safe, p.r_ad_avo)]
+        {
             self.positive(&f(safe), r1)?;
             if self.finite(&f(avo), r2)? <= PLATEAU_FACTOR * r1 {
                 return Err(self.invalid(&f(avo), r2, &format!("must exceed 1.01 × {safe} (r2 > r1)")));
@@ -215,9 +221,19 @@ impl Checker<'_> {
         Ok(ExplicitStart { formation, defenders, attackers })
     }
 
-    fn robots(&self, field: &str, rows: &[Vec<Real>], expected: usize, count_field: &str) -> Result<Vec<Robot>, ScenarioError> {
+    fn robots(
+        &self,
+        field: &str,
+        rows: &[Vec<Real>],
+        expected: usize,
+        count_field: &str,
+    ) -> Result<Vec<Robot>, ScenarioError> {
         if rows.len() != expected {
-            return Err(self.invalid(field, rows.len(), &format!("needs one row per robot ({count_field} = {expected})")));
+            return Err(self.invalid(
+                field,
+                rows.len(),
+                &format!("needs one row per robot ({count_field} = {expected})"),
+            ));
         }
         rows.iter()
             .enumerate()
@@ -239,7 +255,11 @@ impl Checker<'_> {
         let f = |name: &str| format!("obstacles[{i}].{name}");
         let radius = self.positive(&f("radius"), o.radius)?;
         let needs = |present: bool, key: &str| {
-            if present { Ok(()) } else { Err(self.invalid(&f("placement"), o.placement, &format!("this placement needs `{key}`"))) }
+            if present {
+                Ok(())
+            } else {
+                Err(self.invalid(&f("placement"), o.placement, &format!("this placement needs `{key}`")))
+            }
         };
         let forbids = |present: bool, key: &str| {
             if present { Err(self.invalid(&f(key), o.placement, "not used by this placement")) } else { Ok(()) }
@@ -282,7 +302,11 @@ impl Checker<'_> {
         self.positive("model.slot_spacing", m.slot_spacing)?;
         self.positive("model.reference_swarm_radius", m.reference_swarm_radius)?;
         if m.trained_team_size < 3 {
-            return Err(self.invalid("model.trained_team_size", m.trained_team_size, "a team needs at least 3 defenders"));
+            return Err(self.invalid(
+                "model.trained_team_size",
+                m.trained_team_size,
+                "a team needs at least 3 defenders",
+            ));
         }
         if m.defending_limit == 0 {
             return Err(self.invalid("model.defending_limit", m.defending_limit, "must be at least 1 step"));

@@ -29,8 +29,8 @@ use crate::sensing::SwarmEstimate;
 
 pub use defender::{DefenderDecision, DefenderStage, received_by};
 pub use phase::{Phase, PhaseEvent, PhaseTracker};
-pub use sensing_stage::SensingStage;
 pub use record::{MissionSummary, StepRecord};
+pub use sensing_stage::SensingStage;
 pub use stages::{DefenderStrategy, GuidingShape, LinkDelivery, MissionContext, Observation, PerfectLinks};
 
 /// How a mission ended.
@@ -267,7 +267,12 @@ impl MissionContext {
 
 /// θ_i(0) per defender: the start formation for all, or the "without negotiation"
 /// perturbation when [`WorldOptions::perturb_estimates`] is set.
-pub fn initial_estimates(start: &InitialState, seed: u64, options: &WorldOptions, ctx: &MissionContext) -> Vec<Formation> {
+pub fn initial_estimates(
+    start: &InitialState,
+    seed: u64,
+    options: &WorldOptions,
+    ctx: &MissionContext,
+) -> Vec<Formation> {
     let mut estimates = vec![start.formation; start.defenders.len()];
     if let Some(fraction) = options.perturb_estimates {
         perturb(&mut estimates, fraction, ctx, &mut mission_rng(seed, PERTURB_STREAM));

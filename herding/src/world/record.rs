@@ -5,7 +5,9 @@ use serde::{Deserialize, Serialize};
 
 use crate::formation::{Formation, FormationRate};
 use crate::math::{Real, Vec2};
-use crate::metrics::{consensus_error, distance_to_protected, distance_to_safe, mean_formation, min_pairwise_distance, tracking_error};
+use crate::metrics::{
+    consensus_error, distance_to_protected, distance_to_safe, mean_formation, min_pairwise_distance, tracking_error,
+};
 use crate::non_escape::{NonEscapeInputs, non_escape_angle};
 use crate::sensing::SwarmEstimate;
 

@@ -147,11 +147,8 @@ pub fn guiding_rate(
 /// The defender's decision stage after its rate is known: the message it sends.
 pub fn estimate_message(sender: usize, theta: &Formation, defenders: &[Robot], comm_radius: Real) -> EstimateMessage {
     let me = defenders[sender].position;
-    let neighbour_count = defenders
-        .iter()
-        .enumerate()
-        .filter(|&(j, d)| j != sender && (d.position - me).norm() <= comm_radius)
-        .count();
+    let neighbour_count =
+        defenders.iter().enumerate().filter(|&(j, d)| j != sender && (d.position - me).norm() <= comm_radius).count();
     EstimateMessage { sender, theta: *theta, neighbour_count }
 }
 
@@ -169,12 +166,7 @@ pub fn next_estimate(
 
 /// Defender i's slot p_i*(k+1) and slot velocity v_i* = (p_i*(k+1) − p_i*(k))/dt,
 /// norm-clipped to v_d (SPEC.md §9), both from its own estimates.
-pub fn slot_target(
-    i: usize,
-    before: &Deployment,
-    after: &Deployment,
-    ctx: &MissionContext,
-) -> (Vec2, Vec2) {
+pub fn slot_target(i: usize, before: &Deployment, after: &Deployment, ctx: &MissionContext) -> (Vec2, Vec2) {
     let n = ctx.team_size;
     let spacing = ctx.model.slot_spacing;
     let p_before = slot(before, n, i, spacing);

@@ -40,31 +40,20 @@ fn echo(args: &[String]) -> Result<(), String> {
         return Err("usage: testnode echo <run-id> <in-topic> <out-topic> <count>".into());
     };
     let prefix = RunPrefix::new(run_id).map_err(|e| e.to_string())?;
-    let count: u64 = count
-        .parse()
-        .map_err(|_| "count must be a number".to_string())?;
+    let count: u64 = count.parse().map_err(|_| "count must be a number".to_string())?;
     let node = RuntimeNode::create(&prefix, "echo").map_err(|e| e.to_string())?;
     let qos = TopicQos::for_counts(1, 1, 4);
     let input = Topic::<Probe>::open_or_create(&node, in_topic, &qos).map_err(|e| e.to_string())?;
-    let output =
-        Topic::<Probe>::open_or_create(&node, out_topic, &qos).map_err(|e| e.to_string())?;
+    let output = Topic::<Probe>::open_or_create(&node, out_topic, &qos).map_err(|e| e.to_string())?;
     let mut subscriber = input.subscriber().map_err(|e| e.to_string())?;
     let publisher = output.publisher(1).map_err(|e| e.to_string())?;
     println!("ready");
     let mut echoed = 0;
     while echoed < count {
-        match subscriber
-            .receive_next(MonotonicTime::now() + Duration::from_secs(10))
-            .map_err(|e| e.to_string())?
-        {
+        match subscriber.receive_next(MonotonicTime::now() + Duration::from_secs(10)).map_err(|e| e.to_string())? {
             Receive::Message(m) => {
-                let reply = Probe {
-                    value: m.payload.value * 2,
-                    ..m.payload
-                };
-                publisher
-                    .publish(m.header.step, &reply)
-                    .map_err(|e| e.to_string())?;
+                let reply = Probe { value: m.payload.value * 2, ..m.payload };
+                publisher.publish(m.header.step, &reply).map_err(|e| e.to_string())?;
                 echoed += 1;
             }
             Receive::TimedOut => return Err(format!("timed out after {echoed} echoes")),

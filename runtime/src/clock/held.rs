@@ -21,11 +21,7 @@ pub struct HoldLast<T> {
 
 impl<T> Default for HoldLast<T> {
     fn default() -> Self {
-        Self {
-            value: None,
-            value_step: None,
-            misses: 0,
-        }
+        Self { value: None, value_step: None, misses: 0 }
     }
 }
 

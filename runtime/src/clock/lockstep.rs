@@ -23,12 +23,7 @@ impl LockstepClock {
 
     /// Steps `0..steps` (`None`: unbounded).
     pub fn new(steps: Option<u64>) -> Self {
-        Self {
-            next: 0,
-            end: steps,
-            stall_timeout: Self::DEFAULT_STALL_TIMEOUT,
-            deadline: MonotonicTime::now(),
-        }
+        Self { next: 0, end: steps, stall_timeout: Self::DEFAULT_STALL_TIMEOUT, deadline: MonotonicTime::now() }
     }
 
     /// Starts at `first` instead of 0 (e.g. a restarted stage rejoining).

@@ -18,13 +18,7 @@ pub struct ManualClock {
 impl ManualClock {
     /// No step released yet; inputs are due `input_window` after a step starts.
     pub fn new(input_window: Duration) -> Self {
-        Self {
-            next: 0,
-            released: 0,
-            input_window,
-            deadline: MonotonicTime::now(),
-            misses: 0,
-        }
+        Self { next: 0, released: 0, input_window, deadline: MonotonicTime::now(), misses: 0 }
     }
 
     /// Allows `count` more steps to be handed out.

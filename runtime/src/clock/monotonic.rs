@@ -14,10 +14,7 @@ pub struct MonotonicTime(u64);
 impl MonotonicTime {
     /// The current CLOCK_MONOTONIC time.
     pub fn now() -> Self {
-        let mut ts = libc::timespec {
-            tv_sec: 0,
-            tv_nsec: 0,
-        };
+        let mut ts = libc::timespec { tv_sec: 0, tv_nsec: 0 };
         // SAFETY: `ts` is a valid, writable timespec; CLOCK_MONOTONIC always exists on Linux.
         unsafe { libc::clock_gettime(libc::CLOCK_MONOTONIC, &mut ts) };
         Self(ts.tv_sec as u64 * 1_000_000_000 + ts.tv_nsec as u64)
@@ -52,10 +49,7 @@ impl MonotonicTime {
 impl Add<Duration> for MonotonicTime {
     type Output = MonotonicTime;
     fn add(self, d: Duration) -> MonotonicTime {
-        MonotonicTime(
-            self.0
-                .saturating_add(u64::try_from(d.as_nanos()).unwrap_or(u64::MAX)),
-        )
+        MonotonicTime(self.0.saturating_add(u64::try_from(d.as_nanos()).unwrap_or(u64::MAX)))
     }
 }
 
@@ -80,14 +74,8 @@ pub fn sleep_until(deadline: MonotonicTime) -> SleepEnd {
             return SleepEnd::Terminated;
         }
         // SAFETY: `ts` is a valid timespec; the remainder pointer may be null with TIMER_ABSTIME.
-        let rc = unsafe {
-            libc::clock_nanosleep(
-                libc::CLOCK_MONOTONIC,
-                libc::TIMER_ABSTIME,
-                &ts,
-                std::ptr::null_mut(),
-            )
-        };
+        let rc =
+            unsafe { libc::clock_nanosleep(libc::CLOCK_MONOTONIC, libc::TIMER_ABSTIME, &ts, std::ptr::null_mut()) };
         if rc != libc::EINTR {
             // 0: reached. Any other error (EINVAL) cannot improve by retrying.
             return SleepEnd::Reached;

@@ -48,11 +48,7 @@ impl RealtimeClock {
     /// Steps on a grid starting at `epoch`, so that several processes that
     /// were given the same epoch tick together.
     pub fn with_epoch(epoch: MonotonicTime, rate_hz: f64, steps: Option<u64>) -> Self {
-        let rate = if rate_hz.is_finite() && rate_hz > 0.0 {
-            rate_hz
-        } else {
-            DEFAULT_RATE_HZ
-        };
+        let rate = if rate_hz.is_finite() && rate_hz > 0.0 { rate_hz } else { DEFAULT_RATE_HZ };
         Self {
             epoch,
             period_ns: 1e9 / rate,
@@ -77,9 +73,7 @@ impl RealtimeClock {
 
     /// The start time of step `k`, `epoch + k T`.
     pub fn step_start(&self, k: u64) -> MonotonicTime {
-        MonotonicTime::from_nanos(
-            self.epoch.as_nanos() + (k as f64 * self.period_ns).round() as u64,
-        )
+        MonotonicTime::from_nanos(self.epoch.as_nanos() + (k as f64 * self.period_ns).round() as u64)
     }
 
     /// A time inside the current step: `s_k + fraction T` (e.g. 0.5 for a

@@ -55,12 +55,7 @@ impl LossModel {
         match *self {
             LossModel::Lossless => 0.0,
             LossModel::Bernoulli { rate } => rate,
-            LossModel::GilbertElliott {
-                good_to_bad,
-                bad_to_good,
-                loss_in_good,
-                loss_in_bad,
-            } => {
+            LossModel::GilbertElliott { good_to_bad, bad_to_good, loss_in_good, loss_in_bad } => {
                 let bad = stationary_bad(good_to_bad, bad_to_good);
                 (1.0 - bad) * loss_in_good + bad * loss_in_bad
             }
@@ -84,10 +79,7 @@ pub struct StepWindow {
 
 impl StepWindow {
     /// Every step.
-    pub const ALWAYS: StepWindow = StepWindow {
-        start: 0,
-        end: None,
-    };
+    pub const ALWAYS: StepWindow = StepWindow { start: 0, end: None };
 
     /// Whether `step` lies in the window.
     pub fn contains(&self, step: u64) -> bool {
@@ -116,14 +108,7 @@ pub struct LinkLoss {
 impl LinkLoss {
     /// Loss under `model`, seeded by `seed`, active in `window`.
     pub fn new(model: LossModel, seed: u64, window: StepWindow) -> Self {
-        Self {
-            model,
-            seed,
-            window,
-            chains: HashMap::new(),
-            delivered: 0,
-            lost: 0,
-        }
+        Self { model, seed, window, chains: HashMap::new(), delivered: 0, lost: 0 }
     }
 
     /// No loss at all.
@@ -159,11 +144,7 @@ impl LinkLoss {
                 let [_, u1] = self.draws(step, from, to);
                 u1 < rate
             }
-            LossModel::GilbertElliott {
-                loss_in_good,
-                loss_in_bad,
-                ..
-            } => {
+            LossModel::GilbertElliott { loss_in_good, loss_in_bad, .. } => {
                 let bad = self.chain_state(step, from, to);
                 let [_, u1] = self.draws(step, from, to);
                 u1 < if bad { loss_in_bad } else { loss_in_good }
@@ -173,37 +154,21 @@ impl LinkLoss {
 
     /// The Gilbert-Elliott state of link (from, to) at `step` (inside the window).
     fn chain_state(&mut self, step: u64, from: usize, to: usize) -> bool {
-        let LossModel::GilbertElliott {
-            good_to_bad,
-            bad_to_good,
-            ..
-        } = self.model
-        else {
+        let LossModel::GilbertElliott { good_to_bad, bad_to_good, .. } = self.model else {
             return false;
         };
-        let known = self
-            .chains
-            .get(&(from, to))
-            .copied()
-            .filter(|c| c.step <= step);
+        let known = self.chains.get(&(from, to)).copied().filter(|c| c.step <= step);
         let mut state = match known {
             Some(c) => c,
             None => {
                 let [u0, _] = self.draws(self.window.start, from, to);
-                ChainState {
-                    step: self.window.start,
-                    bad: u0 < stationary_bad(good_to_bad, bad_to_good),
-                }
+                ChainState { step: self.window.start, bad: u0 < stationary_bad(good_to_bad, bad_to_good) }
             }
         };
         while state.step < step {
             state.step += 1;
             let [u0, _] = self.draws(state.step, from, to);
-            state.bad = if state.bad {
-                u0 >= bad_to_good
-            } else {
-                u0 < good_to_bad
-            };
+            state.bad = if state.bad { u0 >= bad_to_good } else { u0 < good_to_bad };
         }
         self.chains.insert((from, to), state);
         state.bad
@@ -256,12 +221,8 @@ mod tests {
 
     #[test]
     fn gilbert_elliott_stationary_loss_matches_theory() {
-        let model = LossModel::GilbertElliott {
-            good_to_bad: 0.1,
-            bad_to_good: 0.4,
-            loss_in_good: 0.05,
-            loss_in_bad: 0.9,
-        };
+        let model =
+            LossModel::GilbertElliott { good_to_bad: 0.1, bad_to_good: 0.4, loss_in_good: 0.05, loss_in_bad: 0.9 };
         // (0.4 * 0.05 + 0.1 * 0.9) / 0.5 = 0.22
         assert!((model.stationary_loss_rate() - 0.22).abs() < 1e-12);
         let mut loss = LinkLoss::new(model, 5, StepWindow::ALWAYS);
@@ -272,12 +233,8 @@ mod tests {
     #[test]
     fn gilbert_elliott_losses_come_in_bursts_of_mean_length_one_over_r() {
         let r = 0.25;
-        let model = LossModel::GilbertElliott {
-            good_to_bad: 0.05,
-            bad_to_good: r,
-            loss_in_good: 0.0,
-            loss_in_bad: 1.0,
-        };
+        let model =
+            LossModel::GilbertElliott { good_to_bad: 0.05, bad_to_good: r, loss_in_good: 0.0, loss_in_bad: 1.0 };
         let mut loss = LinkLoss::new(model, 9, StepWindow::ALWAYS);
         let (mut bursts, mut lost, mut in_burst) = (0_u64, 0_u64, false);
         for k in 0..200_000 {
@@ -289,28 +246,17 @@ mod tests {
             in_burst = l;
         }
         let mean_burst = lost as f64 / bursts as f64;
-        assert!(
-            (mean_burst - 1.0 / r).abs() < 0.2,
-            "mean burst {mean_burst}"
-        );
+        assert!((mean_burst - 1.0 / r).abs() < 0.2, "mean burst {mean_burst}");
     }
 
     #[test]
     fn split_and_joint_use_give_identical_decisions() {
         let models = [
             LossModel::Bernoulli { rate: 0.4 },
-            LossModel::GilbertElliott {
-                good_to_bad: 0.2,
-                bad_to_good: 0.3,
-                loss_in_good: 0.1,
-                loss_in_bad: 0.8,
-            },
+            LossModel::GilbertElliott { good_to_bad: 0.2, bad_to_good: 0.3, loss_in_good: 0.1, loss_in_bad: 0.8 },
         ];
         for model in models {
-            let window = StepWindow {
-                start: 3,
-                end: Some(250),
-            };
+            let window = StepWindow { start: 3, end: Some(250) };
             let mut joint = LinkLoss::new(model, 42, window);
             let mut joint_decisions = vec![];
             for k in 0..300 {
@@ -322,31 +268,19 @@ mod tests {
             }
             // One LinkLoss per receiver, asked in a different order and
             // skipping some steps on some links.
-            let mut split: Vec<LinkLoss> =
-                (0..N).map(|_| LinkLoss::new(model, 42, window)).collect();
+            let mut split: Vec<LinkLoss> = (0..N).map(|_| LinkLoss::new(model, 42, window)).collect();
             for ((k, from, to), expected) in joint_decisions.iter().rev().copied() {
                 if (k + from as u64).rem_euclid(7) == 0 {
                     continue;
                 }
-                assert_eq!(
-                    split[to].delivered(k, from, to),
-                    expected,
-                    "{model:?} step {k} link {from}->{to}"
-                );
+                assert_eq!(split[to].delivered(k, from, to), expected, "{model:?} step {k} link {from}->{to}");
             }
         }
     }
 
     #[test]
     fn nothing_is_lost_outside_the_window() {
-        let mut loss = LinkLoss::new(
-            LossModel::Bernoulli { rate: 1.0 },
-            1,
-            StepWindow {
-                start: 10,
-                end: Some(20),
-            },
-        );
+        let mut loss = LinkLoss::new(LossModel::Bernoulli { rate: 1.0 }, 1, StepWindow { start: 10, end: Some(20) });
         let delivered: Vec<bool> = (0..30).map(|k| loss.delivered(k, 0, 1)).collect();
         assert!(delivered[..10].iter().all(|d| *d));
         assert!(delivered[10..20].iter().all(|d| !*d));
@@ -359,9 +293,7 @@ mod tests {
         let model = LossModel::Bernoulli { rate: 0.5 };
         let mut a = LinkLoss::new(model, 1, StepWindow::ALWAYS);
         let mut b = LinkLoss::new(model, 2, StepWindow::ALWAYS);
-        let differ = (0..200)
-            .filter(|k| a.delivered(*k, 0, 1) != b.delivered(*k, 0, 1))
-            .count();
+        let differ = (0..200).filter(|k| a.delivered(*k, 0, 1) != b.delivered(*k, 0, 1)).count();
         assert!(differ > 50, "only {differ} of 200 differ");
     }
 }

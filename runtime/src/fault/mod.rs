@@ -13,8 +13,7 @@ mod spec;
 pub use link_loss::{LinkLoss, LossModel, StepWindow};
 pub use log::{FaultEvent, FaultLog, FaultRecord};
 pub use spec::{
-    DelaySpec, FaultPlan, FaultSpec, FaultSpecError, KillSpec, LossModelKind, PacketLossSpec,
-    SensorDropoutSpec,
+    DelaySpec, FaultPlan, FaultSpec, FaultSpecError, KillSpec, LossModelKind, PacketLossSpec, SensorDropoutSpec,
 };
 
 #[cfg(test)]

@@ -147,18 +147,12 @@ impl PacketLossSpec {
     pub fn to_link_loss(&self) -> Result<LinkLoss, FaultSpecError> {
         let model = match self.model {
             LossModelKind::Bernoulli => {
-                for (name, v) in [
-                    ("r", self.r),
-                    ("loss_good", self.loss_good),
-                    ("loss_bad", self.loss_bad),
-                ] {
+                for (name, v) in [("r", self.r), ("loss_good", self.loss_good), ("loss_bad", self.loss_bad)] {
                     if v.is_some() {
                         return Err(FaultSpecError::NotForBernoulli(name));
                     }
                 }
-                LossModel::Bernoulli {
-                    rate: probability("p", self.p)?,
-                }
+                LossModel::Bernoulli { rate: probability("p", self.p)? }
             }
             LossModelKind::GilbertElliott => LossModel::GilbertElliott {
                 good_to_bad: probability("p", self.p)?,
@@ -168,20 +162,9 @@ impl PacketLossSpec {
             },
         };
         if let Some(end) = self.end_step.filter(|end| *end < self.start_step) {
-            return Err(FaultSpecError::EmptyWindow {
-                what: "packet_loss",
-                start: self.start_step,
-                end,
-            });
+            return Err(FaultSpecError::EmptyWindow { what: "packet_loss", start: self.start_step, end });
         }
-        Ok(LinkLoss::new(
-            model,
-            self.seed,
-            StepWindow {
-                start: self.start_step,
-                end: self.end_step,
-            },
-        ))
+        Ok(LinkLoss::new(model, self.seed, StepWindow { start: self.start_step, end: self.end_step }))
     }
 }
 
@@ -196,28 +179,15 @@ pub struct FaultPlan {
 
 impl Default for FaultPlan {
     fn default() -> Self {
-        Self {
-            link_loss: LinkLoss::lossless(),
-            kills: vec![],
-            delays: vec![],
-            dropouts: vec![],
-        }
+        Self { link_loss: LinkLoss::lossless(), kills: vec![], delays: vec![], dropouts: vec![] }
     }
 }
 
 impl FaultPlan {
     /// Validates `specs` (at most one packet_loss; probabilities in [0, 1]).
     pub fn new(specs: &[FaultSpec]) -> Result<Self, FaultSpecError> {
-        let losses: Vec<&PacketLossSpec> = specs
-            .iter()
-            .filter_map(|s| {
-                if let FaultSpec::PacketLoss(p) = s {
-                    Some(p)
-                } else {
-                    None
-                }
-            })
-            .collect();
+        let losses: Vec<&PacketLossSpec> =
+            specs.iter().filter_map(|s| if let FaultSpec::PacketLoss(p) = s { Some(p) } else { None }).collect();
         if losses.len() > 1 {
             return Err(FaultSpecError::SeveralPacketLosses(losses.len()));
         }
@@ -253,10 +223,7 @@ impl FaultPlan {
 
     /// The processes to kill at exactly `step`.
     pub fn kills_at(&self, step: u64) -> impl Iterator<Item = &str> {
-        self.kills
-            .iter()
-            .filter(move |k| k.step == step)
-            .map(|k| k.process.as_str())
+        self.kills.iter().filter(move |k| k.step == step).map(|k| k.process.as_str())
     }
 
     /// All kill faults.
@@ -266,19 +233,12 @@ impl FaultPlan {
 
     /// How long `process` must stall at `step` (summed when several apply).
     pub fn delay_at(&self, process: &str, step: u64) -> Option<Duration> {
-        let ms: u64 = self
-            .delays
-            .iter()
-            .filter(|d| d.step == step && d.process == process)
-            .map(|d| d.delay_ms)
-            .sum();
+        let ms: u64 = self.delays.iter().filter(|d| d.step == step && d.process == process).map(|d| d.delay_ms).sum();
         (ms > 0).then(|| Duration::from_millis(ms))
     }
 
     /// Whether sensor data is withheld at `step`.
     pub fn sensor_dropout(&self, step: u64) -> bool {
-        self.dropouts
-            .iter()
-            .any(|s| (s.start_step..s.end_step).contains(&step))
+        self.dropouts.iter().any(|s| (s.start_step..s.end_step).contains(&step))
     }
 }

@@ -31,19 +31,11 @@ fn constellation_faults_parse_into_a_plan() {
     let plan = FaultPlan::new(&specs).unwrap();
     assert_eq!(
         *plan.link_loss().model(),
-        LossModel::GilbertElliott {
-            good_to_bad: 0.1,
-            bad_to_good: 0.5,
-            loss_in_good: 0.0,
-            loss_in_bad: 1.0
-        }
+        LossModel::GilbertElliott { good_to_bad: 0.1, bad_to_good: 0.5, loss_in_good: 0.0, loss_in_bad: 1.0 }
     );
     assert_eq!(plan.kills_at(120).collect::<Vec<_>>(), vec!["defender-3"]);
     assert_eq!(plan.kills_at(121).count(), 0);
-    assert_eq!(
-        plan.delay_at("sensing", 40),
-        Some(Duration::from_millis(100))
-    );
+    assert_eq!(plan.delay_at("sensing", 40), Some(Duration::from_millis(100)));
     assert_eq!(plan.delay_at("sensing", 41), None);
     assert_eq!(plan.delay_at("plant", 40), None);
     assert!(!plan.sensor_dropout(199));
@@ -56,51 +48,31 @@ fn constellation_faults_parse_into_a_plan() {
 fn unknown_keys_are_rejected() {
     assert!(parse("[[fault]]\nkill = { process = \"a\", step = 1, when = 3 }").is_err());
     assert!(parse("[[fault]]\nexplode = { step = 1 }").is_err());
-    assert!(
-        parse("[[fault]]\npacket_loss = { model = \"bernoulli\", p = 0.2, rate = 0.1 }").is_err()
-    );
+    assert!(parse("[[fault]]\npacket_loss = { model = \"bernoulli\", p = 0.2, rate = 0.1 }").is_err());
 }
 
 #[test]
 fn invalid_packet_loss_is_refused_with_the_value() {
     let bad_p = parse("[[fault]]\npacket_loss = { model = \"bernoulli\", p = 1.5 }").unwrap();
-    assert_eq!(
-        FaultPlan::new(&bad_p).unwrap_err(),
-        FaultSpecError::NotAProbability {
-            field: "p",
-            value: 1.5
-        }
-    );
+    assert_eq!(FaultPlan::new(&bad_p).unwrap_err(), FaultSpecError::NotAProbability { field: "p", value: 1.5 });
     let no_r = parse("[[fault]]\npacket_loss = { model = \"gilbert-elliott\", p = 0.1 }").unwrap();
     assert_eq!(FaultPlan::new(&no_r).unwrap_err(), FaultSpecError::MissingR);
-    let r_for_bernoulli =
-        parse("[[fault]]\npacket_loss = { model = \"bernoulli\", p = 0.1, r = 0.2 }").unwrap();
-    assert_eq!(
-        FaultPlan::new(&r_for_bernoulli).unwrap_err(),
-        FaultSpecError::NotForBernoulli("r")
-    );
+    let r_for_bernoulli = parse("[[fault]]\npacket_loss = { model = \"bernoulli\", p = 0.1, r = 0.2 }").unwrap();
+    assert_eq!(FaultPlan::new(&r_for_bernoulli).unwrap_err(), FaultSpecError::NotForBernoulli("r"));
     let two = parse(
         "[[fault]]\npacket_loss = { model = \"bernoulli\", p = 0.1 }\n[[fault]]\npacket_loss = { model = \"bernoulli\", p = 0.2 }",
     )
     .unwrap();
-    assert_eq!(
-        FaultPlan::new(&two).unwrap_err(),
-        FaultSpecError::SeveralPacketLosses(2)
-    );
+    assert_eq!(FaultPlan::new(&two).unwrap_err(), FaultSpecError::SeveralPacketLosses(2));
 }
 
 #[test]
 fn packet_loss_window_applies_only_inside() {
-    let specs = parse(
-        "[[fault]]\npacket_loss = { model = \"bernoulli\", p = 1.0, start_step = 5, end_step = 7 }",
-    )
-    .unwrap();
+    let specs =
+        parse("[[fault]]\npacket_loss = { model = \"bernoulli\", p = 1.0, start_step = 5, end_step = 7 }").unwrap();
     let mut loss = FaultPlan::new(&specs).unwrap().link_loss().clone();
     let delivered: Vec<bool> = (0..9).map(|k| loss.delivered(k, 1, 0)).collect();
-    assert_eq!(
-        delivered,
-        [true, true, true, true, true, false, false, true, true]
-    );
+    assert_eq!(delivered, [true, true, true, true, true, false, false, true, true]);
 }
 
 #[test]
@@ -113,19 +85,8 @@ fn no_faults_means_lossless() {
 fn fault_log_round_trips_through_json_with_steps() {
     let mut log = FaultLog::new();
     log.record(3, FaultEvent::PacketLost { from: 1, to: 2 });
-    log.record(
-        120,
-        FaultEvent::Kill {
-            process: "defender-3".into(),
-        },
-    );
-    log.record(
-        121,
-        FaultEvent::Restart {
-            process: "defender-3".into(),
-            attempt: 1,
-        },
-    );
+    log.record(120, FaultEvent::Kill { process: "defender-3".into() });
+    log.record(121, FaultEvent::Restart { process: "defender-3".into(), attempt: 1 });
     let json = log.to_json();
     assert!(json.contains("\"kind\": \"kill\""), "{json}");
     assert!(json.contains("\"step\": 120"), "{json}");

@@ -26,16 +26,7 @@ pub struct PercentilePoint {
 
 /// A tag as HdrHistogram accepts it (no spaces, commas or colons).
 fn tag_text(stage: &str) -> String {
-    stage
-        .chars()
-        .map(|c| {
-            if c.is_whitespace() || matches!(c, ',' | ':') {
-                '_'
-            } else {
-                c
-            }
-        })
-        .collect()
+    stage.chars().map(|c| if c.is_whitespace() || matches!(c, ',' | ':') { '_' } else { c }).collect()
 }
 
 impl LatencyMonitor {
@@ -51,10 +42,7 @@ impl LatencyMonitor {
         let mut points: Vec<PercentilePoint> = record
             .total
             .iter_quantiles(TICKS_PER_HALF_DISTANCE)
-            .map(|v| PercentilePoint {
-                percentile: v.quantile_iterated_to() * 100.0,
-                value_us: v.value_iterated_to(),
-            })
+            .map(|v| PercentilePoint { percentile: v.quantile_iterated_to() * 100.0, value_us: v.value_iterated_to() })
             .collect();
         points.dedup_by(|b, a| a.percentile == b.percentile);
         points
@@ -75,16 +63,12 @@ impl LatencyMonitor {
     /// open one up to now, one histogram per stage tagged with its name.
     pub fn write_interval_log(&self, out: &mut impl Write) -> std::io::Result<()> {
         let now = MonotonicTime::now();
-        let open = self
-            .stages
-            .iter()
-            .filter(|(_, r)| !r.interval.is_empty())
-            .map(|(name, r)| Interval {
-                stage: name.clone(),
-                start: self.interval_start,
-                end: now,
-                histogram: r.interval.clone(),
-            });
+        let open = self.stages.iter().filter(|(_, r)| !r.interval.is_empty()).map(|(name, r)| Interval {
+            stage: name.clone(),
+            start: self.interval_start,
+            end: now,
+            histogram: r.interval.clone(),
+        });
         let intervals: Vec<Interval> = self.intervals.iter().cloned().chain(open).collect();
         let mut serializer = V2Serializer::new();
         let mut writer = IntervalLogWriterBuilder::new()

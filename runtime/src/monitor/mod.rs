@@ -40,13 +40,8 @@ struct StageRecord {
 
 impl StageRecord {
     fn new() -> Self {
-        let h = Histogram::new_with_bounds(1, MAX_TRACKABLE_US, SIGNIFICANT_DIGITS)
-            .expect("valid bounds");
-        Self {
-            total: h.clone(),
-            interval: h,
-            misses: 0,
-        }
+        let h = Histogram::new_with_bounds(1, MAX_TRACKABLE_US, SIGNIFICANT_DIGITS).expect("valid bounds");
+        Self { total: h.clone(), interval: h, misses: 0 }
     }
 }
 
@@ -96,16 +91,12 @@ impl LatencyMonitor {
     }
 
     fn stage_mut(&mut self, stage: &str) -> &mut StageRecord {
-        self.stages
-            .entry(stage.to_owned())
-            .or_insert_with(StageRecord::new)
+        self.stages.entry(stage.to_owned()).or_insert_with(StageRecord::new)
     }
 
     /// Records one latency of `stage` (rounded to whole µs).
     pub fn record(&mut self, stage: &str, latency: Duration) {
-        let us = u64::try_from((latency.as_nanos() + 500) / 1000)
-            .unwrap_or(u64::MAX)
-            .min(MAX_TRACKABLE_US);
+        let us = u64::try_from((latency.as_nanos() + 500) / 1000).unwrap_or(u64::MAX).min(MAX_TRACKABLE_US);
         let record = self.stage_mut(stage);
         record.total.saturating_record(us);
         record.interval.saturating_record(us);
@@ -118,11 +109,7 @@ impl LatencyMonitor {
 
     /// Records the time from a message's publication to `received`.
     pub fn record_message(&mut self, stage: &str, header: &MessageHeader, received: MonotonicTime) {
-        self.record_between(
-            stage,
-            MonotonicTime::from_nanos(header.publish_time_ns),
-            received,
-        );
+        self.record_between(stage, MonotonicTime::from_nanos(header.publish_time_ns), received);
     }
 
     /// Counts one deadline miss of `stage`.
@@ -156,13 +143,7 @@ impl LatencyMonitor {
         let (p50, p99, p999, max, mean) = if h.is_empty() {
             (0, 0, 0, 0, 0.0)
         } else {
-            (
-                h.value_at_quantile(0.5),
-                h.value_at_quantile(0.99),
-                h.value_at_quantile(0.999),
-                h.max(),
-                h.mean(),
-            )
+            (h.value_at_quantile(0.5), h.value_at_quantile(0.99), h.value_at_quantile(0.999), h.max(), h.mean())
         };
         Some(StageSummary {
             stage: stage.to_owned(),
@@ -184,29 +165,15 @@ impl LatencyMonitor {
     /// Every stage's numbers and the verdict (on end to end if recorded,
     /// else on the stage with the largest p99.9).
     pub fn summary(&self) -> LatencySummary {
-        let stages: Vec<StageSummary> = self
-            .stages
-            .keys()
-            .filter_map(|s| self.stage_summary(s))
-            .collect();
+        let stages: Vec<StageSummary> = self.stages.keys().filter_map(|s| self.stage_summary(s)).collect();
         let total_misses = stages.iter().map(|s| s.misses).sum();
-        let judged = stages.iter().find(|s| s.stage == END_TO_END).or_else(|| {
-            stages
-                .iter()
-                .filter(|s| s.count > 0)
-                .max_by_key(|s| s.p999_us)
-        });
+        let judged = stages
+            .iter()
+            .find(|s| s.stage == END_TO_END)
+            .or_else(|| stages.iter().filter(|s| s.count > 0).max_by_key(|s| s.p999_us));
         let budget_us = self.budget_us();
-        let verdict = judged.map_or(Verdict::NoData, |s| {
-            summary::judge(s, budget_us, total_misses)
-        });
-        LatencySummary {
-            budget_us,
-            judged_stage: judged.map(|s| s.stage.clone()),
-            verdict,
-            total_misses,
-            stages,
-        }
+        let verdict = judged.map_or(Verdict::NoData, |s| summary::judge(s, budget_us, total_misses));
+        LatencySummary { budget_us, judged_stage: judged.map(|s| s.stage.clone()), verdict, total_misses, stages }
     }
 
     /// The stage names recorded so far.

@@ -15,9 +15,7 @@ fn one_to_thousand(budget: Duration) -> LatencyMonitor {
 
 #[test]
 fn percentiles_of_one_to_thousand_microseconds() {
-    let s = one_to_thousand(DEFAULT_BUDGET)
-        .stage_summary(END_TO_END)
-        .unwrap();
+    let s = one_to_thousand(DEFAULT_BUDGET).stage_summary(END_TO_END).unwrap();
     assert_eq!(s.count, 1000);
     assert_eq!(s.p50_us, 500);
     assert_eq!(s.p99_us, 990);
@@ -32,22 +30,13 @@ fn values_keep_three_significant_digits() {
     let mut m = LatencyMonitor::default();
     m.record("control", Duration::from_micros(123_456));
     let s = m.stage_summary("control").unwrap();
-    assert!(
-        (s.max_us as f64 - 123_456.0).abs() / 123_456.0 < 1e-3,
-        "{}",
-        s.max_us
-    );
+    assert!((s.max_us as f64 - 123_456.0).abs() / 123_456.0 < 1e-3, "{}", s.max_us);
 }
 
 #[test]
 fn verdict_follows_the_budget() {
     // budget 995 µs: p99.9 = 999 > 995 -> fail
-    assert_eq!(
-        one_to_thousand(Duration::from_micros(995))
-            .summary()
-            .verdict,
-        Verdict::Fail
-    );
+    assert_eq!(one_to_thousand(Duration::from_micros(995)).summary().verdict, Verdict::Fail);
     // budget 999 µs: p99.9 <= budget < max -> marginal, one sample over
     let m = one_to_thousand(Duration::from_micros(999));
     assert_eq!(m.summary().verdict, Verdict::Marginal);
@@ -86,11 +75,7 @@ fn percentile_curve_is_monotone_and_ends_at_the_max() {
     let m = one_to_thousand(DEFAULT_BUDGET);
     let curve = m.percentile_curve(END_TO_END);
     assert!(curve.len() > 20);
-    assert!(
-        curve
-            .windows(2)
-            .all(|w| w[0].percentile < w[1].percentile && w[0].value_us <= w[1].value_us)
-    );
+    assert!(curve.windows(2).all(|w| w[0].percentile < w[1].percentile && w[0].value_us <= w[1].value_us));
     let last = curve.last().unwrap();
     assert_eq!(last.percentile, 100.0);
     assert_eq!(last.value_us, 1000);
@@ -122,24 +107,13 @@ fn interval_log_reads_back_with_tags_and_counts() {
             LogEntry::Interval(h) => {
                 let mut deserializer = hdrhistogram::serialization::Deserializer::new();
                 let bytes = base64_decode(h.encoded_histogram());
-                let hist: hdrhistogram::Histogram<u64> =
-                    deserializer.deserialize(&mut bytes.as_slice()).unwrap();
-                Some((
-                    h.tag().map(|t| t.as_str().to_owned()).unwrap_or_default(),
-                    hist.len(),
-                ))
+                let hist: hdrhistogram::Histogram<u64> = deserializer.deserialize(&mut bytes.as_slice()).unwrap();
+                Some((h.tag().map(|t| t.as_str().to_owned()).unwrap_or_default(), hist.len()))
             }
             _ => None,
         })
         .collect();
-    assert_eq!(
-        entries,
-        vec![
-            ("sensing".into(), 10),
-            ("end_to_end".into(), 5),
-            ("sensing".into(), 5)
-        ],
-    );
+    assert_eq!(entries, vec![("sensing".into(), 10), ("end_to_end".into(), 5), ("sensing".into(), 5)],);
 }
 
 /// Minimal standard base64 decoder for the test (the log's histograms are base64).
@@ -154,9 +128,7 @@ fn base64_decode(text: &str) -> Vec<u8> {
     let clean: Vec<u8> = text.bytes().filter(|c| *c != b'=').collect();
     let mut out = Vec::new();
     for chunk in clean.chunks(4) {
-        let n = chunk.iter().enumerate().fold(0u32, |acc, (i, c)| {
-            acc | (u32::from(value(*c)) << (18 - 6 * i))
-        });
+        let n = chunk.iter().enumerate().fold(0u32, |acc, (i, c)| acc | (u32::from(value(*c)) << (18 - 6 * i)));
         let bytes = [(n >> 16) as u8, (n >> 8) as u8, n as u8];
         out.extend_from_slice(&bytes[..chunk.len() - 1]);
     }

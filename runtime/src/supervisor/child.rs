@@ -64,9 +64,7 @@ pub(super) struct Process {
 impl Process {
     pub(super) fn spawn(command: &mut Command) -> std::io::Result<Self> {
         command.stdin(Stdio::null());
-        Ok(Self {
-            child: command.spawn()?,
-        })
+        Ok(Self { child: command.spawn()? })
     }
 
     pub(super) fn pid(&self) -> i32 {

@@ -43,10 +43,7 @@ pub struct DeadNodeCleanup {
 }
 
 fn node_name_and_pid<V: NodeView>(view: &V) -> (String, i32) {
-    view.details()
-        .as_ref()
-        .map(|d| (d.name().as_str().to_owned(), d.process_id().value()))
-        .unwrap_or_default()
+    view.details().as_ref().map(|d| (d.name().as_str().to_owned(), d.process_id().value())).unwrap_or_default()
 }
 
 /// Removes the resources of dead nodes: those of `prefix`, or every dead
@@ -108,12 +105,8 @@ impl RunFootprint {
         let _ = ipc::Service::list(Config::global_config(), |details| {
             let config = &details.static_details;
             if prefix.owns(config.name().as_str()) {
-                footprint
-                    .tokens
-                    .insert(config.service_hash().as_str().to_owned());
-                footprint
-                    .tokens
-                    .insert(config.unique_service_id().value().to_string());
+                footprint.tokens.insert(config.service_hash().as_str().to_owned());
+                footprint.tokens.insert(config.unique_service_id().value().to_string());
             }
             CallbackProgression::Continue
         });
@@ -163,10 +156,7 @@ impl RunFootprint {
         if name.ends_with("global_mgmt") {
             return false;
         }
-        in_node_dir
-            || name
-                .split(['_', '.'])
-                .any(|part| self.tokens.contains(part))
+        in_node_dir || name.split(['_', '.']).any(|part| self.tokens.contains(part))
     }
 
     /// Deletes the run's files (and emptied node folders); call only when no

@@ -131,9 +131,7 @@ impl ChildContext {
             std::env::var(name).map_err(|_| ChildContextError::Missing { name })
         }
         fn number<T: std::str::FromStr>(name: &'static str) -> Result<T, ChildContextError> {
-            var(name)?
-                .parse()
-                .map_err(|_| ChildContextError::Missing { name })
+            var(name)?.parse().map_err(|_| ChildContextError::Missing { name })
         }
         Ok(Self {
             prefix: RunPrefix::new(&var(env::RUN_ID)?)?,
@@ -147,18 +145,10 @@ impl ChildContext {
 
     /// Opens the heartbeat topic and a publisher for this child.
     pub fn heartbeat(&self, node: &RuntimeNode) -> Result<HeartbeatPublisher, TopicError> {
-        let topic = Topic::<Heartbeat>::open_or_create(
-            node,
-            HEARTBEAT_TOPIC,
-            &heartbeat_qos(self.child_count as usize),
-        )?;
+        let topic =
+            Topic::<Heartbeat>::open_or_create(node, HEARTBEAT_TOPIC, &heartbeat_qos(self.child_count as usize))?;
         let publisher = topic.publisher(self.index)?;
-        Ok(HeartbeatPublisher {
-            _topic: topic,
-            publisher,
-            child: self.index,
-            restarts: self.restarts,
-        })
+        Ok(HeartbeatPublisher { _topic: topic, publisher, child: self.index, restarts: self.restarts })
     }
 }
 

@@ -29,16 +29,13 @@ use std::path::PathBuf;
 use serde::{Deserialize, Serialize};
 
 pub use child::DeathCause;
-pub use cleanup::{
-    DeadNodeCleanup, ICEORYX2_ROOT, RunFootprint, SHM_DIR, dead_node_pids, remove_dead_nodes,
-};
+pub use cleanup::{DeadNodeCleanup, ICEORYX2_ROOT, RunFootprint, SHM_DIR, dead_node_pids, remove_dead_nodes};
 pub use heartbeat::{
-    ChildContext, ChildContextError, ChildState, HEARTBEAT_TOPIC, Heartbeat, HeartbeatPublisher,
-    env, heartbeat_qos,
+    ChildContext, ChildContextError, ChildState, HEARTBEAT_TOPIC, Heartbeat, HeartbeatPublisher, env, heartbeat_qos,
 };
 pub use run::Supervisor;
-pub use start::{START_TOPIC, StartGate, StartSignal, start_qos};
 pub use spec::{ChildSpec, RestartPolicy, SupervisorConfig};
+pub use start::{START_TOPIC, StartGate, StartSignal, start_qos};
 
 use crate::fault::FaultLog;
 

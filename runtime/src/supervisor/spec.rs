@@ -23,21 +23,13 @@ pub struct RestartPolicy {
 
 impl Default for RestartPolicy {
     fn default() -> Self {
-        Self {
-            max: 3,
-            window_s: 10.0,
-            backoff_ms: 50,
-        }
+        Self { max: 3, window_s: 10.0, backoff_ms: 50 }
     }
 }
 
 impl RestartPolicy {
     /// Never restart.
-    pub const NEVER: RestartPolicy = RestartPolicy {
-        max: 0,
-        window_s: 0.0,
-        backoff_ms: 0,
-    };
+    pub const NEVER: RestartPolicy = RestartPolicy { max: 0, window_s: 0.0, backoff_ms: 0 };
 
     /// The backoff as a duration.
     pub fn backoff(&self) -> Duration {
@@ -47,15 +39,8 @@ impl RestartPolicy {
     /// Whether one more restart is allowed at time `now_s`, given the times
     /// (seconds, same origin) of the earlier restarts.
     pub fn allows_restart(&self, earlier_restarts_s: &[f64], now_s: f64) -> bool {
-        let window = if self.window_s.is_finite() {
-            self.window_s.max(0.0)
-        } else {
-            f64::INFINITY
-        };
-        let recent = earlier_restarts_s
-            .iter()
-            .filter(|t| now_s - **t < window)
-            .count();
+        let window = if self.window_s.is_finite() { self.window_s.max(0.0) } else { f64::INFINITY };
+        let recent = earlier_restarts_s.iter().filter(|t| now_s - **t < window).count();
         recent < self.max as usize
     }
 }
@@ -143,11 +128,7 @@ mod tests {
 
     #[test]
     fn restarts_are_limited_per_sliding_window() {
-        let policy = RestartPolicy {
-            max: 2,
-            window_s: 10.0,
-            backoff_ms: 0,
-        };
+        let policy = RestartPolicy { max: 2, window_s: 10.0, backoff_ms: 0 };
         assert!(policy.allows_restart(&[], 0.0));
         assert!(policy.allows_restart(&[1.0], 2.0));
         assert!(!policy.allows_restart(&[1.0, 2.0], 3.0));
@@ -160,9 +141,6 @@ mod tests {
     fn restart_policy_parses_from_its_constellation_form() {
         let p: RestartPolicy = toml::from_str("max = 3\nwindow_s = 10.0\nbackoff_ms = 50").unwrap();
         assert_eq!(p, RestartPolicy::default());
-        assert!(
-            toml::from_str::<RestartPolicy>("max = 3\nwindow_s = 10.0\nbackoff_ms = 50\nextra = 1")
-                .is_err()
-        );
+        assert!(toml::from_str::<RestartPolicy>("max = 3\nwindow_s = 10.0\nbackoff_ms = 50\nextra = 1").is_err());
     }
 }

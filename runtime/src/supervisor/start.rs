@@ -8,10 +8,10 @@
 //! step would wait for them.
 
 use crate::ZeroCopySend;
+use crate::clock::MonotonicTime;
 use crate::node::RuntimeNode;
 use crate::shutdown;
 use crate::topic::{Receive, Topic, TopicError, TopicPublisher, TopicQos, TopicSubscriber};
-use crate::clock::MonotonicTime;
 
 use super::heartbeat::ChildContext;
 
@@ -31,13 +31,7 @@ pub struct StartSignal {
 /// every process must open it with the same value.
 pub fn start_qos(children: usize) -> TopicQos {
     let children = children.max(1);
-    TopicQos {
-        max_publishers: 1,
-        max_subscribers: children,
-        buffer_size: 2,
-        max_nodes: children + 3,
-        history_size: 0,
-    }
+    TopicQos { max_publishers: 1, max_subscribers: children, buffer_size: 2, max_nodes: children + 3, history_size: 0 }
 }
 
 /// The supervisor's side: publishes the signal once.

@@ -92,13 +92,7 @@ pub struct TopicQos {
 
 impl Default for TopicQos {
     fn default() -> Self {
-        Self {
-            max_publishers: 1,
-            max_subscribers: 8,
-            buffer_size: 8,
-            max_nodes: 16,
-            history_size: 0,
-        }
+        Self { max_publishers: 1, max_subscribers: 8, buffer_size: 8, max_nodes: 16, history_size: 0 }
     }
 }
 
@@ -170,20 +164,10 @@ pub struct Topic<T: Message> {
 
 impl<T: Message> Topic<T> {
     /// Opens topic `herd/<run-id>/<topic>`, creating it if needed, with `qos`.
-    pub fn open_or_create(
-        node: &RuntimeNode,
-        topic: &str,
-        qos: &TopicQos,
-    ) -> Result<Self, TopicError> {
+    pub fn open_or_create(node: &RuntimeNode, topic: &str, qos: &TopicQos) -> Result<Self, TopicError> {
         let name = node.prefix().service_name(topic);
-        let open_err = |e: &dyn Debug| TopicError::Open {
-            topic: name.clone(),
-            reason: format!("{e:?}"),
-        };
-        let service_name: ServiceName = name
-            .as_str()
-            .try_into()
-            .map_err(|_| TopicError::BadName(name.clone()))?;
+        let open_err = |e: &dyn Debug| TopicError::Open { topic: name.clone(), reason: format!("{e:?}") };
+        let service_name: ServiceName = name.as_str().try_into().map_err(|_| TopicError::BadName(name.clone()))?;
         let pubsub = node
             .iceoryx2()
             .service_builder(&service_name)
@@ -198,10 +182,8 @@ impl<T: Message> Topic<T> {
             .open_or_create()
             .map_err(|e| open_err(&e))?;
         let event_name = format!("{name}.event");
-        let event_service_name: ServiceName = event_name
-            .as_str()
-            .try_into()
-            .map_err(|_| TopicError::BadName(event_name.clone()))?;
+        let event_service_name: ServiceName =
+            event_name.as_str().try_into().map_err(|_| TopicError::BadName(event_name.clone()))?;
         let event = node
             .iceoryx2()
             .service_builder(&event_service_name)
@@ -215,13 +197,7 @@ impl<T: Message> Topic<T> {
             .max_nodes(qos.max_nodes)
             .open_or_create()
             .map_err(|e| open_err(&e))?;
-        Ok(Self {
-            name,
-            run_id: node.prefix().numeric_id(),
-            pubsub,
-            event,
-            _payload: PhantomData,
-        })
+        Ok(Self { name, run_id: node.prefix().numeric_id(), pubsub, event, _payload: PhantomData })
     }
 
     /// The full service name, `herd/<run-id>/<topic>`.

@@ -26,24 +26,9 @@ impl<T: Message> TopicPublisher<T> {
             port,
             reason: format!("{e:?}"),
         };
-        let publisher = topic
-            .pubsub
-            .publisher_builder()
-            .create()
-            .map_err(|e| port_err("publisher", &e))?;
-        let notifier = topic
-            .event
-            .notifier_builder()
-            .create()
-            .map_err(|e| port_err("notifier", &e))?;
-        Ok(Self {
-            topic: topic.name.clone(),
-            publisher,
-            notifier,
-            run_id: topic.run_id,
-            source,
-            episode: 0,
-        })
+        let publisher = topic.pubsub.publisher_builder().create().map_err(|e| port_err("publisher", &e))?;
+        let notifier = topic.event.notifier_builder().create().map_err(|e| port_err("notifier", &e))?;
+        Ok(Self { topic: topic.name.clone(), publisher, notifier, run_id: topic.run_id, source, episode: 0 })
     }
 
     /// Sets the episode written into the following headers (default 0).
@@ -67,25 +52,15 @@ impl<T: Message> TopicPublisher<T> {
     }
 
     /// Publishes `payload` with an explicit header (e.g. to forward a message).
-    pub fn publish_with_header(
-        &self,
-        header: MessageHeader,
-        payload: &T,
-    ) -> Result<(), TopicError> {
+    pub fn publish_with_header(&self, header: MessageHeader, payload: &T) -> Result<(), TopicError> {
         let io_err = |op: &'static str, e: &dyn std::fmt::Debug| TopicError::Io {
             topic: self.topic.clone(),
             op,
             reason: format!("{e:?}"),
         };
-        let mut sample = self
-            .publisher
-            .loan_uninit()
-            .map_err(|e| io_err("loan", &e))?;
+        let mut sample = self.publisher.loan_uninit().map_err(|e| io_err("loan", &e))?;
         *sample.user_header_mut() = header;
-        sample
-            .write_payload(*payload)
-            .send()
-            .map_err(|e| io_err("send", &e))?;
+        sample.write_payload(*payload).send().map_err(|e| io_err("send", &e))?;
         self.notifier.notify().map_err(|e| io_err("notify", &e))?;
         Ok(())
     }

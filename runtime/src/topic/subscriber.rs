@@ -105,16 +105,8 @@ impl<T: Message> TopicSubscriber<T> {
             port,
             reason: format!("{e:?}"),
         };
-        let subscriber = topic
-            .pubsub
-            .subscriber_builder()
-            .create()
-            .map_err(|e| port_err("subscriber", &e))?;
-        let listener = topic
-            .event
-            .listener_builder()
-            .create()
-            .map_err(|e| port_err("listener", &e))?;
+        let subscriber = topic.pubsub.subscriber_builder().create().map_err(|e| port_err("subscriber", &e))?;
+        let listener = topic.event.listener_builder().create().map_err(|e| port_err("listener", &e))?;
         // SAFETY: the descriptor is only polled, never closed or read from here; the
         // listener keeps it open for as long as it, and so `Self`, lives.
         let listener_fd = unsafe { listener.file_descriptor().native_handle() };
@@ -164,10 +156,7 @@ impl<T: Message> TopicSubscriber<T> {
                 Woken::Maybe => {}
                 Woken::TimedOut => {
                     self.drain()?;
-                    return Ok(self
-                        .pending
-                        .pop_front()
-                        .map_or(Receive::TimedOut, Receive::Message));
+                    return Ok(self.pending.pop_front().map_or(Receive::TimedOut, Receive::Message));
                 }
                 Woken::Terminated => return Ok(Receive::Terminated),
             }
@@ -176,11 +165,7 @@ impl<T: Message> TopicSubscriber<T> {
 
     /// Waits until the message of step `step` arrives or `deadline` passes.
     /// Messages of earlier steps are discarded, later ones kept.
-    pub fn receive_step(
-        &mut self,
-        step: u64,
-        deadline: MonotonicTime,
-    ) -> Result<Receive<T>, TopicError> {
+    pub fn receive_step(&mut self, step: u64, deadline: MonotonicTime) -> Result<Receive<T>, TopicError> {
         loop {
             self.drain()?;
             self.discard_before(step);
@@ -204,11 +189,7 @@ impl<T: Message> TopicSubscriber<T> {
     }
 
     /// [`receive_step`](Self::receive_step) with a relative timeout.
-    pub fn receive_step_within(
-        &mut self,
-        step: u64,
-        timeout: Duration,
-    ) -> Result<Receive<T>, TopicError> {
+    pub fn receive_step_within(&mut self, step: u64, timeout: Duration) -> Result<Receive<T>, TopicError> {
         self.receive_step(step, MonotonicTime::now() + timeout)
     }
 
@@ -238,14 +219,8 @@ impl<T: Message> TopicSubscriber<T> {
                     i += 1;
                 }
             }
-            if sources
-                .iter()
-                .all(|s| messages.iter().any(|m| m.header.source == *s))
-            {
-                return Ok(Collected {
-                    messages,
-                    end: CollectEnd::Complete,
-                });
+            if sources.iter().all(|s| messages.iter().any(|m| m.header.source == *s)) {
+                return Ok(Collected { messages, end: CollectEnd::Complete });
             }
             // Many senders notify one listener here; a wake-up lost under that load
             // (iceoryx2 events are not a queue) costs one re-check slice, not the
@@ -256,16 +231,10 @@ impl<T: Message> TopicSubscriber<T> {
                 Woken::TimedOut if !deadline.has_passed() => {}
                 Woken::TimedOut if self.subscriber_has_samples()? => {}
                 Woken::TimedOut => {
-                    return Ok(Collected {
-                        messages,
-                        end: CollectEnd::TimedOut,
-                    });
+                    return Ok(Collected { messages, end: CollectEnd::TimedOut });
                 }
                 Woken::Terminated => {
-                    return Ok(Collected {
-                        messages,
-                        end: CollectEnd::Terminated,
-                    });
+                    return Ok(Collected { messages, end: CollectEnd::Terminated });
                 }
             }
         }
@@ -278,34 +247,21 @@ impl<T: Message> TopicSubscriber<T> {
     }
 
     fn io_err(&self, op: &'static str, e: &dyn std::fmt::Debug) -> TopicError {
-        TopicError::Io {
-            topic: self.topic.clone(),
-            op,
-            reason: format!("{e:?}"),
-        }
+        TopicError::Io { topic: self.topic.clone(), op, reason: format!("{e:?}") }
     }
 
     fn subscriber_has_samples(&self) -> Result<bool, TopicError> {
-        self.subscriber
-            .has_samples()
-            .map_err(|e| self.io_err("has_samples", &e))
+        self.subscriber.has_samples().map_err(|e| self.io_err("has_samples", &e))
     }
 
     /// Copies every available sample into the pending queue.
     fn drain(&mut self) -> Result<(), TopicError> {
-        while let Some(sample) = self
-            .subscriber
-            .receive()
-            .map_err(|e| self.io_err("receive", &e))?
-        {
+        while let Some(sample) = self.subscriber.receive().map_err(|e| self.io_err("receive", &e))? {
             if self.pending.len() == PENDING_LIMIT {
                 self.pending.pop_front();
                 self.stale_discarded += 1;
             }
-            self.pending.push_back(Stamped {
-                header: *sample.user_header(),
-                payload: *sample.payload(),
-            });
+            self.pending.push_back(Stamped { header: *sample.user_header(), payload: *sample.payload() });
         }
         Ok(())
     }
@@ -389,11 +345,7 @@ impl<T: Message> TopicSubscriber<T> {
             // SIGINT/SIGTERM (the recorded signal) or another signal cut the wait short.
             Err(_) if shutdown::termination_requested() => Ok(Woken::Terminated),
             Err(e) if e.kind() == std::io::ErrorKind::Interrupted => Ok(Woken::Maybe),
-            Err(e) => Err(TopicError::Io {
-                topic: self.topic.clone(),
-                op: "wait",
-                reason: e.to_string(),
-            }),
+            Err(e) => Err(TopicError::Io { topic: self.topic.clone(), op: "wait", reason: e.to_string() }),
         }
     }
 }

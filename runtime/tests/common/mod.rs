@@ -22,10 +22,7 @@ pub struct Probe {
 
 impl Probe {
     pub fn new(value: u64) -> Self {
-        Self {
-            value,
-            bulk: [value as f64; 32],
-        }
+        Self { value, bulk: [value as f64; 32] }
     }
 }
 
@@ -43,16 +40,9 @@ pub fn eventually(timeout: Duration, mut condition: impl FnMut() -> bool) -> boo
 
 /// Asserts that none of the files a run had (footprint taken while it ran) remain.
 pub fn assert_no_files_left(footprint: &RunFootprint, prefix: &RunPrefix) {
-    assert!(
-        !footprint.is_empty(),
-        "footprint of {prefix} was taken too late: it is empty"
-    );
+    assert!(!footprint.is_empty(), "footprint of {prefix} was taken too late: it is empty");
     let left: Vec<PathBuf> = footprint.files();
     assert!(left.is_empty(), "files of {prefix} left behind: {left:#?}");
     let now = RunFootprint::collect(prefix);
-    assert!(
-        now.files().is_empty(),
-        "run {prefix} still has nodes or services: {:#?}",
-        now.files()
-    );
+    assert!(now.files().is_empty(), "run {prefix} still has nodes or services: {:#?}", now.files());
 }

@@ -199,7 +199,11 @@ pub fn run(args: &StageArgs) -> Result<()> {
         let received = received_by(i, &arrived, &observation, r_com, |from| {
             let delivered = link_loss.delivered(step, from, i);
             let tally = stats.link(from, i);
-            if delivered { tally.delivered += 1 } else { tally.lost += 1 }
+            if delivered {
+                tally.delivered += 1
+            } else {
+                tally.lost += 1
+            }
             delivered
         });
         let decision = Decision::from(&own.negotiate(&received, &ctx));

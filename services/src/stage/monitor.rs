@@ -141,7 +141,8 @@ struct StepFile {
 }
 
 impl StepFile {
-    const HEADER: &str = "step,time_s,end_to_end_us,sensing_us,decision_max_us,negotiation_max_us,control_us,delivery_us,plant_us";
+    const HEADER: &str =
+        "step,time_s,end_to_end_us,sensing_us,decision_max_us,negotiation_max_us,control_us,delivery_us,plant_us";
 
     fn create(path: &std::path::Path) -> Result<Self> {
         let file = File::create(path).with_context(|| format!("cannot write {}", path.display()))?;
@@ -259,7 +260,8 @@ pub fn run(args: &StageArgs) -> Result<()> {
 fn write_outputs(p: &StageProcess, monitor: &LatencyMonitor) -> Result<()> {
     let out = &p.out;
     let path = out.join(files::SUMMARY);
-    std::fs::write(&path, monitor.summary().to_json() + "\n").with_context(|| format!("cannot write {}", path.display()))?;
+    std::fs::write(&path, monitor.summary().to_json() + "\n")
+        .with_context(|| format!("cannot write {}", path.display()))?;
     let path = out.join(files::INTERVAL_LOG);
     let mut log = BufWriter::new(File::create(&path).with_context(|| format!("cannot write {}", path.display()))?);
     monitor.write_interval_log(&mut log)?;

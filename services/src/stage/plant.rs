@@ -24,7 +24,7 @@ use herding::sensing::SwarmEstimate;
 use herding::world::stages::{check_outcome, decide_outcome, plant_step};
 use herding::world::{Observation, Phase};
 use herding_runtime::clock::MonotonicTime;
-use herding_runtime::{Clock, HoldLast, LockstepClock, Receive, RealtimeClock};
+use herding_runtime::{Clock, HoldLast, LockstepClock, RealtimeClock, Receive};
 use serde::{Deserialize, Serialize};
 
 use crate::constellation::TimingMode;
@@ -108,9 +108,9 @@ pub fn run(args: &StageArgs) -> Result<()> {
     let timing = p.constellation.timing.clone();
     let steps_limit = timing.steps;
     let mut clock = match timing.mode {
-        TimingMode::Lockstep => StepClock::Lockstep(
-            LockstepClock::new(steps_limit).with_stall_timeout(timing.input_wait(0.0, 4)),
-        ),
+        TimingMode::Lockstep => {
+            StepClock::Lockstep(LockstepClock::new(steps_limit).with_stall_timeout(timing.input_wait(0.0, 4)))
+        }
         TimingMode::Realtime => StepClock::Realtime(RealtimeClock::new(timing.rate_hz, steps_limit)),
     };
     let start = p.mission.start.clone();
@@ -250,4 +250,3 @@ pub fn run(args: &StageArgs) -> Result<()> {
         .with_context(|| format!("cannot write {}", path.display()))?;
     p.finish(step)
 }
-

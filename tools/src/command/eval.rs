@@ -61,7 +61,14 @@ impl OutcomeCounts {
             }
         }
         let success_rate = if trials == 0 { 0.0 } else { delivered as f64 / trials as f64 };
-        Self { trials, delivered, breach, timeout, success_rate, success_ci95: wilson_interval(delivered, trials, Z_95) }
+        Self {
+            trials,
+            delivered,
+            breach,
+            timeout,
+            success_rate,
+            success_ci95: wilson_interval(delivered, trials, Z_95),
+        }
     }
 }
 
@@ -184,7 +191,10 @@ pub fn table(report: &EvalReport) -> String {
             );
         }
     }
-    t += &format!("  {:<26}{:>17.1}   ({:.1} defending)\n", "mean steps", report.mean_steps, report.mean_defending_steps);
+    t += &format!(
+        "  {:<26}{:>17.1}   ({:.1} defending)\n",
+        "mean steps", report.mean_steps, report.mean_defending_steps
+    );
     let median = report.median_time_to_surround_s.map_or("-".to_string(), |s| format!("{s:.1} s"));
     t += &format!("  {:<26}{:>17.3}   median time {median}\n", "surrounded (ever)", report.surrounded_rate);
     t += &format!("  {:<26}{:>17.3} m\n", "min defender distance", report.min_defender_distance);

@@ -17,7 +17,11 @@ type Factory = Box<dyn Fn() -> Result<Box<dyn DefenderStrategy + Send>> + Sync>;
 /// `without_velocity` fixes the policy's velocity features.
 fn factory(common: &ExperimentCommon, without_velocity: bool) -> Result<Factory> {
     Ok(match common.strategy {
-        StrategyKind::Scripted => Box::new(|| Ok(Box::new(herding::scripted::ScriptedStrategy::default()) as Box<dyn DefenderStrategy + Send>)),
+        StrategyKind::Scripted => {
+            Box::new(
+                || Ok(Box::new(herding::scripted::ScriptedStrategy::default()) as Box<dyn DefenderStrategy + Send>),
+            )
+        }
         StrategyKind::Policy => {
             let mut policy = load_policy(common.model.as_deref())?;
             if without_velocity {
@@ -159,7 +163,9 @@ fn run_ablation(args: &AblationArgs) -> Result<Verdict> {
 /// `herd experiment rewards`: trains (or reuses) the four runs, then compares them.
 fn run_rewards(args: &RewardsArgs) -> Result<Verdict> {
     use clap::ValueEnum;
-    let name = |v: &dyn Fn() -> Option<clap::builder::PossibleValue>| v().map(|p| p.get_name().to_string()).unwrap_or_default();
+    let name = |v: &dyn Fn() -> Option<clap::builder::PossibleValue>| {
+        v().map(|p| p.get_name().to_string()).unwrap_or_default()
+    };
     let pipeline = name(&|| args.pipeline.to_possible_value());
     let algorithm = name(&|| args.algorithm.to_possible_value());
     let episodes = if args.quick { 3 } else { args.episodes };
@@ -174,14 +180,28 @@ fn run_rewards(args: &RewardsArgs) -> Result<Verdict> {
             let dir = rewards::run_dir(&out, reward, init);
             let finished = dir.join("train.csv").is_file() && dir.join("eval.json").is_file();
             if !(args.reuse && finished) {
-                let mut argv: Vec<String> = ["herd", "train", "--init", init, "--reward", reward, "--pipeline", &pipeline, "--algo", &algorithm]
-                    .iter()
-                    .map(|s| s.to_string())
-                    .collect();
+                let mut argv: Vec<String> = [
+                    "herd",
+                    "train",
+                    "--init",
+                    init,
+                    "--reward",
+                    reward,
+                    "--pipeline",
+                    &pipeline,
+                    "--algo",
+                    &algorithm,
+                ]
+                .iter()
+                .map(|s| s.to_string())
+                .collect();
                 argv.extend(["--episodes".into(), episodes.to_string(), "--seed".into(), args.seed.to_string()]);
                 argv.extend(["--out".into(), dir.display().to_string()]);
                 if args.quick {
-                    argv.extend(["--eval-episodes", "3", "--demo-episodes", "3", "--bc-steps", "5", "--frozen-steps", "50"].map(String::from));
+                    argv.extend(
+                        ["--eval-episodes", "3", "--demo-episodes", "3", "--bc-steps", "5", "--frozen-steps", "50"]
+                            .map(String::from),
+                    );
                 }
                 let cli = <crate::cli::Cli as clap::Parser>::try_parse_from(&argv)?;
                 let crate::cli::Command::Train(train) = cli.command else { unreachable!("parsed as herd train") };

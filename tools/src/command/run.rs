@@ -257,7 +257,10 @@ pub fn run(args: &RunArgs) -> Result<Verdict> {
     }
     report.push_str(&awake_line(&summary.keep_cores_awake));
     if !summary.cleanup.files_left.is_empty() {
-        report.push_str(&format!("warning: {} shared-memory file(s) of the run remain\n", summary.cleanup.files_left.len()));
+        report.push_str(&format!(
+            "warning: {} shared-memory file(s) of the run remain\n",
+            summary.cleanup.files_left.len()
+        ));
     }
     for path in written.iter().filter(|p| p.exists()) {
         report.push_str(&format!("wrote {}\n", path.display()));
@@ -358,12 +361,8 @@ impl Figure for LatencyFigure {
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String> {
         let text = |e: &dyn std::fmt::Display| e.to_string();
         root.fill(&WHITE).map_err(|e| text(&e))?;
-        let max_us = self
-            .curves
-            .iter()
-            .flat_map(|(_, c)| c.iter().map(|p| p.1))
-            .fold(self.budget_us, f64::max)
-            .max(10.0);
+        let max_us =
+            self.curves.iter().flat_map(|(_, c)| c.iter().map(|p| p.1)).fold(self.budget_us, f64::max).max(10.0);
         let x_max = self.curves.iter().flat_map(|(_, c)| c.iter().map(|p| nines(p.0))).fold(3.0, f64::max);
         let mut chart = ChartBuilder::on(root)
             .caption(&self.title, ("sans-serif", 22))
@@ -421,8 +420,10 @@ mod tests {
 
     #[test]
     fn command_line_overrides_replace_the_files_values() {
-        let c = constellation_of(&parse(&["--mode", "realtime", "--rate", "20", "--steps", "7", "--seed", "3", "--loss", "0.4"]))
-            .unwrap();
+        let c = constellation_of(&parse(&[
+            "--mode", "realtime", "--rate", "20", "--steps", "7", "--seed", "3", "--loss", "0.4",
+        ]))
+        .unwrap();
         assert_eq!(c.timing.mode, TimingMode::Realtime);
         assert_eq!(c.timing.rate_hz, 20.0);
         assert_eq!(c.timing.steps, Some(7));

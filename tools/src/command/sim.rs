@@ -76,10 +76,15 @@ pub fn run(args: &SimArgs) -> Result<Verdict> {
     written.extend(figures::save(&trajectory, out, "trajectory")?);
     written.extend(figures::save(&MetricsFigure::of(title, &records, dt), out, "metrics")?);
 
-    let surround = summary.time_to_surround_s.map_or("never surrounded".to_string(), |t| format!("surrounded at {t:.1} s"));
+    let surround =
+        summary.time_to_surround_s.map_or("never surrounded".to_string(), |t| format!("surrounded at {t:.1} s"));
     let mut report = format!(
         "{}: {} after {} steps ({} defending), {surround}, {:.1} us per step\n",
-        summary.scenario, summary.mission.outcome, summary.mission.steps, summary.mission.defending_steps, summary.step_time_us
+        summary.scenario,
+        summary.mission.outcome,
+        summary.mission.steps,
+        summary.mission.defending_steps,
+        summary.step_time_us
     );
     for path in &written {
         report.push_str(&format!("wrote {}\n", path.display()));

@@ -133,10 +133,7 @@ fn git_revision() -> String {
 
 /// The command line, arguments with spaces quoted.
 fn command_line() -> String {
-    std::env::args()
-        .map(|a| if a.contains(' ') { format!("'{a}'") } else { a })
-        .collect::<Vec<_>>()
-        .join(" ")
+    std::env::args().map(|a| if a.contains(' ') { format!("'{a}'") } else { a }).collect::<Vec<_>>().join(" ")
 }
 
 /// Writes the run's current networks as a policy checkpoint.
@@ -239,7 +236,8 @@ pub fn run(args: &TrainArgs) -> Result<Verdict> {
     std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
     let (mut run, base) = prepare(args, &scenario)?;
     let csv_path = out.join("train.csv");
-    let mut csv = BufWriter::new(File::create(&csv_path).with_context(|| format!("cannot create {}", csv_path.display()))?);
+    let mut csv =
+        BufWriter::new(File::create(&csv_path).with_context(|| format!("cannot create {}", csv_path.display()))?);
     csv.write_all(CSV_HEADER.as_bytes())?;
 
     let bar = ProgressBar::new(args.episodes as u64);
@@ -285,7 +283,12 @@ pub fn run(args: &TrainArgs) -> Result<Verdict> {
         bar.set_message(message.clone());
         bar.inc(1);
         if (k + 1) % 100 == 0 {
-            say(format!("episode {} ({:.0} s): {message}{}", log.episode + 1, elapsed, if log.actor_frozen { " (actor frozen)" } else { "" }));
+            say(format!(
+                "episode {} ({:.0} s): {message}{}",
+                log.episode + 1,
+                elapsed,
+                if log.actor_frozen { " (actor frozen)" } else { "" }
+            ));
         }
         if args.checkpoint_every > 0 && (k + 1) % args.checkpoint_every == 0 {
             save(&run, &out.join("checkpoints").join(format!("ep{:06}", run.episodes_done())), &base)?;
@@ -327,7 +330,8 @@ pub fn run(args: &TrainArgs) -> Result<Verdict> {
         Some(validation) => {
             let checkpoint = load_checkpoint(&out.join("best"), ComputeBackend::default())?;
             let actor = ActorInference::from_actor(&checkpoint.actor);
-            let eval = |init| evaluate_herding(&scenario, Some(init), reward, &actor, args.eval_episodes, EVAL_FIRST_SEED);
+            let eval =
+                |init| evaluate_herding(&scenario, Some(init), reward, &actor, args.eval_episodes, EVAL_FIRST_SEED);
             Some(BestCheckpoint { validation, eval_front: eval(InitKind::Front), eval_behind: eval(InitKind::Behind) })
         }
         None => None,

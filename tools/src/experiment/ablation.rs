@@ -11,7 +11,7 @@
 use std::path::{Path, PathBuf};
 
 use anyhow::Result;
-use herding::scenario::{Scenario, InitKind};
+use herding::scenario::{InitKind, Scenario};
 use herding::world::{DefenderStrategy, START_STREAM, StepRecord, WorldOptions, mission_rng};
 use serde::Serialize;
 
@@ -34,7 +34,11 @@ pub struct Variant<'a> {
 
 /// The three variants of a scenario: `full` and `no_velocity` are the strategy factories
 /// of the policy with and without velocity observation.
-pub fn variants<'a>(scenario: &Scenario, full: StrategyFactory<'a>, no_velocity: StrategyFactory<'a>) -> Vec<Variant<'a>> {
+pub fn variants<'a>(
+    scenario: &Scenario,
+    full: StrategyFactory<'a>,
+    no_velocity: StrategyFactory<'a>,
+) -> Vec<Variant<'a>> {
     let mut silent = scenario.clone();
     silent.model.negotiation.gain = 0.0;
     vec![
@@ -45,7 +49,12 @@ pub fn variants<'a>(scenario: &Scenario, full: StrategyFactory<'a>, no_velocity:
             options: WorldOptions { perturb_estimates: Some(0.1), ..WorldOptions::default() },
             strategy: full,
         },
-        Variant { name: "no-velocity", scenario: scenario.clone(), options: WorldOptions::default(), strategy: no_velocity },
+        Variant {
+            name: "no-velocity",
+            scenario: scenario.clone(),
+            options: WorldOptions::default(),
+            strategy: no_velocity,
+        },
     ]
 }
 
@@ -111,7 +120,10 @@ pub fn run(
     written.push(write(out, "variants.json", &serde_json::to_string_pretty(&results)?)?);
     let mut csv = String::from("variant,trials,delivered,success_rate,ci95_lo,ci95_hi,shown_run_outcome\n");
     for r in &results {
-        csv += &format!("{},{},{},{:.4},{:.4},{:.4},{}\n", r.variant, r.trials, r.delivered, r.success_rate, r.success_ci95[0], r.success_ci95[1], r.shown_run_outcome);
+        csv += &format!(
+            "{},{},{},{:.4},{:.4},{:.4},{}\n",
+            r.variant, r.trials, r.delivered, r.success_rate, r.success_ci95[0], r.success_ci95[1], r.shown_run_outcome
+        );
     }
     written.push(write(out, "variants.csv", &csv)?);
     written.push(write(out, "trials.csv", &per_trial)?);
@@ -119,13 +131,23 @@ pub fn run(
 }
 
 /// The trajectory, parameter-evolution and consensus-error figures of the shown run.
-fn shown_run_figures(v: &Variant<'_>, init: Option<InitKind>, seed: u64, records: &[StepRecord], out: &Path) -> Result<Vec<PathBuf>> {
+fn shown_run_figures(
+    v: &Variant<'_>,
+    init: Option<InitKind>,
+    seed: u64,
+    records: &[StepRecord],
+    out: &Path,
+) -> Result<Vec<PathBuf>> {
     let dt = v.scenario.model.dt;
     let start = v.scenario.sample_start(&mut mission_rng(seed, START_STREAM), init, None);
     let outcome = if records.iter().any(|r| r.surrounded) { "surrounded" } else { "not surrounded" };
     let title = format!("{} (seed {seed}): {outcome}", v.name);
     let barrier = v.scenario.model.effective_barrier();
-    let mut written = crate::figures::save(&TrajectoryFigure::of(title.clone(), v.scenario.protected, &start, records, dt, barrier), out, &format!("trajectory-{}", v.name))?;
+    let mut written = crate::figures::save(
+        &TrajectoryFigure::of(title.clone(), v.scenario.protected, &start, records, dt, barrier),
+        out,
+        &format!("trajectory-{}", v.name),
+    )?;
     let times: Vec<f64> = records.iter().map(|r| r.step as f64 * dt).collect();
     let n = start.defenders.len();
     let names = ["p_c x [m]", "p_c y [m]", "phi [rad]", "zeta [m]", "beta [rad]"];
@@ -133,7 +155,12 @@ fn shown_run_figures(v: &Variant<'_>, init: Option<InitKind>, seed: u64, records
         title: format!("{}: formation parameters per defender", v.name),
         times: times.clone(),
         panels: (0..5)
-            .map(|p| (names[p].to_string(), (0..n).map(|i| records.iter().map(|r| r.estimates[i].to_array()[p]).collect()).collect()))
+            .map(|p| {
+                (
+                    names[p].to_string(),
+                    (0..n).map(|i| records.iter().map(|r| r.estimates[i].to_array()[p]).collect()).collect(),
+                )
+            })
             .collect(),
         line_names: Vec::new(),
         x_desc: "time [s]".into(),
@@ -142,7 +169,9 @@ fn shown_run_figures(v: &Variant<'_>, init: Option<InitKind>, seed: u64, records
     let consensus = PanelLines {
         title: format!("{}: consensus error D_sigma", v.name),
         times,
-        panels: (0..5).map(|p| (format!("D_sigma {}", names[p]), vec![records.iter().map(|r| r.consensus_error[p]).collect()])).collect(),
+        panels: (0..5)
+            .map(|p| (format!("D_sigma {}", names[p]), vec![records.iter().map(|r| r.consensus_error[p]).collect()]))
+            .collect(),
         line_names: Vec::new(),
         x_desc: "time [s]".into(),
     };
@@ -152,7 +181,9 @@ fn shown_run_figures(v: &Variant<'_>, init: Option<InitKind>, seed: u64, records
 
 /// The Markdown table of the variants.
 pub fn markdown(results: &[VariantResult], shown_seed: u64) -> String {
-    let mut s = format!("| variant | success over trials | 95 % interval | shown run (seed {shown_seed}) |\n|---|---|---|---|\n");
+    let mut s = format!(
+        "| variant | success over trials | 95 % interval | shown run (seed {shown_seed}) |\n|---|---|---|---|\n"
+    );
     for r in results {
         s += &format!(
             "| {} | {}/{} = {:.0} % | [{:.0} %, {:.0} %] | {} |\n",
@@ -162,7 +193,11 @@ pub fn markdown(results: &[VariantResult], shown_seed: u64) -> String {
             100.0 * r.success_rate,
             100.0 * r.success_ci95[0],
             100.0 * r.success_ci95[1],
-            if r.shown_run_surrounded { format!("surrounded, {}", r.shown_run_outcome) } else { format!("not surrounded, {}", r.shown_run_outcome) }
+            if r.shown_run_surrounded {
+                format!("surrounded, {}", r.shown_run_outcome)
+            } else {
+                format!("not surrounded, {}", r.shown_run_outcome)
+            }
         );
     }
     s

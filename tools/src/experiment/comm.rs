@@ -62,9 +62,11 @@ pub fn run(plan: &CommPlan<'_>) -> Result<Vec<CommCell>> {
     for &(radius, loss) in &cells {
         let mut scenario = plan.scenario.clone();
         scenario.model.comm_radius = radius;
-        let options = WorldOptions { perturb_estimates: (plan.perturb > 0.0).then_some(plan.perturb), ..WorldOptions::default() };
+        let options =
+            WorldOptions { perturb_estimates: (plan.perturb > 0.0).then_some(plan.perturb), ..WorldOptions::default() };
         let spec = MissionSpec { scenario: &scenario, init: None, options, loss, strategy: plan.strategy };
-        let results = parallel_map(plan.trials, plan.threads, &bar, |t| run_mission(&spec, plan.seed + t as u64, false))?;
+        let results =
+            parallel_map(plan.trials, plan.threads, &bar, |t| run_mission(&spec, plan.seed + t as u64, false))?;
         let delivered = results.iter().filter(|r| r.delivered()).count() as u64;
         let trials = results.len() as u64;
         out.push(CommCell {
@@ -127,7 +129,13 @@ pub fn csv(cells: &[CommCell]) -> String {
 }
 
 /// Writes table.md, cells.csv, cells.json and the heat map into `dir`; returns the paths.
-pub fn write_results(dir: &std::path::Path, cells: &[CommCell], radii: &[f64], losses: &[f64], title: &str) -> Result<Vec<PathBuf>> {
+pub fn write_results(
+    dir: &std::path::Path,
+    cells: &[CommCell],
+    radii: &[f64],
+    losses: &[f64],
+    title: &str,
+) -> Result<Vec<PathBuf>> {
     std::fs::create_dir_all(dir)?;
     let mut paths = vec![
         write(dir, "table.md", &format!("# {title}\n\n{}", markdown(cells, radii, losses)))?,
@@ -140,7 +148,12 @@ pub fn write_results(dir: &std::path::Path, cells: &[CommCell], radii: &[f64], l
         columns: losses.iter().map(|l| format!("loss {l}")).collect(),
         values: radii
             .iter()
-            .map(|&r| losses.iter().map(|&l| cells.iter().find(|c| c.comm_radius == r && c.loss == l).map(|c| c.success_rate)).collect())
+            .map(|&r| {
+                losses
+                    .iter()
+                    .map(|&l| cells.iter().find(|c| c.comm_radius == r && c.loss == l).map(|c| c.success_rate))
+                    .collect()
+            })
             .collect(),
         annotations: radii
             .iter()
@@ -148,9 +161,11 @@ pub fn write_results(dir: &std::path::Path, cells: &[CommCell], radii: &[f64], l
                 losses
                     .iter()
                     .map(|&l| {
-                        cells.iter().find(|c| c.comm_radius == r && c.loss == l).map_or(String::new(), |c| match c.paper_percent {
-                            Some(p) => format!("{:.0}% ({p:.0}%)", 100.0 * c.success_rate),
-                            None => format!("{:.0}%", 100.0 * c.success_rate),
+                        cells.iter().find(|c| c.comm_radius == r && c.loss == l).map_or(String::new(), |c| {
+                            match c.paper_percent {
+                                Some(p) => format!("{:.0}% ({p:.0}%)", 100.0 * c.success_rate),
+                                None => format!("{:.0}%", 100.0 * c.success_rate),
+                            }
                         })
                     })
                     .collect()
@@ -174,7 +189,15 @@ mod tests {
 
     #[test]
     fn markdown_puts_the_paper_beside_ours() {
-        let cell = CommCell { comm_radius: 4.0, loss: 0.2, trials: 10, delivered: 8, success_rate: 0.8, success_ci95: [0.5, 0.9], paper_percent: Some(73.0) };
+        let cell = CommCell {
+            comm_radius: 4.0,
+            loss: 0.2,
+            trials: 10,
+            delivered: 8,
+            success_rate: 0.8,
+            success_ci95: [0.5, 0.9],
+            paper_percent: Some(73.0),
+        };
         let md = markdown(&[cell], &[4.0], &[0.2]);
         assert!(md.contains("| 4 m | 80 % (paper 73 %) |"), "{md}");
     }

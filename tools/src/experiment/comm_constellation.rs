@@ -104,7 +104,8 @@ pub fn trial_constellation(plan: &CellPlan<'_>, seed: u64) -> Result<Constellati
 pub fn run(plan: &CellPlan<'_>) -> Result<CellComparison> {
     let mut scenario = plan.scenario.clone();
     scenario.model.comm_radius = plan.comm_radius;
-    let options = WorldOptions { perturb_estimates: (plan.perturb > 0.0).then_some(plan.perturb), ..WorldOptions::default() };
+    let options =
+        WorldOptions { perturb_estimates: (plan.perturb > 0.0).then_some(plan.perturb), ..WorldOptions::default() };
     let spec = MissionSpec { scenario: &scenario, init: None, options, loss: plan.loss, strategy: plan.strategy };
     let quiet_bar = progress_bar(plan.trials as u64, "in process", true);
     let reference = parallel_map(plan.trials, 1, &quiet_bar, |t| run_mission(&spec, plan.seed + t as u64, false))?;

@@ -54,8 +54,12 @@ impl Figure for HeatMap {
             for (c, value) in row.iter().enumerate() {
                 let colour = value.map_or(RGBColor(220, 220, 220), shade);
                 let (x, y) = (c as f64, r as f64);
-                chart.draw_series(std::iter::once(Rectangle::new([(x, y), (x + 1.0, y + 1.0)], colour.filled()))).map_err(e)?;
-                chart.draw_series(std::iter::once(Rectangle::new([(x, y), (x + 1.0, y + 1.0)], WHITE.stroke_width(2)))).map_err(e)?;
+                chart
+                    .draw_series(std::iter::once(Rectangle::new([(x, y), (x + 1.0, y + 1.0)], colour.filled())))
+                    .map_err(e)?;
+                chart
+                    .draw_series(std::iter::once(Rectangle::new([(x, y), (x + 1.0, y + 1.0)], WHITE.stroke_width(2))))
+                    .map_err(e)?;
                 let text_colour = if value.unwrap_or(0.0) > 0.55 { WHITE } else { BLACK };
                 let label = self.annotations.get(r).and_then(|a| a.get(c)).cloned().unwrap_or_default();
                 chart
@@ -136,7 +140,10 @@ impl Figure for PanelLines {
             for (i, line) in lines.iter().enumerate() {
                 let colour = Palette99::pick(i).to_rgba();
                 let series = chart
-                    .draw_series(LineSeries::new(self.times.iter().copied().zip(line.iter().copied()), colour.stroke_width(2)))
+                    .draw_series(LineSeries::new(
+                        self.times.iter().copied().zip(line.iter().copied()),
+                        colour.stroke_width(2),
+                    ))
                     .map_err(e)?;
                 if let Some(name) = self.line_names.get(i) {
                     series

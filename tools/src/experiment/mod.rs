@@ -21,7 +21,9 @@ use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use anyhow::{Context, Result, anyhow};
 use herding::Outcome;
 use herding::scenario::{InitKind, Scenario};
-use herding::world::{DefenderStrategy, LinkDelivery, PerfectLinks, START_STREAM, StepRecord, World, WorldOptions, mission_rng};
+use herding::world::{
+    DefenderStrategy, LinkDelivery, PerfectLinks, START_STREAM, StepRecord, World, WorldOptions, mission_rng,
+};
 use herding_runtime::{LinkLoss, LossModel, StepWindow};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 
@@ -137,8 +139,13 @@ pub fn parallel_map<T: Send>(
 
 /// A progress bar on stderr for `total` missions (hidden when `quiet`).
 pub fn progress_bar(total: u64, label: &str, quiet: bool) -> ProgressBar {
-    let bar = ProgressBar::with_draw_target(Some(total), if quiet { ProgressDrawTarget::hidden() } else { ProgressDrawTarget::stderr() });
-    if let Ok(style) = ProgressStyle::with_template("{prefix} [{elapsed_precise}] {wide_bar} {pos}/{len} missions ({eta} left)") {
+    let bar = ProgressBar::with_draw_target(
+        Some(total),
+        if quiet { ProgressDrawTarget::hidden() } else { ProgressDrawTarget::stderr() },
+    );
+    if let Ok(style) =
+        ProgressStyle::with_template("{prefix} [{elapsed_precise}] {wide_bar} {pos}/{len} missions ({eta} left)")
+    {
         bar.set_style(style);
     }
     bar.set_prefix(label.to_string());

@@ -134,7 +134,8 @@ pub fn figure(runs: &[RewardRun], title: &str) -> Result<PanelLines> {
     for init in inits {
         let returns = rewards.iter().filter_map(|w| find(init, w)).map(|r| running_mean(&r.returns, WINDOW)).collect();
         panels.push((format!("{init}: return (mean of 100)"), returns));
-        let success = rewards.iter().filter_map(|w| find(init, w)).map(|r| running_mean(&r.successes, WINDOW)).collect();
+        let success =
+            rewards.iter().filter_map(|w| find(init, w)).map(|r| running_mean(&r.successes, WINDOW)).collect();
         panels.push((format!("{init}: success (last 100)"), success));
     }
     Ok(PanelLines {

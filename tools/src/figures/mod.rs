@@ -140,7 +140,8 @@ mod tests {
         std::fs::create_dir_all(&dir).unwrap();
         let written = save(&synthetic_trajectory(), &dir, "trajectory").unwrap();
         let records: Vec<_> = (1..50).map(crate::trajectory_csv::tests::sample_record).collect();
-        let written_metrics = save(&metrics::MetricsFigure::of("synthetic".into(), &records, 0.1), &dir, "metrics").unwrap();
+        let written_metrics =
+            save(&metrics::MetricsFigure::of("synthetic".into(), &records, 0.1), &dir, "metrics").unwrap();
         for path in written.iter().chain(&written_metrics) {
             let bytes = std::fs::read(path).unwrap();
             assert!(bytes.len() > 1000, "{} is {} bytes", path.display(), bytes.len());

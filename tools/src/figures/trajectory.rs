@@ -287,7 +287,9 @@ impl TrajectoryFigure {
                 .collect();
             let series = chart.draw_series(segments).map_err(text)?;
             if robot == 0 {
-                series.label(label).legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 16, y)], color.stroke_width(2)));
+                series
+                    .label(label)
+                    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 16, y)], color.stroke_width(2)));
             }
             Ok(())
         })

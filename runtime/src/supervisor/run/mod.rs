@@ -26,15 +26,10 @@ const NODE_SCAN_INTERVAL: Duration = Duration::from_secs(1);
 
 #[derive(Debug, Clone, Copy, PartialEq)]
 enum Phase {
-    Starting {
-        since: MonotonicTime,
-    },
+    Starting { since: MonotonicTime },
     Ready,
     Finished(DeathCause),
-    WaitingForRestart {
-        at: MonotonicTime,
-        cause: DeathCause,
-    },
+    WaitingForRestart { at: MonotonicTime, cause: DeathCause },
     GaveUp(DeathCause),
 }
 
@@ -86,10 +81,7 @@ impl Supervisor {
     /// Prepares to run `children`: removes dead nodes left on the host by
     /// crashed runs, creates the node `herd/<run-id>/supervisor` and the
     /// heartbeat topic. Nothing is spawned yet.
-    pub fn new(
-        config: SupervisorConfig,
-        children: Vec<ChildSpec>,
-    ) -> Result<Self, SupervisorError> {
+    pub fn new(config: SupervisorConfig, children: Vec<ChildSpec>) -> Result<Self, SupervisorError> {
         let mut names = HashSet::new();
         for child in &children {
             if !names.insert(child.name.clone()) {
@@ -98,11 +90,7 @@ impl Supervisor {
         }
         let cleaned = cleanup::remove_dead_nodes(None);
         let node = RuntimeNode::create(&config.prefix, "supervisor")?;
-        let topic = Topic::<Heartbeat>::open_or_create(
-            &node,
-            HEARTBEAT_TOPIC,
-            &heartbeat_qos(children.len()),
-        )?;
+        let topic = Topic::<Heartbeat>::open_or_create(&node, HEARTBEAT_TOPIC, &heartbeat_qos(children.len()))?;
         let heartbeats = topic.subscriber()?;
         let start = StartAnnouncer::open(&node, children.len())?;
         let now = MonotonicTime::now();
@@ -125,12 +113,7 @@ impl Supervisor {
         Ok(Self {
             config,
             slots,
-            ports: Some(Ports {
-                heartbeats,
-                start,
-                _topic: topic,
-                node,
-            }),
+            ports: Some(Ports { heartbeats, start, _topic: topic, node }),
             started: now,
             last_node_scan: now,
             run_step: None,
@@ -183,8 +166,7 @@ impl Supervisor {
                 if let Some(ports) = self.ports.as_mut() {
                     ports.start.announce(self.slots.len())?;
                 }
-                self.footprint
-                    .merge(&RunFootprint::collect(&self.config.prefix));
+                self.footprint.merge(&RunFootprint::collect(&self.config.prefix));
                 return Ok(());
             }
             if deadline.has_passed() {
@@ -205,25 +187,17 @@ impl Supervisor {
 
     /// Restarts of child `name` so far.
     pub fn restart_count(&self, name: &str) -> u32 {
-        self.slots
-            .iter()
-            .find(|s| s.spec.name == name)
-            .map_or(0, |s| s.restarts)
+        self.slots.iter().find(|s| s.spec.name == name).map_or(0, |s| s.restarts)
     }
 
     /// The current pid of child `name`.
     pub fn pid(&self, name: &str) -> Option<i32> {
-        self.slots
-            .iter()
-            .find(|s| s.spec.name == name)
-            .and_then(|s| s.process.as_ref().map(Process::pid))
+        self.slots.iter().find(|s| s.spec.name == name).and_then(|s| s.process.as_ref().map(Process::pid))
     }
 
     /// Whether child `name` has reported ready since its last (re)start.
     pub fn is_ready(&self, name: &str) -> bool {
-        self.slots
-            .iter()
-            .any(|s| s.spec.name == name && s.phase == Phase::Ready)
+        self.slots.iter().any(|s| s.spec.name == name && s.phase == Phase::Ready)
     }
 
     /// SIGKILLs child `name` now (fault injection; logged at the current step).
@@ -237,12 +211,7 @@ impl Supervisor {
         };
         process.signal(libc::SIGKILL);
         self.log(&format!("killing {name} at step {step} (fault injection)"));
-        self.fault_log.record(
-            step,
-            FaultEvent::Kill {
-                process: name.to_owned(),
-            },
-        );
+        self.fault_log.record(step, FaultEvent::Kill { process: name.to_owned() });
         true
     }
 
@@ -338,9 +307,7 @@ impl Supervisor {
         }
         slot.last_beat = MonotonicTime::now();
         match beat.child_state() {
-            Some(ChildState::Ready) if matches!(slot.phase, Phase::Starting { .. }) => {
-                slot.phase = Phase::Ready
-            }
+            Some(ChildState::Ready) if matches!(slot.phase, Phase::Starting { .. }) => slot.phase = Phase::Ready,
             Some(ChildState::Alive | ChildState::Done) => {
                 if matches!(slot.phase, Phase::Starting { .. }) {
                     slot.phase = Phase::Ready;
@@ -369,35 +336,20 @@ impl Supervisor {
         let cause = slot.kill_reason.take().unwrap_or(reaped);
         slot.phase = if cause.is_success() {
             Phase::Finished(cause)
-        } else if slot
-            .spec
-            .restart
-            .allows_restart(&slot.restart_times_s, now_s)
-        {
-            Phase::WaitingForRestart {
-                at: now + slot.spec.restart.backoff(),
-                cause,
-            }
+        } else if slot.spec.restart.allows_restart(&slot.restart_times_s, now_s) {
+            Phase::WaitingForRestart { at: now + slot.spec.restart.backoff(), cause }
         } else {
             Phase::GaveUp(cause)
         };
         let (name, phase) = (slot.spec.name.clone(), slot.phase);
         if !cause.is_success() {
-            let verdict = if matches!(phase, Phase::GaveUp(_)) {
-                "no restarts left"
-            } else {
-                "will restart"
-            };
-            self.log(&format!(
-                "{name} {cause} at step {}; {verdict}",
-                self.step_text()
-            ));
+            let verdict = if matches!(phase, Phase::GaveUp(_)) { "no restarts left" } else { "will restart" };
+            self.log(&format!("{name} {cause} at step {}; {verdict}", self.step_text()));
         }
     }
 
     fn step_text(&self) -> String {
-        self.run_step
-            .map_or_else(|| "-".to_owned(), |s| s.to_string())
+        self.run_step.map_or_else(|| "-".to_owned(), |s| s.to_string())
     }
 
     fn scan_nodes(&mut self) {
@@ -418,8 +370,7 @@ impl Supervisor {
                 process.signal(libc::SIGKILL);
             }
         }
-        self.footprint
-            .merge(&RunFootprint::collect(&self.config.prefix));
+        self.footprint.merge(&RunFootprint::collect(&self.config.prefix));
         self.absorb_cleanup(cleanup::remove_dead_nodes(Some(&self.config.prefix)));
     }
 
@@ -436,14 +387,10 @@ impl Supervisor {
                 continue;
             };
             let reason = match slot.phase {
-                Phase::Ready
-                    if heartbeat.is_some_and(|t| now.saturating_since(slot.last_beat) > t) =>
-                {
+                Phase::Ready if heartbeat.is_some_and(|t| now.saturating_since(slot.last_beat) > t) => {
                     DeathCause::HeartbeatTimeout
                 }
-                Phase::Starting { since } if now.saturating_since(since) > ready => {
-                    DeathCause::ReadyTimeout
-                }
+                Phase::Starting { since } if now.saturating_since(since) > ready => DeathCause::ReadyTimeout,
                 _ => continue,
             };
             if slot.kill_reason.is_none() {
@@ -455,9 +402,8 @@ impl Supervisor {
 
     fn fire_scheduled_kills(&mut self) {
         let Some(step) = self.run_step else { return };
-        let (due, later): (Vec<KillSpec>, Vec<KillSpec>) = std::mem::take(&mut self.pending_kills)
-            .into_iter()
-            .partition(|k| k.step <= step);
+        let (due, later): (Vec<KillSpec>, Vec<KillSpec>) =
+            std::mem::take(&mut self.pending_kills).into_iter().partition(|k| k.step <= step);
         self.pending_kills = later;
         for kill in due {
             self.kill(&kill.process);
@@ -474,16 +420,14 @@ impl Supervisor {
                 continue;
             }
             // Free the dead incarnation's ports before the new one opens them.
-            self.footprint
-                .merge(&RunFootprint::collect(&self.config.prefix));
+            self.footprint.merge(&RunFootprint::collect(&self.config.prefix));
             self.absorb_cleanup(cleanup::remove_dead_nodes(Some(&self.config.prefix)));
             if let Some(ports) = &self.ports {
                 let _ = ports.node.iceoryx2().try_cleanup_dead_nodes();
             }
             let slot = &mut self.slots[i];
             slot.restarts += 1;
-            slot.restart_times_s
-                .push(now.saturating_since(self.started).as_secs_f64());
+            slot.restart_times_s.push(now.saturating_since(self.started).as_secs_f64());
             let attempt = slot.restarts;
             let name = slot.spec.name.clone();
             let spawned = self.spawn(i);
@@ -497,17 +441,8 @@ impl Supervisor {
                 at_s: now.saturating_since(self.started).as_secs_f64(),
                 pid,
             });
-            self.fault_log.record(
-                step.unwrap_or(0),
-                FaultEvent::Restart {
-                    process: name.clone(),
-                    attempt,
-                },
-            );
-            self.log(&format!(
-                "restarting {name} at step {} (attempt {attempt}, {cause})",
-                self.step_text()
-            ));
+            self.fault_log.record(step.unwrap_or(0), FaultEvent::Restart { process: name.clone(), attempt });
+            self.log(&format!("restarting {name} at step {} (attempt {attempt}, {cause})", self.step_text()));
             if spawned.is_err() {
                 self.on_death(i, DeathCause::SpawnFailed);
             }
@@ -518,24 +453,11 @@ impl Supervisor {
         if shutdown::termination_requested() {
             return SupervisorStatus::Terminated;
         }
-        if let Some(slot) = self
-            .slots
-            .iter()
-            .find(|s| matches!(s.phase, Phase::GaveUp(_)))
-        {
-            let Phase::GaveUp(cause) = slot.phase else {
-                unreachable!()
-            };
-            return SupervisorStatus::GaveUp {
-                process: slot.spec.name.clone(),
-                cause,
-            };
+        if let Some(slot) = self.slots.iter().find(|s| matches!(s.phase, Phase::GaveUp(_))) {
+            let Phase::GaveUp(cause) = slot.phase else { unreachable!() };
+            return SupervisorStatus::GaveUp { process: slot.spec.name.clone(), cause };
         }
-        if self
-            .slots
-            .iter()
-            .all(|s| matches!(s.phase, Phase::Finished(_)))
-        {
+        if self.slots.iter().all(|s| matches!(s.phase, Phase::Finished(_))) {
             return SupervisorStatus::AllFinished;
         }
         SupervisorStatus::Running

@@ -13,8 +13,7 @@ impl Supervisor {
     /// nodes' resources and the run's remaining files, and reports.
     pub fn shutdown(mut self) -> SupervisorReport {
         // (`Drop` then finds no child left to kill.)
-        self.footprint
-            .merge(&RunFootprint::collect(&self.config.prefix));
+        self.footprint.merge(&RunFootprint::collect(&self.config.prefix));
         for slot in &self.slots {
             if let Some(p) = &slot.process {
                 p.signal(libc::SIGTERM);
@@ -57,14 +56,9 @@ impl Supervisor {
         for name in &stragglers {
             self.log(&format!("{name} ignored SIGTERM; killed"));
         }
-        self.footprint
-            .merge(&RunFootprint::collect(&self.config.prefix));
+        self.footprint.merge(&RunFootprint::collect(&self.config.prefix));
         self.absorb_cleanup(cleanup::remove_dead_nodes(Some(&self.config.prefix)));
-        let status = if shutdown::termination_requested() {
-            SupervisorStatus::Terminated
-        } else {
-            self.status.clone()
-        };
+        let status = if shutdown::termination_requested() { SupervisorStatus::Terminated } else { self.status.clone() };
         let children = self
             .slots
             .iter()
@@ -74,9 +68,7 @@ impl Supervisor {
                 last_step: s.last_step,
                 pid: s.pid,
                 end: match s.phase {
-                    Phase::Finished(c)
-                    | Phase::GaveUp(c)
-                    | Phase::WaitingForRestart { cause: c, .. } => Some(c),
+                    Phase::Finished(c) | Phase::GaveUp(c) | Phase::WaitingForRestart { cause: c, .. } => Some(c),
                     _ => None,
                 },
             })

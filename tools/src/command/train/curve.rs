@@ -89,7 +89,10 @@ impl Figure for LearningCurve {
             .label("each episode")
             .legend(|(x, y)| Circle::new((x + 10, y), 3, RGBColor(150, 150, 150).filled()));
         chart
-            .draw_series(LineSeries::new(keep.iter().map(|&k| (k as f64, mean[k])), RGBColor(31, 90, 180).stroke_width(2)))
+            .draw_series(LineSeries::new(
+                keep.iter().map(|&k| (k as f64, mean[k])),
+                RGBColor(31, 90, 180).stroke_width(2),
+            ))
             .map_err(text)?
             .label("mean of the last 100")
             .legend(|(x, y)| PathElement::new([(x, y), (x + 20, y)], RGBColor(31, 90, 180).stroke_width(2)));
@@ -112,7 +115,10 @@ impl Figure for LearningCurve {
             .draw()
             .map_err(text)?;
         chart
-            .draw_series(LineSeries::new(keep.iter().map(|&k| (k as f64, rate[k])), RGBColor(40, 160, 70).stroke_width(2)))
+            .draw_series(LineSeries::new(
+                keep.iter().map(|&k| (k as f64, rate[k])),
+                RGBColor(40, 160, 70).stroke_width(2),
+            ))
             .map_err(text)?;
         root.present().map_err(text)?;
         Ok(())
