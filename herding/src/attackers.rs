@@ -1,5 +1,5 @@
 //! The attacking swarm's strategy (SPEC.md §3, paper Eq. 1 with the sign fixed and the
-//! plateaued kernel of Eq. 2), and its hidden hyper-parameters (Table II). OWNER: helper H3.
+//! plateaued kernel of Eq. 2), and its hidden hyper-parameters (Table II).
 
 use std::f64::consts::PI;
 

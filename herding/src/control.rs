@@ -1,4 +1,4 @@
-//! Robot-level control law u_i = u_f + u_a + u_c (SPEC.md §9, paper Appendix A). OWNER: helper H2.
+//! Robot-level control law u_i = u_f + u_a + u_c (SPEC.md §9, paper Appendix A).
 //!
 //! ```text
 //! u_f = k_p (p_i* − p_i) + k_v (v_i* − v_i)

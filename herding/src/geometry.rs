@@ -1,5 +1,5 @@
 //! Plane geometry the model needs: disks, segment distances and intersections,
-//! containment by winding number, and exact unions of circular intervals. OWNER: helper H1.
+//! containment by winding number, and exact unions of circular intervals.
 //!
 //! Pure functions on [`Vec2`]; no tolerance is hidden except where SPEC.md asks for one
 //! (the 1e-9 edge band of [`inside_polygon`], SPEC.md §6) or where rounding would

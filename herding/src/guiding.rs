@@ -1,5 +1,5 @@
 //! The guiding phase: a velocity obstacle steers the closed loop toward the safe area
-//! (SPEC.md §9). OWNER: helper H2.
+//! (SPEC.md §9).
 //!
 //! The closed loop moves as a rigid disk of radius R_loop = ζ'/(2 sin(π/N)) + D_r + margin.
 //! Its velocity comes from a velocity obstacle (SPEC.md §9, choices: 5 s look-ahead):

@@ -1,5 +1,5 @@
 //! Per-step metrics (SPEC.md §6): D_P, D_S, consensus error, minimum inter-defender
-//! distance, formation tracking error. OWNER: helper H1.
+//! distance, formation tracking error.
 
 use crate::formation::Formation;
 use crate::geometry::Disk;

@@ -1,4 +1,4 @@
-//! The negotiation step (SPEC.md §9, paper Eq. 4) with Metropolis weights. OWNER: helper H2.
+//! The negotiation step (SPEC.md §9, paper Eq. 4) with Metropolis weights.
 //!
 //! ```text
 //! θ_i(k+1) = clip(θ_i(k) + dt π(s_i(k)) + Σ_{j∈N_i(k)} w_ij (θ_j(k) ⊖ θ_i(k)))
@@ -44,10 +44,26 @@ pub struct EstimateMessage {
     pub neighbour_count: usize,
 }
 
-/// The defenders within `comm_radius` of defender `i` (excluding i), by actual positions.
-pub fn neighbours_within(i: usize, positions: &[Vec2], comm_radius: Real) -> Vec<usize> {
-    let Some(&own) = positions.get(i) else { return Vec::new() };
-    positions.iter().enumerate().filter(|&(j, p)| j != i && (p - own).norm() <= comm_radius).map(|(j, _)| j).collect()
+/// The neighbour rule of SPEC.md §9: two defenders hear each other when |p_j − p_i| <= r_com.
+/// Every place that decides who is a neighbour (the estimate's d_i, who receives it, whom a
+/// defender process waits for, the communication graph) asks this function.
+#[inline]
+pub fn within_comm_radius(a: Vec2, b: Vec2, comm_radius: Real) -> bool {
+    (a - b).norm() <= comm_radius
+}
+
+/// The defenders within r_com of defender `i` (excluding i), in index order, among the
+/// team's `positions` (none for an `i` outside the team).
+pub fn neighbours_within<I>(i: usize, positions: I, comm_radius: Real) -> impl Iterator<Item = usize>
+where
+    I: IntoIterator<Item = Vec2>,
+    I::IntoIter: Clone,
+{
+    let positions = positions.into_iter();
+    let own = positions.clone().nth(i);
+    positions
+        .enumerate()
+        .filter_map(move |(j, p)| own.filter(|&own| j != i && within_comm_radius(p, own, comm_radius)).map(|_| j))
 }
 
 /// θ_i(k+1) for one defender from its own θ_i(k), its own rate π(s_i(k)), and the
@@ -99,8 +115,9 @@ mod tests {
         comm_radius: Real,
         bounds: &FormationBounds,
     ) -> Vec<Formation> {
-        let neighbours: Vec<Vec<usize>> =
-            (0..positions.len()).map(|i| neighbours_within(i, positions, comm_radius)).collect();
+        let neighbours: Vec<Vec<usize>> = (0..positions.len())
+            .map(|i| neighbours_within(i, positions.iter().copied(), comm_radius).collect())
+            .collect();
         (0..thetas.len())
             .map(|i| {
                 let received: Vec<EstimateMessage> = neighbours[i]
@@ -151,9 +168,10 @@ mod tests {
     #[test]
     fn neighbours_are_within_the_radius_excluding_self() {
         let positions = [vec2(0.0, 0.0), vec2(5.0, 0.0), vec2(0.0, 5.01), vec2(-3.0, 4.0)];
-        assert_eq!(neighbours_within(0, &positions, 5.0), vec![1, 3]);
-        assert_eq!(neighbours_within(2, &positions, 5.0), vec![3]);
-        assert!(neighbours_within(9, &positions, 5.0).is_empty());
+        let of = |i| neighbours_within(i, positions.iter().copied(), 5.0).collect::<Vec<_>>();
+        assert_eq!(of(0), vec![1, 3]);
+        assert_eq!(of(2), vec![3]);
+        assert!(of(9).is_empty());
     }
 
     #[test]

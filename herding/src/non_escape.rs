@@ -1,5 +1,5 @@
 //! The non-escape angle φ_nea (SPEC.md §6): how much of the swarm's escape
-//! directions the formation blocks, with its validity cases. OWNER: helper H1.
+//! directions the formation blocks, with its validity cases.
 //!
 //! With c, r_att the swarm centre and radius, e_1, e_N the actual positions of the first
 //! and last defender, and s, b, R_arc the analytic arc of the deployment ([`ArcGeometry`]):

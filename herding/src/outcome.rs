@@ -1,4 +1,4 @@
-//! Breach, surrounded and delivered (SPEC.md §6). OWNER: helper H1.
+//! Breach, surrounded and delivered (SPEC.md §6).
 //!
 //! All three are tested on whichever state the caller passes (the true state for
 //! outcomes, estimates for the navigation system's flag).

@@ -1,5 +1,6 @@
 //! A hand-written formation strategy on the same five parameters as the learned policy:
-//! the non-learned reference for every comparison (notes/feasibility.md §2, "floor" variant).
+//! the non-learned reference for every comparison. It is the "floor" variant of the
+//! project's feasibility study: the closing ring never comes nearer p_p than L + R_c.
 //!
 //! ```text
 //! HOLD   a deep concave arc (ζ 2.8, β π) whose bottom stands L = 4 m from p_p on the
@@ -26,7 +27,7 @@ use crate::strings::Strings;
 use crate::world::stages::deployment_of;
 use crate::world::{DefenderStrategy, MissionContext, Observation};
 
-/// The script's constants (defaults from notes/feasibility.md §2).
+/// The script's constants (the defaults are the feasibility study's tuned values).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct ScriptedConfig {

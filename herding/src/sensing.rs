@@ -1,6 +1,6 @@
 //! The navigation system at p_p: distance-dependent measurement noise, a
 //! constant-velocity Kalman filter per attacker, and the swarm descriptors
-//! (SPEC.md §4). OWNER: helper H3.
+//! (SPEC.md §4).
 
 use rand_distr::StandardNormal;
 use serde::{Deserialize, Serialize};
@@ -198,6 +198,10 @@ impl AttackerFilter {
 /// position (σ_p up to 2 m) is smoothed by integrating that well-measured velocity.
 /// With the filter off the estimates are the raw measurements and r_att is bias-corrected,
 /// `max_j sqrt(max(|p̃_j − c̃|² − 2 σ_p(r̃_j)² (1 − 1/M), 0))`, with σ_p at the measured range r̃_j.
+///
+/// During a sensor dropout ([`Navigation::predict`]) nothing is measured: each estimate is
+/// carried one step ahead by the constant-velocity model (the filter's prediction, or
+/// p += v dt of the last raw measurement with the filter off), and no noise is drawn.
 #[derive(Clone, Debug)]
 pub struct Navigation {
     cfg: SensingConfig,
@@ -206,12 +210,15 @@ pub struct Navigation {
     dt: Real,
     /// One filter per attacker; None until its first measurement.
     filters: Vec<Option<AttackerFilter>>,
+    /// With the filter off: the latest estimate of each attacker and the position variance
+    /// its bias correction used (None until its first measurement).
+    raw: Vec<Option<(Robot, Real)>>,
 }
 
 impl Navigation {
     /// A navigation system at `protected_centre` for `attackers` attackers, stepping every `dt` s.
     pub fn new(cfg: SensingConfig, env_scale: Real, protected_centre: Vec2, dt: Real, attackers: usize) -> Self {
-        Self { cfg, env_scale, protected_centre, dt, filters: vec![None; attackers] }
+        Self { cfg, env_scale, protected_centre, dt, filters: vec![None; attackers], raw: vec![None; attackers] }
     }
 
     /// Measures the true `attackers` with noise drawn from `rng`, updates the filters and returns
@@ -221,6 +228,7 @@ impl Navigation {
     pub fn observe(&mut self, rng: &mut impl rand::Rng, attackers: &[Robot]) -> SwarmEstimate {
         if self.filters.len() < attackers.len() {
             self.filters.resize(attackers.len(), None);
+            self.raw.resize(attackers.len(), None);
         }
         let mut estimates = Vec::with_capacity(attackers.len());
         let mut position_variances = Vec::with_capacity(attackers.len());
@@ -237,12 +245,45 @@ impl Navigation {
             let (known_sigma_p, _) = noise_sigma(measured_range, &self.cfg, self.env_scale);
             position_variances.push(known_sigma_p * known_sigma_p);
             estimates.push(if self.cfg.kalman { self.filter(j, &measured, sigma_p, sigma_v) } else { measured });
+            self.raw[j] = Some((measured, known_sigma_p * known_sigma_p));
         }
+        self.descriptors(estimates, &position_variances)
+    }
+
+    /// One step without a measurement (a sensor dropout): every estimate predicted one step
+    /// ahead by the constant-velocity model, no noise drawn. `None` while some attacker has
+    /// never been measured (there is nothing to predict from).
+    pub fn predict(&mut self) -> Option<SwarmEstimate> {
+        if self.raw.iter().any(Option::is_none) {
+            return None;
+        }
+        let accel_variance = self.cfg.process_acceleration_sigma.powi(2);
+        let mut estimates = Vec::with_capacity(self.raw.len());
+        let mut position_variances = Vec::with_capacity(self.raw.len());
+        for (filter, raw) in self.filters.iter_mut().zip(&mut self.raw) {
+            let (last, variance) = raw.as_mut().expect("checked above");
+            last.position += last.velocity * self.dt;
+            position_variances.push(*variance);
+            estimates.push(match filter {
+                Some(f) if self.cfg.kalman => {
+                    f.x.predict(self.dt, accel_variance);
+                    f.y.predict(self.dt, accel_variance);
+                    f.estimate()
+                }
+                _ => *last,
+            });
+        }
+        Some(self.descriptors(estimates, &position_variances))
+    }
+
+    /// The swarm descriptors of the estimates (SPEC.md §4): with the filter off, r_att is
+    /// bias-corrected with each estimate's position variance.
+    fn descriptors(&self, estimates: Vec<Robot>, position_variances: &[Real]) -> SwarmEstimate {
         if self.cfg.kalman {
             SwarmEstimate::from_estimates(estimates, |_| 0.0)
         } else {
             // E|p̃_j − c̃|² = |p_j − c|² + 2 σ_p(r_j)² (1 − 1/M) for isotropic noise.
-            let m = attackers.len() as Real;
+            let m = estimates.len() as Real;
             SwarmEstimate::from_estimates(estimates, |j| 2.0 * position_variances[j] * (1.0 - 1.0 / m))
         }
     }

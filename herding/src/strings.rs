@@ -1,4 +1,4 @@
-//! Strings: the virtual barriers between index-adjacent defenders (SPEC.md §5). OWNER: helper H1.
+//! Strings: the virtual barriers between index-adjacent defenders (SPEC.md §5).
 //!
 //! String i joins defenders i and i+1 (0-based), string N−1 the closing pair (N−1, 0);
 //! each exists when the actual distance is <= the effective threshold 1.05 λ_str r_str.

@@ -1,5 +1,6 @@
-//! Criterion benches: actor inference on one state (plain-f32 copy and burn on both
-//! backends) and one training update at batch 64 for DDPG and TD3 on both backends.
+//! Criterion benches: actor inference through burn on both backends, for one state (a
+//! defender process) and for the 8 and 50 states of a team in one batch (the in-process
+//! World), and one training update at batch 64 for DDPG and TD3 on both backends.
 //! For p50/p99 of inference run `cargo run --release -p herding-policy --example latency`.
 
 use std::hint::black_box;
@@ -7,7 +8,7 @@ use std::hint::black_box;
 use criterion::{Criterion, criterion_group, criterion_main};
 use herding_policy::inference::ActorInference;
 use herding_policy::learner::{Learner, LearnerConfig};
-use herding_policy::network::{Actor, ComputeBackend, NetworkShape, matrix, tensor_values};
+use herding_policy::network::{Actor, ComputeBackend, NetworkShape};
 use herding_policy::replay::{Batch, ReplayBuffer, Transition};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -36,16 +37,17 @@ fn random_batch(rng: &mut ChaCha8Rng) -> Batch {
 
 fn inference(c: &mut Criterion) {
     let mut rng = ChaCha8Rng::seed_from_u64(1);
-    let state = random_state(&mut rng);
-    let actor = Actor::new(NetworkShape::default(), 1, &ComputeBackend::Flex.device());
-    let mut fast = ActorInference::from_actor(&actor);
-    c.bench_function("actor_inference_plain_f32", |b| b.iter(|| black_box(fast.act(black_box(&state))[0])));
+    let states: Vec<f32> = (0..50).flat_map(|_| random_state(&mut rng)).collect();
     for backend in [ComputeBackend::Flex, ComputeBackend::NdArray] {
-        let dev = backend.device();
-        let actor = Actor::new(NetworkShape::default(), 1, &dev);
-        c.bench_function(&format!("actor_inference_burn_{backend:?}"), |b| {
-            b.iter(|| tensor_values(actor.forward(matrix(state.clone(), 1, 12, &dev))))
+        let actor = ActorInference::from_actor(&Actor::new(NetworkShape::default(), 1, &backend.device()));
+        c.bench_function(&format!("actor_inference_one_state_{backend:?}"), |b| {
+            b.iter(|| black_box(actor.act(black_box(&states[..12]))[0]))
         });
+        for team in [8, 50] {
+            c.bench_function(&format!("actor_inference_batch_of_{team}_{backend:?}"), |b| {
+                b.iter(|| black_box(actor.act_batch(black_box(&states[..12 * team]))[0]))
+            });
+        }
     }
 }
 

@@ -1,5 +1,5 @@
-//! Prints p50/p99 latencies: actor inference on one state over 10k calls (plain-f32
-//! copy, burn flex, burn ndarray) and one DDPG/TD3 update at batch 64 per backend.
+//! Prints p50/p99 latencies: actor inference through burn (flex, ndarray) over 10k calls on
+//! one state and on batches of 8 and 50 states, and one DDPG/TD3 update at batch 64 per backend.
 //!
 //! `cargo run --release -p herding-policy --example latency`
 
@@ -7,7 +7,7 @@ use std::time::Instant;
 
 use herding_policy::inference::ActorInference;
 use herding_policy::learner::{Learner, LearnerConfig};
-use herding_policy::network::{Actor, ComputeBackend, NetworkShape, matrix, tensor_values};
+use herding_policy::network::{Actor, ComputeBackend, NetworkShape};
 use herding_policy::replay::{ReplayBuffer, Transition};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -36,27 +36,24 @@ fn report(name: &str, (p50, p99, mean): (f64, f64, f64)) {
 fn main() {
     let mut rng = ChaCha8Rng::seed_from_u64(1);
     let states: Vec<Vec<f32>> = (0..64).map(|_| (0..12).map(|_| rng.random_range(-1.0..1.0)).collect()).collect();
-    let actor = Actor::new(NetworkShape::default(), 1, &ComputeBackend::Flex.device());
-    let mut fast = ActorInference::from_actor(&actor);
+    let flat: Vec<f32> = states.concat();
     let mut k = 0;
     let mut sink = 0.0f32;
-    report(
-        "actor inference, plain f32",
-        percentiles(500, 10_000, || {
-            k = (k + 1) % states.len();
-            sink += fast.act(&states[k])[0];
-        }),
-    );
     for backend in [ComputeBackend::Flex, ComputeBackend::NdArray] {
-        let dev = backend.device();
-        let actor = Actor::new(NetworkShape::default(), 1, &dev);
+        let actor = ActorInference::from_actor(&Actor::new(NetworkShape::default(), 1, &backend.device()));
         report(
-            &format!("actor inference, burn {backend:?}"),
+            &format!("actor inference, one state, {backend:?}"),
             percentiles(500, 10_000, || {
                 k = (k + 1) % states.len();
-                sink += tensor_values(actor.forward(matrix(states[k].clone(), 1, 12, &dev)))[0];
+                sink += actor.act(&states[k])[0];
             }),
         );
+        for team in [8, 50] {
+            report(
+                &format!("actor inference, {team} states, {backend:?}"),
+                percentiles(500, 10_000, || sink += actor.act_batch(&flat[..12 * team])[0]),
+            );
+        }
     }
 
     let mut replay = ReplayBuffer::new(4096, 12, 5);

@@ -13,7 +13,8 @@
 use std::path::{Path, PathBuf};
 
 use burn::module::Module;
-use burn::store::RecordError;
+use burn::store::{ModuleRecord, RecordError};
+use burn::tensor::Bytes;
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
@@ -189,20 +190,32 @@ pub fn load_metadata(dir: &Path) -> Result<CheckpointMetadata, CheckpointError> 
     }
     let text = std::fs::read_to_string(&path)
         .map_err(|e| CheckpointError::Corrupt { path: path.clone(), reason: e.to_string() })?;
-    let metadata: CheckpointMetadata = serde_json::from_str(&text)
-        .map_err(|e| CheckpointError::Corrupt { path: path.clone(), reason: e.to_string() })?;
+    parse_metadata(&text, dir)
+}
+
+/// Parses and validates metadata read from the checkpoint `dir`.
+fn parse_metadata(text: &str, dir: &Path) -> Result<CheckpointMetadata, CheckpointError> {
+    let path = dir.join(METADATA_FILE);
+    let metadata: CheckpointMetadata =
+        serde_json::from_str(text).map_err(|e| CheckpointError::Corrupt { path, reason: e.to_string() })?;
     metadata.validate(dir)?;
     Ok(metadata)
 }
 
-/// Loads a burnpack module file into `template`, turning every failure (including a
-/// panic inside the decoder) into a [`CheckpointError`].
-fn load_module<M: Module>(template: M, path: &Path) -> Result<M, CheckpointError> {
+/// Reads a burnpack module file.
+fn read_module_file(path: &Path) -> Result<Vec<u8>, CheckpointError> {
     if !path.is_file() {
         return Err(CheckpointError::Missing { path: path.to_path_buf() });
     }
-    let owned = path.to_path_buf();
-    let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(move || template.try_load_file(owned)));
+    std::fs::read(path).map_err(|e| CheckpointError::Corrupt { path: path.to_path_buf(), reason: e.to_string() })
+}
+
+/// Loads the burnpack `bytes` (of the file `path`) into `template`, turning every failure
+/// (including a panic inside the decoder) into a [`CheckpointError`].
+fn load_module<M: Module>(template: M, bytes: Vec<u8>, path: &Path) -> Result<M, CheckpointError> {
+    let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(move || {
+        ModuleRecord::from_bytes(Bytes::from_bytes_vec(bytes)).and_then(|record| template.try_load_record(record))
+    }));
     match result {
         Ok(Ok(module)) => Ok(module),
         Ok(Err(RecordError::Validation(reason))) => Err(CheckpointError::Mismatch {
@@ -216,26 +229,69 @@ fn load_module<M: Module>(template: M, path: &Path) -> Result<M, CheckpointError
     }
 }
 
+/// The checkpoint `dir` from its metadata and module bytes, on `backend`'s plain device.
+fn assemble(
+    dir: &Path,
+    metadata: CheckpointMetadata,
+    actor: Vec<u8>,
+    critics: Option<Vec<u8>>,
+    backend: ComputeBackend,
+) -> Result<Checkpoint, CheckpointError> {
+    let device = backend.device();
+    let actor = load_module(Actor::new(metadata.network, 0, &device), actor, &dir.join(ACTOR_FILE))?;
+    if actor.shape() != metadata.network {
+        return Err(mismatch(dir, "actor weights", format!("{:?}", metadata.network), format!("{:?}", actor.shape())));
+    }
+    let critics = match critics {
+        Some(bytes) => {
+            let count = match metadata.algorithm {
+                Algorithm::Ddpg => 1,
+                Algorithm::Td3 => 2,
+            };
+            let template = CriticSet::new(metadata.network, count, 0, &device);
+            Some(load_module(template, bytes, &dir.join(CRITICS_FILE))?)
+        }
+        None => None,
+    };
+    Ok(Checkpoint { dir: dir.to_path_buf(), metadata, actor, critics })
+}
+
 /// Loads the checkpoint in `dir` onto `backend`'s plain device; the critics are loaded
 /// when the file exists. The actor's sizes are checked against the metadata.
 pub fn load_checkpoint(dir: &Path, backend: ComputeBackend) -> Result<Checkpoint, CheckpointError> {
     let metadata = load_metadata(dir)?;
-    let device = backend.device();
-    let actor = load_module(Actor::new(metadata.network, 0, &device), &dir.join(ACTOR_FILE))?;
-    if actor.shape() != metadata.network {
-        return Err(mismatch(dir, "actor weights", format!("{:?}", metadata.network), format!("{:?}", actor.shape())));
-    }
+    let actor = read_module_file(&dir.join(ACTOR_FILE))?;
     let critics_path = dir.join(CRITICS_FILE);
-    let critics = if critics_path.is_file() {
-        let count = match metadata.algorithm {
-            Algorithm::Ddpg => 1,
-            Algorithm::Td3 => 2,
-        };
-        Some(load_module(CriticSet::new(metadata.network, count, 0, &device), &critics_path)?)
-    } else {
-        None
-    };
-    Ok(Checkpoint { dir: dir.to_path_buf(), metadata, actor, critics })
+    let critics = if critics_path.is_file() { Some(read_module_file(&critics_path)?) } else { None };
+    assemble(dir, metadata, actor, critics, backend)
+}
+
+/// The shipped policy, `models/policy` of the repository, embedded in every binary that
+/// links this crate (about 77 kB), so that an installed `herd` and its stage programs need
+/// no source tree. Its name in messages is [`SHIPPED_MODEL_NAME`].
+pub mod shipped {
+    /// `models/policy/metadata.json`.
+    pub const METADATA: &str = include_str!("../../models/policy/metadata.json");
+    /// `models/policy/actor.bpk`.
+    pub const ACTOR: &[u8] = include_bytes!("../../models/policy/actor.bpk");
+}
+
+/// How the embedded shipped model is named in messages and in `Checkpoint::dir`.
+pub const SHIPPED_MODEL_NAME: &str = "models/policy (the shipped model, embedded)";
+
+/// Loads the embedded shipped policy ([`shipped`]) onto `backend`'s plain device.
+pub fn load_shipped(backend: ComputeBackend) -> Result<Checkpoint, CheckpointError> {
+    let dir = Path::new(SHIPPED_MODEL_NAME);
+    let metadata = parse_metadata(shipped::METADATA, dir)?;
+    assemble(dir, metadata, shipped::ACTOR.to_vec(), None, backend)
+}
+
+/// The checkpoint folder `model`, or the embedded shipped model when `None`.
+pub fn load_model(model: Option<&Path>, backend: ComputeBackend) -> Result<Checkpoint, CheckpointError> {
+    match model {
+        Some(dir) => load_checkpoint(dir, backend),
+        None => load_shipped(backend),
+    }
 }
 
 #[cfg(test)]
@@ -243,6 +299,19 @@ mod tests {
     use super::*;
     use crate::inference::ActorInference;
     use crate::state_encoding::StateBounds;
+
+    #[test]
+    fn the_embedded_shipped_model_is_the_one_in_models_policy() {
+        let shipped = load_shipped(ComputeBackend::default()).unwrap();
+        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../models/policy");
+        let on_disk = load_checkpoint(&dir, ComputeBackend::default()).unwrap();
+        assert_eq!(shipped.metadata, on_disk.metadata);
+        assert_eq!(shipped.metadata.network, NetworkShape::default());
+        let state: Vec<f32> = (0..12).map(|k| (k as f32 - 6.0) / 7.0).collect();
+        let (a, b) = (ActorInference::from_actor(&shipped.actor), ActorInference::from_actor(&on_disk.actor));
+        assert_eq!(a.act(&state), b.act(&state));
+        assert!(shipped.dir.display().to_string().contains("embedded"));
+    }
 
     fn scratch_dir(name: &str) -> PathBuf {
         let dir = std::env::temp_dir().join(format!("herding-policy-{}-{name}", std::process::id()));
@@ -279,8 +348,8 @@ mod tests {
         assert_eq!(loaded.metadata, metadata());
         assert_eq!(loaded.critics.as_ref().map(|c| c.len()), Some(2));
         let state: Vec<f32> = (0..12).map(|k| (k as f32 - 6.0) / 6.0).collect();
-        let mut before = ActorInference::from_actor(&actor);
-        let mut after = ActorInference::from_actor(&loaded.actor);
+        let before = ActorInference::from_actor(&actor);
+        let after = ActorInference::from_actor(&loaded.actor);
         assert_eq!(before.act(&state), after.act(&state));
         let _ = std::fs::remove_dir_all(&dir);
     }

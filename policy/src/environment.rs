@@ -17,7 +17,7 @@ pub struct StepOutcome<I> {
     pub info: I,
 }
 
-/// An episodic task for [`crate::training`].
+/// An episodic task for the training loop of [`crate::training`].
 pub trait Environment {
     /// Task-specific facts returned with each step.
     type Info;
@@ -41,5 +41,11 @@ pub trait Environment {
         for a in action.iter_mut() {
             *a = a.clamp(-1.0, 1.0);
         }
+    }
+
+    /// The learner's actor changed: a task whose other agents act with the current policy
+    /// (herding: the defenders other than defender 0) takes it here. The default ignores it.
+    fn policy_changed(&mut self, policy: &crate::inference::ActorInference) {
+        let _ = policy;
     }
 }

@@ -1,13 +1,14 @@
-//! The herding task as an [`Environment`] (SPEC.md §6–§9, notes/learnability.md):
-//! one training episode is one mission of the train scenario, ended on the first true
-//! "surrounded" (`WorldOptions::end_on_surround`).
+//! The herding task as an [`Environment`] (SPEC.md §6–§9): one training episode is one
+//! mission of the train scenario, ended on the first true "surrounded"
+//! (`WorldOptions::end_on_surround`), its teacher the scripted strategy ([`Demonstrator`]).
 //!
 //! ```text
 //! reset(seed): start from mission_rng(seed, START) (the seeds of `herd eval`), hidden
 //!              parameters fixed for the first `fixed_hidden_episodes` episodes, then drawn;
 //!              s_0 = defender 0's state on the observation the next step will see
 //! step(a):     every defender i acts on its own θ_i: a_i = a when s_i = s_0, else
-//!              project(π(s_i) + (a − π(s_0))) (one noise vector for the team);
+//!              project(π(s_i) + (a − π(s_0))) (one noise vector for the team; π of all
+//!              the states in one batch);
 //!              r = reward_terms(true post-step state, φ_nea of the StepRecord, θ_0)
 //! terminal   = breach or surround; truncated = the World's time-out or the step cap
 //! ```
@@ -15,7 +16,7 @@
 //! mission: the sensing stage is cloned and asked for the next observation, which is
 //! exactly the one the next `World::step` will make (same generator state).
 //!
-//! The scripted teacher ([`HerdingEnv::step_teacher`]) runs the same step with
+//! The scripted teacher ([`Demonstrator::teacher_step`]) runs the same step with
 //! `herding::scripted::ScriptedStrategy` for every defender, optionally perturbed by a
 //! team noise vector, and returns the clean normalised label of defender 0.
 
@@ -28,6 +29,7 @@ use herding::world::{
 };
 
 use crate::action_map::{ACTION_COMPONENTS, ActionMap};
+use crate::demonstrations::{Demonstrator, TeacherStep};
 use crate::environment::{Environment, StepOutcome};
 use crate::inference::ActorInference;
 use crate::network::{Actor, ComputeBackend, NetworkShape};
@@ -37,7 +39,7 @@ use crate::strategy::PolicyStrategy;
 
 /// Number of episodes with the fixed attacker set before they are drawn (SPEC.md §8).
 pub const FIXED_HIDDEN_EPISODES: usize = 2000;
-/// The training step cap of notes/learnability.md (100 s; truncated, bootstrapped).
+/// The training step cap (100 s; truncated, bootstrapped): shorter episodes, more starts.
 pub const TRAINING_STEP_CAP: u32 = 1000;
 
 /// How the episodes of a [`HerdingEnv`] are drawn and scored.
@@ -53,6 +55,9 @@ pub struct HerdingEnvConfig {
     pub step_cap: u32,
     /// World options; `end_on_surround` is forced on.
     pub options: WorldOptions,
+    /// Whether the state observes the swarm's relative velocity (false: the "without
+    /// velocity observation" ablation of SPEC.md §8, trained so).
+    pub velocity_observation: bool,
 }
 
 impl Default for HerdingEnvConfig {
@@ -62,7 +67,8 @@ impl Default for HerdingEnvConfig {
             reward: RewardVariant::StateDependent,
             fixed_hidden_episodes: FIXED_HIDDEN_EPISODES,
             step_cap: TRAINING_STEP_CAP,
-            options: WorldOptions { end_on_surround: true, perturb_estimates: None },
+            options: WorldOptions { end_on_surround: true, ..WorldOptions::default() },
+            velocity_observation: true,
         }
     }
 }
@@ -89,21 +95,6 @@ impl HerdingStepInfo {
     }
 }
 
-/// What the teacher did on one step: the transition plus the clean label.
-#[derive(Clone, Debug, PartialEq)]
-pub struct TeacherStep {
-    /// s_0 before the step (normalised).
-    pub state: [f32; STATE_FEATURES],
-    /// The scripted action of defender 0 without noise, normalised (the demonstration
-    /// label); `None` on a guiding step, where the script is not consulted.
-    pub label: Option<[f32; ACTION_COMPONENTS]>,
-    /// The normalised action defender 0 executed (label + noise, projected; zeros on a
-    /// guiding step, where the action has no effect).
-    pub executed: [f32; ACTION_COMPONENTS],
-    /// The step's outcome.
-    pub outcome: StepOutcome<HerdingStepInfo>,
-}
-
 /// How the team decides inside one `World::step`.
 enum TeamMode {
     /// The learner's action for s_0; other states through the team actor plus the same offset.
@@ -127,10 +118,33 @@ struct TeamDecider {
 
 impl TeamDecider {
     fn state_of(&self, observation: &Observation, own: &Formation) -> [f32; STATE_FEATURES] {
-        match self.policy.state_inputs(observation, own) {
-            Some(inputs) => self.encoder.encode_f32(&inputs),
-            None => [0.0; STATE_FEATURES],
-        }
+        self.policy.encoded_state(observation, own).unwrap_or([0.0; STATE_FEATURES])
+    }
+
+    /// The learner's rates: defender i executes project(π(s_i) + (a_0 − π(s_0))), exactly a_0
+    /// where s_i = s_0; π of all the states (and of s_0) in one forward pass.
+    fn learner_rates(
+        &self,
+        states: &[[f32; STATE_FEATURES]],
+        state0: &[f32; STATE_FEATURES],
+        action0: &[f32; ACTION_COMPONENTS],
+    ) -> Vec<FormationRate> {
+        let mut batch: Vec<f32> = states.concat();
+        batch.extend_from_slice(state0);
+        let actions = self.policy.normalised_actions(&batch);
+        let (own_actions, reference) = actions.split_at(states.len());
+        states
+            .iter()
+            .zip(own_actions)
+            .map(|(state, own)| {
+                if state == state0 {
+                    return self.actions.to_rate(action0.as_slice());
+                }
+                let mut u: [f32; ACTION_COMPONENTS] = std::array::from_fn(|k| own[k] + (action0[k] - reference[0][k]));
+                self.actions.project(&mut u);
+                self.actions.to_rate(&u)
+            })
+            .collect()
     }
 }
 
@@ -145,16 +159,8 @@ impl DefenderStrategy for TeamDecider {
         let state = self.state_of(observation, own);
         match &mut self.mode {
             TeamMode::Learner { state0, action0 } => {
-                if state == *state0 {
-                    return self.actions.to_rate(action0.as_slice());
-                }
                 let (state0, action0) = (*state0, *action0);
-                let reference = self.policy.normalised_action(&state0);
-                let own_action = self.policy.normalised_action(&state);
-                let mut u: [f32; ACTION_COMPONENTS] =
-                    std::array::from_fn(|k| own_action[k] + (action0[k] - reference[k]));
-                self.actions.project(&mut u);
-                self.actions.to_rate(&u)
+                self.learner_rates(&[state], &state0, &action0)[0]
             }
             TeamMode::Teacher { noise, record } => {
                 let clean = self.actions.to_normalised(&self.script.decide(defender, observation, own));
@@ -164,6 +170,20 @@ impl DefenderStrategy for TeamDecider {
                     *record = Some((state, clean, executed));
                 }
                 self.actions.to_rate(&executed)
+            }
+        }
+    }
+
+    fn decide_team(&mut self, observation: &Observation, own: &[Formation]) -> Vec<FormationRate> {
+        match &self.mode {
+            TeamMode::Learner { state0, action0 } => {
+                let (state0, action0) = (*state0, *action0);
+                let states: Vec<[f32; STATE_FEATURES]> =
+                    own.iter().map(|theta| self.state_of(observation, theta)).collect();
+                self.learner_rates(&states, &state0, &action0)
+            }
+            TeamMode::Teacher { .. } => {
+                own.iter().enumerate().map(|(i, theta)| self.decide(i, observation, theta)).collect()
             }
         }
     }
@@ -185,7 +205,7 @@ impl HerdingEnv {
     /// An environment on `scenario` (normally the builtin `train`), with the default
     /// state encoding and a team actor of zeros until [`set_team_actor`](Self::set_team_actor).
     pub fn new(scenario: Scenario, config: HerdingEnvConfig) -> Self {
-        let encoder = StateEncoder::default();
+        let encoder = StateEncoder { velocity_observation: config.velocity_observation, ..StateEncoder::default() };
         let actor = Actor::new(NetworkShape::default(), 0, &ComputeBackend::default().device());
         let config = HerdingEnvConfig { options: WorldOptions { end_on_surround: true, ..config.options }, ..config };
         Self {
@@ -244,6 +264,18 @@ impl HerdingEnv {
         }
     }
 
+    /// Starts the mission of `seed` with the fixed or drawn attacker set; returns s_0.
+    fn start(&mut self, seed: u64, hidden: HiddenSource) -> Vec<f32> {
+        let start = self.scenario.sample_start(&mut mission_rng(seed, START_STREAM), self.config.init, Some(hidden));
+        self.start = start.init;
+        self.hidden_drawn = hidden == HiddenSource::Drawn;
+        let world = World::new(&self.scenario, start, seed, self.config.options);
+        self.team.reset(&world.context);
+        self.world = Some(world);
+        self.state = self.peek_state();
+        self.state.to_vec()
+    }
+
     /// The running mission, if any.
     pub fn world(&self) -> Option<&World> {
         self.world.as_ref()
@@ -295,24 +327,6 @@ impl HerdingEnv {
         let info = HerdingStepInfo { outcome, terms, step, start, hidden_drawn };
         StepOutcome { state: self.state.to_vec(), reward: terms.total, terminal, truncated, info }
     }
-
-    /// One step with the scripted strategy for every defender, each action perturbed by
-    /// `noise` (normalised units; zeros for the clean script).
-    pub fn step_teacher(&mut self, noise: [f32; ACTION_COMPONENTS]) -> TeacherStep {
-        let state = self.state;
-        self.team.mode = TeamMode::Teacher { noise, record: None };
-        let outcome = self.advance();
-        let record = match &self.team.mode {
-            TeamMode::Teacher { record, .. } => *record,
-            TeamMode::Learner { .. } => None,
-        };
-        // Guiding steps (and a finished mission) do not consult the script: no label.
-        let (label, executed) = match record {
-            Some((s, label, executed)) if s == state => (Some(label), executed),
-            _ => (None, [0.0; ACTION_COMPONENTS]),
-        };
-        TeacherStep { state, label, executed, outcome }
-    }
 }
 
 impl Environment for HerdingEnv {
@@ -326,6 +340,8 @@ impl Environment for HerdingEnv {
         ACTION_COMPONENTS
     }
 
+    /// Starts an episode; the first `fixed_hidden_episodes` episodes (the curriculum
+    /// counter) see the fixed attacker set, later ones drawn sets.
     fn reset(&mut self, seed: u64) -> Vec<f32> {
         let hidden = if self.episodes_started < self.config.fixed_hidden_episodes {
             HiddenSource::Fixed
@@ -333,14 +349,7 @@ impl Environment for HerdingEnv {
             HiddenSource::Drawn
         };
         self.episodes_started += 1;
-        let start = self.scenario.sample_start(&mut mission_rng(seed, START_STREAM), self.config.init, Some(hidden));
-        self.start = start.init;
-        self.hidden_drawn = hidden == HiddenSource::Drawn;
-        let world = World::new(&self.scenario, start, seed, self.config.options);
-        self.team.reset(&world.context);
-        self.world = Some(world);
-        self.state = self.peek_state();
-        self.state.to_vec()
+        self.start(seed, hidden)
     }
 
     fn step(&mut self, action: &[f32]) -> StepOutcome<HerdingStepInfo> {
@@ -351,6 +360,44 @@ impl Environment for HerdingEnv {
 
     fn project_action(&self, action: &mut [f32]) {
         self.team.actions.project(action);
+    }
+
+    fn policy_changed(&mut self, policy: &ActorInference) {
+        self.set_team_actor(policy.clone());
+    }
+}
+
+impl Demonstrator for HerdingEnv {
+    /// Teacher episodes do not advance the curriculum; while the learner is still in its
+    /// fixed-attacker phase, the first half of them (at most as many as fixed episodes
+    /// remain) see the fixed attacker set and the rest drawn sets.
+    fn teacher_reset(&mut self, seed: u64, index: usize, count: usize) -> Vec<f32> {
+        let fixed_left = self.config.fixed_hidden_episodes.saturating_sub(self.episodes_started);
+        let hidden = if index < fixed_left.min(count / 2) { HiddenSource::Fixed } else { HiddenSource::Drawn };
+        self.start(seed, hidden)
+    }
+
+    /// One step with the scripted strategy for every defender, each action perturbed by
+    /// `noise` (normalised units; zeros for the clean script).
+    fn teacher_step(&mut self, noise: &[f32]) -> TeacherStep<HerdingStepInfo> {
+        let state = self.state;
+        let noise: [f32; ACTION_COMPONENTS] = std::array::from_fn(|k| noise.get(k).copied().unwrap_or(0.0));
+        self.team.mode = TeamMode::Teacher { noise, record: None };
+        let outcome = self.advance();
+        let record = match &self.team.mode {
+            TeamMode::Teacher { record, .. } => *record,
+            TeamMode::Learner { .. } => None,
+        };
+        // Guiding steps (and a finished mission) do not consult the script: no label.
+        let (label, executed) = match record {
+            Some((s, label, executed)) if s == state => (Some(label.to_vec()), executed.to_vec()),
+            _ => (None, vec![0.0; ACTION_COMPONENTS]),
+        };
+        TeacherStep { state: state.to_vec(), label, executed, outcome }
+    }
+
+    fn succeeded(info: &HerdingStepInfo) -> bool {
+        info.surrounded()
     }
 }
 
@@ -364,11 +411,11 @@ mod tests {
     }
 
     /// Runs the clean script until the episode ends; returns the steps.
-    fn scripted_episode(env: &mut HerdingEnv, seed: u64) -> Vec<TeacherStep> {
+    fn scripted_episode(env: &mut HerdingEnv, seed: u64) -> Vec<TeacherStep<HerdingStepInfo>> {
         env.reset(seed);
         let mut steps = Vec::new();
         loop {
-            let step = env.step_teacher([0.0; ACTION_COMPONENTS]);
+            let step = env.teacher_step(&[0.0; ACTION_COMPONENTS]);
             let done = step.outcome.terminal || step.outcome.truncated;
             steps.push(step);
             if done || steps.len() > 5000 {
@@ -404,12 +451,12 @@ mod tests {
     fn demonstration_labels_are_normalised_and_states_chain() {
         let mut env = env(TRAINING_STEP_CAP);
         let steps = scripted_episode(&mut env, 5);
-        let labelled = steps.iter().filter_map(|s| s.label).count();
+        let labelled = steps.iter().filter(|s| s.label.is_some()).count();
         assert!(labelled > 10);
         for s in &steps {
-            if let Some(label) = s.label {
+            if let Some(label) = &s.label {
                 assert!(label.iter().all(|u| (-1.0..=1.0).contains(u)), "{label:?}");
-                assert_eq!(label, s.executed, "no noise: the executed action is the label");
+                assert_eq!(label, &s.executed, "no noise: the executed action is the label");
             }
             assert!(s.state.iter().all(|x| (-1.0..=1.0).contains(x)));
         }
@@ -438,16 +485,23 @@ mod tests {
 
     #[test]
     fn hidden_parameters_are_fixed_then_drawn() {
+        use herding::attackers::AttackerParams;
         let mut env = HerdingEnv::new(
             Scenario::builtin("train").unwrap(),
             HerdingEnvConfig { fixed_hidden_episodes: 2, step_cap: 1, ..HerdingEnvConfig::default() },
         );
-        let drawn: Vec<bool> = (0..4)
+        let params: Vec<AttackerParams> = (0..4)
             .map(|k| {
                 env.reset(k);
-                env.step(&[0.0; ACTION_COMPONENTS]).info.hidden_drawn
+                env.world().unwrap().attacker_params
             })
             .collect();
-        assert_eq!(drawn, vec![false, false, true, true]);
+        assert_eq!(params[..2], [AttackerParams::fixed(); 2], "the curriculum's first episodes");
+        let ranges = env.scenario().hidden_ranges;
+        for (k, p) in params[2..].iter().enumerate() {
+            assert_ne!(*p, AttackerParams::fixed(), "episode {} is drawn", k + 2);
+            assert!((ranges.k_ad[0]..=ranges.k_ad[1]).contains(&p.k_ad), "{p:?} within Table II");
+        }
+        assert_ne!(params[2], params[3], "each episode draws its own");
     }
 }

@@ -1,67 +1,32 @@
-//! Fast single-state actor inference without burn.
+//! Actor inference through burn (SPEC.md §8: burn trains and infers): the actor on burn's
+//! plain device (no autodiff), for one state (a defender process) or for a batch of states
+//! in one forward pass (the in-process team: all N defenders of a step at once; training).
 //!
-//! burn stays the training and checkpoint format; for deployment the actor's weights
-//! are copied once into plain `f32` arrays and the three small layers are evaluated
-//! by hand: `h1 = relu(s W1 + b1)`, `h2 = relu(h1 W2 + b2)`, `a = tanh(h2 W3 + b3)`.
-//! This avoids burn's per-op dispatch (about 4–13 µs per call measured, against
-//! about 2.5 µs here) and allocates nothing per call.
+//! A row's action does not depend on the other rows of its batch, to the last bit (a test
+//! below checks it for every batch size up to 64), so a defender process that infers its one
+//! state decides exactly what the in-process World decides for it in the team's batch.
 
-use crate::network::{Actor, NetworkShape, tensor_values};
+use burn::module::Module;
+use burn::prelude::Device;
 
-/// One dense layer: `W` row-major `[d_in][d_out]` (burn's row layout) and `b`.
-#[derive(Clone, Debug, PartialEq)]
-struct DenseLayer {
-    d_in: usize,
-    d_out: usize,
-    weight: Vec<f32>,
-    bias: Vec<f32>,
-}
+use crate::network::{Actor, NetworkShape, matrix, tensor_values};
 
-impl DenseLayer {
-    fn of(layer: &burn::nn::Linear) -> Self {
-        let [d_in, d_out] = layer.weight.val().dims();
-        let weight = tensor_values(layer.weight.val());
-        let bias = match &layer.bias {
-            Some(b) => tensor_values(b.val()),
-            None => vec![0.0; d_out],
-        };
-        Self { d_in, d_out, weight, bias }
-    }
-
-    /// `out = x W + b`, accumulated row by row so the inner loop runs over contiguous memory.
-    fn apply(&self, x: &[f32], out: &mut [f32]) {
-        out.copy_from_slice(&self.bias);
-        for (xi, row) in x.iter().zip(self.weight.chunks_exact(self.d_out)) {
-            for (o, w) in out.iter_mut().zip(row) {
-                *o += xi * w;
-            }
-        }
-    }
-}
-
-/// The actor π(s) as plain arrays, for one state at a time (no autodiff, no allocation).
+/// The actor π(s) ready for inference.
 #[derive(Clone, Debug)]
 pub struct ActorInference {
+    actor: Actor,
+    device: Device,
     shape: NetworkShape,
-    layers: [DenseLayer; 3],
-    first: Vec<f32>,
-    second: Vec<f32>,
-    action: Vec<f32>,
 }
 
 impl ActorInference {
-    /// A copy of `actor`'s current weights (on any device).
+    /// A copy of `actor`'s current weights, on the plain device of its backend (an actor on
+    /// an autodiff device is detached).
     pub fn from_actor(actor: &Actor) -> Self {
-        let [l1, l2, l3] = actor.layers();
-        let layers = [DenseLayer::of(l1), DenseLayer::of(l2), DenseLayer::of(l3)];
-        let shape = NetworkShape { state_dim: layers[0].d_in, action_dim: layers[2].d_out, hidden: layers[0].d_out };
-        Self {
-            shape,
-            first: vec![0.0; layers[0].d_out],
-            second: vec![0.0; layers[1].d_out],
-            action: vec![0.0; layers[2].d_out],
-            layers,
-        }
+        let actor = actor.clone().valid();
+        let device = actor.device();
+        let shape = actor.shape();
+        Self { actor, device, shape }
     }
 
     /// The network sizes.
@@ -69,57 +34,74 @@ impl ActorInference {
         self.shape
     }
 
+    /// The actor, for saving or for a learner.
+    pub fn actor(&self) -> &Actor {
+        &self.actor
+    }
+
     /// π(s) in [-1, 1]^action_dim for one normalised state.
     ///
     /// # Panics
     /// If `state.len()` differs from the actor's state dimension.
-    pub fn act(&mut self, state: &[f32]) -> &[f32] {
+    pub fn act(&self, state: &[f32]) -> Vec<f32> {
         assert_eq!(state.len(), self.shape.state_dim, "state of the wrong dimension");
-        self.layers[0].apply(state, &mut self.first);
-        self.first.iter_mut().for_each(|v| *v = v.max(0.0));
-        self.layers[1].apply(&self.first, &mut self.second);
-        self.second.iter_mut().for_each(|v| *v = v.max(0.0));
-        self.layers[2].apply(&self.second, &mut self.action);
-        self.action.iter_mut().for_each(|v| *v = v.tanh());
-        &self.action
+        self.act_batch(state)
+    }
+
+    /// π(s) for a row-major batch `[B, state_dim]` of normalised states, in one forward pass;
+    /// the actions come back row-major `[B, action_dim]` (empty for an empty batch).
+    ///
+    /// # Panics
+    /// If `states.len()` is not a multiple of the state dimension.
+    pub fn act_batch(&self, states: &[f32]) -> Vec<f32> {
+        let dim = self.shape.state_dim;
+        assert_eq!(states.len() % dim, 0, "states of the wrong dimension");
+        let rows = states.len() / dim;
+        if rows == 0 {
+            return Vec::new();
+        }
+        tensor_values(self.actor.forward(matrix(states.to_vec(), rows, dim, &self.device)))
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::network::{ComputeBackend, matrix};
-    use burn::module::Module;
+    use crate::network::ComputeBackend;
     use rand::{Rng, SeedableRng};
     use rand_chacha::ChaCha8Rng;
 
+    fn random_states(rows: usize, seed: u64) -> Vec<f32> {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        (0..rows * 12).map(|_| rng.random_range(-1.5..1.5)).collect()
+    }
+
     #[test]
-    fn matches_burn_forward_within_1e5_on_random_states() {
-        for backend in [ComputeBackend::NdArray, ComputeBackend::Flex] {
-            let dev = backend.device();
-            let actor = Actor::new(NetworkShape::default(), 11, &dev);
-            let mut fast = ActorInference::from_actor(&actor);
-            let mut rng = ChaCha8Rng::seed_from_u64(4);
-            let batch = 32;
-            let states: Vec<f32> = (0..batch * 12).map(|_| rng.random_range(-1.5..1.5)).collect();
-            let reference = tensor_values(actor.forward(matrix(states.clone(), batch, 12, &dev)));
-            for (row, state) in states.chunks_exact(12).enumerate() {
-                let a = fast.act(state);
-                for (k, v) in a.iter().enumerate() {
-                    assert!((v - reference[row * 5 + k]).abs() < 1e-5, "{backend:?} row {row} k {k}");
+    fn a_row_of_a_batch_is_bit_identical_to_the_state_alone() {
+        for backend in [ComputeBackend::Flex, ComputeBackend::NdArray] {
+            let actor = Actor::new(NetworkShape::default(), 11, &backend.device());
+            let inference = ActorInference::from_actor(&actor);
+            for rows in [2, 3, 8, 11, 17, 50, 64] {
+                let states = random_states(rows, rows as u64);
+                let batch = inference.act_batch(&states);
+                assert_eq!(batch.len(), rows * 5);
+                for (row, state) in states.chunks_exact(12).enumerate() {
+                    let alone: Vec<u32> = inference.act(state).iter().map(|v| v.to_bits()).collect();
+                    let in_batch: Vec<u32> = batch[row * 5..(row + 1) * 5].iter().map(|v| v.to_bits()).collect();
+                    assert_eq!(alone, in_batch, "{backend:?}: row {row} of {rows}");
                 }
             }
         }
     }
 
     #[test]
-    fn matches_burn_on_a_trained_looking_actor_from_autodiff_device() {
+    fn an_actor_on_the_autodiff_device_infers_as_its_plain_copy() {
         let plain = ComputeBackend::default().device();
-        let dev = plain.clone().autodiff();
-        let actor = Actor::new(NetworkShape { state_dim: 2, action_dim: 1, hidden: 4 }, 1, &dev);
-        let mut fast = ActorInference::from_actor(&actor);
+        let actor = Actor::new(NetworkShape { state_dim: 2, action_dim: 1, hidden: 4 }, 1, &plain.clone().autodiff());
+        let inference = ActorInference::from_actor(&actor);
         let reference = tensor_values(actor.valid().forward(matrix(vec![0.3, -0.7], 1, 2, &plain)));
-        assert!((fast.act(&[0.3, -0.7])[0] - reference[0]).abs() < 1e-6);
-        assert_eq!(fast.shape().hidden, 4);
+        assert_eq!(inference.act(&[0.3, -0.7]), reference);
+        assert_eq!(inference.shape().hidden, 4);
+        assert!(inference.act_batch(&[]).is_empty());
     }
 }

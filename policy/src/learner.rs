@@ -23,13 +23,14 @@ use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal};
 use serde::{Deserialize, Serialize};
 
-use crate::behaviour_cloning::DemoBatch;
+use crate::demonstrations::DemoBatch;
 use crate::network::{Actor, ComputeBackend, CriticSet, NetworkShape, matrix, tensor_values};
 use crate::replay::Batch;
 
 /// The learning algorithm.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
+#[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
 pub enum Algorithm {
     /// One critic, actor updated every step, no target smoothing (the paper's method).
     Ddpg,
@@ -37,7 +38,7 @@ pub enum Algorithm {
     Td3,
 }
 
-/// Hyper-parameters of [`Learner`] (defaults: SPEC.md §8 and rl-references.md).
+/// Hyper-parameters of [`Learner`] (defaults: SPEC.md §8; TD3's from Fujimoto et al. 2018).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct LearnerConfig {

@@ -8,7 +8,7 @@
 //!
 //! Weights are initialised from a seeded generator (not burn's global one), so a
 //! seed fixes a network exactly. Linear layers store `W` as `[d_in, d_out]` and
-//! compute `y = x W + b` (burn's row layout), which [`crate::inference`] relies on.
+//! compute `y = x W + b` (burn's row layout).
 
 use burn::module::{Module, Param};
 use burn::nn::Linear;
@@ -122,6 +122,11 @@ impl Actor {
         self.output.forward(x).tanh()
     }
 
+    /// An actor of three given layers, input first (their sizes must chain).
+    pub fn from_layers(input: Linear, hidden: Linear, output: Linear) -> Self {
+        Self { input, hidden, output }
+    }
+
     /// The target update θ' ← (1 − τ)θ' + τθ with `self` the target and `online` θ.
     pub fn soft_update(self, online: &Actor, tau: f64) -> Self {
         Self {
@@ -141,6 +146,11 @@ impl Actor {
     /// The three layers, input first.
     pub fn layers(&self) -> [&Linear; 3] {
         [&self.input, &self.hidden, &self.output]
+    }
+
+    /// The device its weights live on.
+    pub fn device(&self) -> Device {
+        self.input.weight.val().device()
     }
 }
 

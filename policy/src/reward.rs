@@ -24,14 +24,27 @@ pub const TERMINAL_REWARD: Real = 2000.0;
 /// Which form of f is used.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
+#[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
 pub enum RewardVariant {
     /// The paper's state-dependent reward: only 2 f_sur once φ_nea > π.
     #[default]
     StateDependent,
     /// The static-weight variant (paper Fig. 6): always the first branch.
+    #[cfg_attr(feature = "clap", value(name = "static"))]
     StaticWeight,
     /// The state-dependent reward keeping f_dis in the second branch (SPEC.md §7, a choice).
     DistanceKept,
+}
+
+impl RewardVariant {
+    /// The command-line name: "state-dependent", "static" or "distance-kept".
+    pub fn name(self) -> &'static str {
+        match self {
+            RewardVariant::StateDependent => "state-dependent",
+            RewardVariant::StaticWeight => "static",
+            RewardVariant::DistanceKept => "distance-kept",
+        }
+    }
 }
 
 /// How the step ended, for r_ter (breach wins over surrounded; the caller decides).

@@ -1,7 +1,9 @@
 //! The learned policy as a `herding::DefenderStrategy`: each defender encodes its own
 //! state from the shared observation and its own estimate θ_i (SPEC.md §8, §9), runs
 //! the actor, and scales the output to a formation rate. Decisions are pure
-//! functions of the inputs: every defender can run its own copy.
+//! functions of the inputs: every defender can run its own copy (a defender process
+//! infers its one state), and the in-process World infers the whole team's N states in
+//! one batch ([`DefenderStrategy::decide_team`]), with the same result to the last bit.
 
 use herding::formation::transfer::policy_swarm_radius;
 use herding::formation::{Formation, FormationRate};
@@ -88,11 +90,36 @@ impl PolicyStrategy {
         })
     }
 
-    /// The normalised action u in [-1, 1]^5 for a normalised state.
-    pub fn normalised_action(&mut self, state: &[f32; STATE_FEATURES]) -> [f32; ACTION_COMPONENTS] {
-        let a = self.actor.act(state);
-        std::array::from_fn(|k| a.get(k).copied().unwrap_or(0.0))
+    /// The normalised state of one defender, or `None` before `reset`.
+    pub fn encoded_state(&self, observation: &Observation, own: &Formation) -> Option<[f32; STATE_FEATURES]> {
+        self.state_inputs(observation, own).map(|inputs| self.encoder.encode_f32(&inputs))
     }
+
+    /// The normalised action u in [-1, 1]^5 for a normalised state.
+    pub fn normalised_action(&self, state: &[f32; STATE_FEATURES]) -> [f32; ACTION_COMPONENTS] {
+        first_action(&self.actor.act(state))
+    }
+
+    /// The normalised actions of many normalised states (row-major), in one forward pass.
+    pub fn normalised_actions(&self, states: &[f32]) -> Vec<[f32; ACTION_COMPONENTS]> {
+        self.actor.act_batch(states).chunks_exact(ACTION_COMPONENTS).map(first_action).collect()
+    }
+
+    /// The actor.
+    pub fn actor(&self) -> &ActorInference {
+        &self.actor
+    }
+
+    /// The same strategy with another actor (the same encoding and action scale).
+    pub fn with_actor(mut self, actor: ActorInference) -> Self {
+        self.actor = actor;
+        self
+    }
+}
+
+/// The first [`ACTION_COMPONENTS`] values of an actor output.
+fn first_action(values: &[f32]) -> [f32; ACTION_COMPONENTS] {
+    std::array::from_fn(|k| values.get(k).copied().unwrap_or(0.0))
 }
 
 /// The mean defender velocity (zero for an empty team).
@@ -114,12 +141,19 @@ impl DefenderStrategy for PolicyStrategy {
 
     /// The actor's rate; before `reset` (no mission) it is zero.
     fn decide(&mut self, _defender: usize, observation: &Observation, own: &Formation) -> FormationRate {
-        let Some(inputs) = self.state_inputs(observation, own) else {
-            return FormationRate::default();
-        };
-        let state = self.encoder.encode_f32(&inputs);
-        let u = self.normalised_action(&state);
-        self.actions.to_rate(&u)
+        match self.encoded_state(observation, own) {
+            Some(state) => self.actions.to_rate(&self.normalised_action(&state)),
+            None => FormationRate::default(),
+        }
+    }
+
+    /// Every defender's rate from one forward pass over the team's states.
+    fn decide_team(&mut self, observation: &Observation, own: &[Formation]) -> Vec<FormationRate> {
+        let states: Option<Vec<[f32; STATE_FEATURES]>> =
+            own.iter().map(|theta| self.encoded_state(observation, theta)).collect();
+        let Some(states) = states else { return vec![FormationRate::default(); own.len()] };
+        let flat: Vec<f32> = states.concat();
+        self.normalised_actions(&flat).iter().map(|u| self.actions.to_rate(u)).collect()
     }
 }
 
@@ -127,6 +161,9 @@ impl DefenderStrategy for PolicyStrategy {
 mod tests {
     use super::*;
     use crate::network::{Actor, ComputeBackend};
+    use burn::module::Param;
+    use burn::nn::Linear;
+    use burn::prelude::TensorData;
     use herding::dynamics::{Limits, Robot};
     use herding::geometry::Disk;
     use herding::math::vec2;
@@ -162,23 +199,60 @@ mod tests {
         }
     }
 
-    fn own() -> Formation {
-        Formation { centroid: vec2(8.0, 3.5), heading: 0.2, chord: 2.5, opening: 3.0 }
+    fn own(chord: f64) -> Formation {
+        Formation { centroid: vec2(8.0, 3.5), heading: 0.2, chord, opening: 3.0 }
+    }
+
+    fn layer(weight: Vec<f32>, bias: Vec<f32>, d_in: usize, d_out: usize) -> Linear {
+        let device = ComputeBackend::default().device();
+        Linear {
+            weight: Param::from_data(TensorData::new(weight, [d_in, d_out]), &device),
+            bias: Some(Param::from_data(TensorData::new(bias, [d_out]), &device)),
+        }
+    }
+
+    /// An actor 12-2-2-5 whose first output is tanh(max(s_0, 0)) (s_0: the normalised ζ),
+    /// whose fourth is tanh(0.5) whatever the state, and whose others are 0.
+    fn chord_reading_actor() -> Actor {
+        let mut w1 = vec![0.0; 12 * 2];
+        w1[0] = 1.0; // s_0 -> hidden unit 0
+        let w2 = vec![1.0, 0.0, 0.0, 0.0]; // unit 0 -> unit 0
+        let mut w3 = vec![0.0; 2 * 5];
+        w3[0] = 1.0; // unit 0 -> output 0
+        let b3 = vec![0.0, 0.0, 0.0, 0.5, 0.0];
+        Actor::from_layers(layer(w1, vec![0.0; 2], 12, 2), layer(w2, vec![0.0; 2], 2, 2), layer(w3, b3, 2, 5))
     }
 
     #[test]
-    fn decides_what_the_actor_says_on_the_encoded_state() {
-        let actor = Actor::new(NetworkShape::default(), 5, &ComputeBackend::default().device());
-        let mut strategy = PolicyStrategy::new(ActorInference::from_actor(&actor), StateEncoder::default());
-        assert_eq!(strategy.decide(0, &observation(), &own()), FormationRate::default(), "no mission yet");
+    fn the_rate_is_the_scaled_actor_output_on_the_defenders_own_estimate() {
+        let actor = ActorInference::from_actor(&chord_reading_actor());
+        let mut strategy = PolicyStrategy::new(actor, StateEncoder::default());
+        assert_eq!(strategy.decide(0, &observation(), &own(2.5)), FormationRate::default(), "no mission yet");
         strategy.reset(&context());
-        let inputs = strategy.state_inputs(&observation(), &own()).unwrap();
-        assert_eq!(inputs.swarm_radius, 1.4, "N = N_π: no transfer of r_att");
-        assert!((inputs.defender_velocity - vec2(0.5, -0.25)).norm() < 1e-12);
-        let state = StateEncoder::default().encode_f32(&inputs);
-        let u = ActorInference::from_actor(&actor).act(&state).to_vec();
-        let expected = ActionMap::default().to_rate(&u);
-        assert_eq!(strategy.decide(2, &observation(), &own()), expected);
+        // ζ = 2.5 m normalises to 2 (2.5 − 0.8)/(3.0 − 0.8) − 1 = 6/11 on [0.8, 3.0].
+        let rate = strategy.decide(2, &observation(), &own(2.5));
+        let expected_vx = 1.5 * (6.0_f64 / 11.0).tanh();
+        assert!((rate.centroid_velocity.x - expected_vx).abs() < 1e-6, "{rate:?}");
+        assert_eq!(rate.centroid_velocity.y, 0.0);
+        assert!((rate.chord_rate - 0.4 * 0.5_f64.tanh()).abs() < 1e-6, "{rate:?}");
+        assert_eq!((rate.heading_rate, rate.opening_rate), (0.0, 0.0));
+        // Below the middle of the ζ range the ReLU cuts the first output to 0.
+        assert_eq!(strategy.decide(2, &observation(), &own(1.0)).centroid_velocity.x, 0.0);
+    }
+
+    #[test]
+    fn the_team_batch_decides_what_each_defender_decides_alone() {
+        let actor =
+            ActorInference::from_actor(&Actor::new(NetworkShape::default(), 5, &ComputeBackend::default().device()));
+        let mut strategy = PolicyStrategy::new(actor, StateEncoder::default());
+        strategy.reset(&context());
+        let thetas: Vec<Formation> =
+            (0..8).map(|i| Formation { heading: 0.1 * i as f64, ..own(1.0 + 0.2 * i as f64) }).collect();
+        let team = strategy.decide_team(&observation(), &thetas);
+        for (i, theta) in thetas.iter().enumerate() {
+            assert_eq!(team[i], strategy.decide(i, &observation(), theta), "defender {i}");
+        }
+        assert_ne!(team[0], team[7], "different estimates, different rates");
     }
 
     #[test]
@@ -188,10 +262,9 @@ mod tests {
         use crate::reward::RewardVariant;
         let dir = std::env::temp_dir().join(format!("herding-policy-{}-strategy", std::process::id()));
         let _ = std::fs::remove_dir_all(&dir);
-        let actor = Actor::new(NetworkShape::default(), 5, &ComputeBackend::default().device());
         let mut metadata = CheckpointMetadata {
             format_version: CHECKPOINT_FORMAT_VERSION,
-            network: NetworkShape::default(),
+            network: NetworkShape { state_dim: 12, action_dim: 5, hidden: 2 },
             state_bounds: StateBounds::default().features.to_vec(),
             action_scale: vec![1.0, 1.0, 0.1, 0.2, 0.3],
             team_size: 8,
@@ -204,19 +277,18 @@ mod tests {
             velocity_observation: false,
             notes: String::new(),
         };
-        save_checkpoint(&dir, &metadata, &actor, None).unwrap();
+        save_checkpoint(&dir, &metadata, &chord_reading_actor(), None).unwrap();
         let mut strategy =
             PolicyStrategy::from_checkpoint(&load_checkpoint(&dir, ComputeBackend::default()).unwrap()).unwrap();
         assert!(!strategy.encoder().velocity_observation);
         strategy.reset(&context());
-        let inputs = strategy.state_inputs(&observation(), &own()).unwrap();
-        let encoder = StateEncoder { velocity_observation: false, ..StateEncoder::default() };
-        let u = ActorInference::from_actor(&actor).act(&encoder.encode_f32(&inputs)).to_vec();
-        let expected = ActionMap::from_scale(&metadata.action_scale).unwrap().to_rate(&u);
-        assert_eq!(strategy.decide(0, &observation(), &own()), expected);
+        let rate = strategy.decide(0, &observation(), &own(2.5));
+        assert!((rate.centroid_velocity.x - (6.0_f64 / 11.0).tanh()).abs() < 1e-6, "vx scale 1.0: {rate:?}");
+        assert!((rate.chord_rate - 0.2 * 0.5_f64.tanh()).abs() < 1e-6, "ζ̇ scale 0.2: {rate:?}");
         // A 9-feature checkpoint cannot drive herding.
-        metadata.network.state_dim = 9;
+        metadata.network = NetworkShape { state_dim: 9, action_dim: 1, hidden: 4 };
         metadata.state_bounds.truncate(9);
+        metadata.action_scale.truncate(1);
         let small = Actor::new(metadata.network, 1, &ComputeBackend::default().device());
         save_checkpoint(&dir, &metadata, &small, None).unwrap();
         let loaded = load_checkpoint(&dir, ComputeBackend::default()).unwrap();

@@ -4,11 +4,13 @@
 //! [`PointToTarget`]: a point x on [-1, 1] must reach a target g drawn per episode
 //! from [-0.5, 0.5]. State (x, g); action a in [-1, 1]; x' = clip(x + v a, -1, 1);
 //! reward −|x' − g|; the episode is truncated (never terminal) after `horizon` steps.
-//! The optimal policy is a = clip((g − x)/v, −1, 1).
+//! The optimal policy is a = clip((g − x)/v, −1, 1); it is also the task's teacher, so
+//! that every pipeline of [`crate::training`] can be checked on it.
 
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
+use crate::demonstrations::{Demonstrator, TeacherStep};
 use crate::environment::{Environment, StepOutcome};
 
 /// The 1-D point-to-target task.
@@ -73,13 +75,32 @@ impl Environment for PointToTarget {
     }
 }
 
+impl Demonstrator for PointToTarget {
+    fn teacher_reset(&mut self, seed: u64, _index: usize, _count: usize) -> Vec<f32> {
+        self.reset(seed)
+    }
+
+    fn teacher_step(&mut self, noise: &[f32]) -> TeacherStep<()> {
+        let state = vec![self.position, self.target];
+        let label = self.optimal_action(&state);
+        let mut executed = vec![label + noise.first().copied().unwrap_or(0.0)];
+        self.project_action(&mut executed);
+        let outcome = self.step(&executed);
+        TeacherStep { state, label: Some(vec![label]), executed, outcome }
+    }
+
+    fn succeeded(_info: &()) -> bool {
+        false
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::learner::{Learner, LearnerConfig};
-    use crate::network::{ComputeBackend, NetworkShape};
-    use crate::training::{Trainer, TrainingConfig, evaluate};
-    use std::ops::ControlFlow;
+    use crate::behaviour_cloning::BehaviourCloningConfig;
+    use crate::demonstrations::DemonstrationConfig;
+    use crate::learner::{Algorithm, LearnerConfig};
+    use crate::training::{Pipeline, TrainingConfig, TrainingRun, evaluate};
 
     fn mean_return_of(policy: impl Fn(&[f32]) -> f32, seeds: &[u64]) -> f64 {
         let mut env = PointToTarget::new();
@@ -107,63 +128,60 @@ mod tests {
         assert!(best > still + 4.0, "best {best} still {still}");
     }
 
-    fn learns(config: LearnerConfig) -> (f64, f64) {
-        let shape = NetworkShape { state_dim: 2, action_dim: 1, hidden: 64 };
-        let learner = Learner::new(shape, LearnerConfig { discount: 0.9, ..config }, ComputeBackend::default(), 1);
-        let training = TrainingConfig { episodes: 150, warmup_steps: 400, seed: 2, ..TrainingConfig::default() };
-        let mut trainer = Trainer::new(learner, training);
-        let mut env = PointToTarget::new();
-        trainer.train(&mut env, |_, _| ControlFlow::Continue(()));
-        let mut policy = crate::inference::ActorInference::from_actor(&trainer.learner().actor());
+    /// The loop `herd train` runs, on the toy task: `episodes` episodes of `config`, then the
+    /// mean return of the deterministic actor on 40 fresh seeds against the optimum's.
+    fn learns(config: TrainingConfig, episodes: usize) -> (f64, f64, Vec<Option<f32>>) {
+        let mut run = TrainingRun::new(config, PointToTarget::new());
+        let cloning: Vec<Option<f32>> = (0..episodes).map(|_| run.run_episode().behaviour_cloning_loss).collect();
         let seeds: Vec<u64> = (1000..1040).collect();
-        let reports = evaluate(&mut env, &mut policy, &seeds, 100);
-        let learned = reports.iter().map(|r| r.episode_return).sum::<f64>() / seeds.len() as f64;
-        let best = mean_return_of(|s| env.optimal_action(s), &seeds);
-        assert!(reports.iter().all(|r| r.truncated && !r.terminal && r.steps == 20));
-        (learned, best)
+        let mut env = PointToTarget::new();
+        let reports = evaluate(&mut env, run.policy(), &seeds, 100);
+        assert!(reports.iter().all(|r| r.0 == 20 && !r.2), "20 steps, truncated, never terminal");
+        let learned = reports.iter().map(|r| r.1).sum::<f64>() / seeds.len() as f64;
+        let best = mean_return_of(|s| PointToTarget::new().optimal_action(s), &seeds);
+        (learned, best, cloning)
+    }
+
+    fn toy(pipeline: Pipeline, algorithm: Algorithm) -> TrainingConfig {
+        let base = TrainingConfig::new(pipeline, algorithm, 2);
+        TrainingConfig {
+            learner: LearnerConfig { discount: 0.9, ..base.learner },
+            hidden: 64,
+            random_warmup_steps: 400,
+            reward_scale: 1.0,
+            ..base
+        }
     }
 
     #[test]
     fn ddpg_learns_point_to_target() {
-        let (learned, best) = learns(LearnerConfig::ddpg());
+        let (learned, best, _) = learns(toy(Pipeline::Pure, Algorithm::Ddpg), 150);
         assert!(learned > best - 0.3, "learned {learned} best {best}");
     }
 
     #[test]
     fn td3_learns_point_to_target() {
-        let (learned, best) = learns(LearnerConfig::td3());
+        let (learned, best, _) = learns(toy(Pipeline::Pure, Algorithm::Td3), 150);
         assert!(learned > best - 0.3, "learned {learned} best {best}");
     }
 
+    /// The `td3bc` pipeline as `herd train` runs it: teacher demonstrations seed the replay,
+    /// behaviour cloning, the critics warm up with the actor frozen, then TD3+BC. (Without
+    /// the warm-up, 40 episodes of fine-tuning against fresh critics took this actor from
+    /// near the optimum to a mean return of −4.9 against −0.72: the collapse the frozen
+    /// phase is there to prevent.)
     #[test]
-    fn td3_bc_from_demonstrations_stays_near_optimal() {
-        use crate::behaviour_cloning::{BehaviourCloningConfig, DemonstrationSet, behaviour_clone};
-        let env = PointToTarget::new();
-        let mut demos = DemonstrationSet::new(2, 1);
-        let mut rng = ChaCha8Rng::seed_from_u64(5);
-        for _ in 0..2000 {
-            let s = [rng.random_range(-1.0..1.0), rng.random_range(-0.5..0.5)];
-            demos.push(&s, &[env.optimal_action(&s)]);
-        }
-        let shape = NetworkShape { state_dim: 2, action_dim: 1, hidden: 64 };
-        let config = LearnerConfig { discount: 0.9, ..LearnerConfig::td3_bc() };
-        let mut learner = Learner::new(shape, config, ComputeBackend::default(), 1);
-        let bc = BehaviourCloningConfig { steps: 300, batch_size: 64, learning_rate: 3e-3 };
-        behaviour_clone(&mut learner, &demos, &bc, &mut rng);
-        let training = TrainingConfig { episodes: 40, warmup_steps: 0, seed: 2, ..TrainingConfig::default() };
-        let mut trainer = Trainer::new(learner, training).with_demonstrations(demos);
-        let mut env = PointToTarget::new();
-        let mut bc_losses = Vec::new();
-        trainer.train(&mut env, |report, _| {
-            bc_losses.push(report.mean_behaviour_cloning_loss);
-            ControlFlow::Continue(())
-        });
-        let mut policy = crate::inference::ActorInference::from_actor(&trainer.learner().actor());
-        let seeds: Vec<u64> = (1000..1040).collect();
-        let learned = evaluate(&mut env, &mut policy, &seeds, 100).iter().map(|r| r.episode_return).sum::<f64>() / 40.0;
-        let best = mean_return_of(|s| env.optimal_action(s), &seeds);
+    fn td3_bc_from_the_teacher_with_a_critic_warm_up_stays_near_optimal() {
+        let config = TrainingConfig {
+            demonstrations: DemonstrationConfig { episodes: 100, ..DemonstrationConfig::default() },
+            behaviour_cloning: BehaviourCloningConfig { steps: 300, batch_size: 64, learning_rate: 3e-3 },
+            actor_frozen_steps: 800,
+            ..toy(Pipeline::Td3bc, Algorithm::Td3)
+        };
+        let (learned, best, cloning) = learns(config, 60);
         assert!(learned > best - 0.3, "learned {learned} best {best}");
-        let late = &bc_losses[bc_losses.len() - 10..];
-        assert!(late.iter().all(|l| l.is_some_and(|l| l < 0.01)), "the BC term is used and small: {bc_losses:?}");
+        assert!(cloning[..39].iter().all(Option::is_none), "no actor update while frozen: {cloning:?}");
+        let late = &cloning[cloning.len() - 10..];
+        assert!(late.iter().all(|l| l.is_some_and(|l| l < 0.01)), "the cloning term is used and small: {cloning:?}");
     }
 }

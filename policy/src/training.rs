@@ -1,71 +1,133 @@
-//! The off-policy training loop over any [`Environment`] (SPEC.md §8):
+//! The training loop of the project: off-policy RL over any [`Environment`] that has a
+//! teacher ([`Demonstrator`]), along one of three pipelines (SPEC.md §8):
 //!
 //! ```text
-//! per step: a = uniform in [-1,1]^A during the warm-up, else clip(π(s) + N(0, σ²)) ;
-//!           project a onto what the task executes; step; store (s, a, r·scale, s', terminal);
-//!           after the warm-up, `updates_per_step` learner updates on uniform batches
-//! an episode ends on terminal or truncated; only terminal stops the bootstrap.
+//! pure:   uniform random warm-up, then DDPG/TD3 from scratch (the paper's route)
+//! bc:     teacher demonstrations -> behaviour cloning -> critic warm-up with the actor
+//!         frozen -> plain DDPG/TD3 fine-tuning (it tends to collapse)
+//! td3bc:  as bc, but the fine-tuning keeps the cloning term on demonstration states
+//!         (TD3+BC, α = 2.5)
 //! ```
 //!
-//! Plus deterministic evaluation of a policy over a list of seeds.
-
-use std::ops::ControlFlow;
+//! Per step:
+//! ```text
+//! a = uniform in [-1,1]^A during the warm-up, else clip(π(s) + N(0, σ²))
+//! project a onto what the task executes; step; store (s, a, r·scale, s', terminal)
+//! after the warm-up, `updates_per_step` learner updates on uniform batches (TD3+BC: each
+//! with a demonstration batch); while the actor is frozen, critic updates only
+//! ```
+//! An episode ends on terminal or truncated; only terminal stops the bootstrap. The
+//! demonstrations' transitions also seed the replay (bc, td3bc). Rewards are stored times
+//! `reward_scale`; the reported returns are unscaled.
+//!
+//! `herd train` runs this loop through [`crate::herding_training`]; the learning tests
+//! ([`crate::toy`]) run the same loop on a task with a known optimum.
 
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
-use crate::behaviour_cloning::DemonstrationSet;
+use crate::behaviour_cloning::{BehaviourCloningConfig, behaviour_clone};
+use crate::demonstrations::{
+    DemonstrationConfig, DemonstrationSet, DemonstrationStats, Demonstrator, collect_demonstrations,
+};
 use crate::environment::Environment;
 use crate::exploration::{add_gaussian_noise, uniform_action};
 use crate::inference::ActorInference;
-use crate::learner::Learner;
+use crate::learner::{Algorithm, Learner, LearnerConfig};
+use crate::network::{Actor, ComputeBackend, CriticSet, NetworkShape};
 use crate::replay::{HERDING_REPLAY_CAPACITY, ReplayBuffer, Transition};
 
-/// Settings of the loop (the learner's own are in [`crate::learner::LearnerConfig`]).
+/// Which route the training takes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+#[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
+pub enum Pipeline {
+    /// RL from scratch, no demonstrations.
+    Pure,
+    /// Behaviour cloning, then plain RL fine-tuning.
+    Bc,
+    /// Behaviour cloning, then RL fine-tuning with the cloning term kept (TD3+BC).
+    Td3bc,
+}
+
+impl Pipeline {
+    /// The command-line name.
+    pub fn name(self) -> &'static str {
+        match self {
+            Pipeline::Pure => "pure",
+            Pipeline::Bc => "bc",
+            Pipeline::Td3bc => "td3bc",
+        }
+    }
+
+    /// Whether the pipeline starts from the teacher's demonstrations.
+    pub fn uses_demonstrations(self) -> bool {
+        self != Pipeline::Pure
+    }
+}
+
+/// Settings of a training run.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct TrainingConfig {
-    /// Episodes to run in [`Trainer::train`].
-    pub episodes: usize,
-    /// Steps of uniform random actions before the actor acts and updates begin (5000).
-    pub warmup_steps: u64,
+    /// The route.
+    pub pipeline: Pipeline,
+    /// The learner of the RL phase (its α is set for td3bc by [`TrainingConfig::new`]).
+    pub learner: LearnerConfig,
+    /// Width of both hidden layers (128).
+    pub hidden: usize,
+    /// Seed of everything (networks, demonstrations, exploration, episode seeds).
+    pub seed: u64,
+    /// The teacher's demonstrations (bc, td3bc).
+    pub demonstrations: DemonstrationConfig,
+    /// Behaviour-cloning pre-training (bc, td3bc).
+    pub behaviour_cloning: BehaviourCloningConfig,
+    /// Environment steps of RL with the actor frozen while the critic warms up (bc, td3bc).
+    pub actor_frozen_steps: u64,
+    /// Uniform random warm-up steps (pure only).
+    pub random_warmup_steps: u64,
     /// Exploration σ as a fraction of each action bound (0.1).
     pub exploration_sigma: f64,
-    /// Learner updates per environment step after the warm-up (1).
+    /// Rewards are stored multiplied by this (herding: 1/100).
+    pub reward_scale: f64,
+    /// Learner updates per environment step (1).
     pub updates_per_step: usize,
     /// Replay capacity (250k).
     pub replay_capacity: usize,
-    /// Rewards are multiplied by this before they are stored (1; the reported returns are unscaled).
-    pub reward_scale: f64,
-    /// Demonstration pairs per TD3+BC actor update (the replay batch size when 0).
-    pub demo_batch_size: usize,
-    /// A guard: an episode longer than this is cut as truncated.
-    pub max_episode_steps: u32,
-    /// Seed of exploration, warm-up, sampling and episode seeds.
-    pub seed: u64,
 }
 
-impl Default for TrainingConfig {
-    fn default() -> Self {
+impl TrainingConfig {
+    /// The herding defaults for `pipeline` with `algorithm` (the project's learnability study:
+    /// 400 demonstration episodes, half of them noisy, 4000 cloning steps, 30k frozen steps,
+    /// rewards times 1/100; a pure run warms up on 5000 random steps).
+    pub fn new(pipeline: Pipeline, algorithm: Algorithm, seed: u64) -> Self {
+        let base = match algorithm {
+            Algorithm::Ddpg => LearnerConfig::ddpg(),
+            Algorithm::Td3 => LearnerConfig::td3(),
+        };
+        let alpha = (pipeline == Pipeline::Td3bc).then_some(LearnerConfig::td3_bc().behaviour_cloning_alpha).flatten();
         Self {
-            episodes: 10_000,
-            warmup_steps: 5000,
+            pipeline,
+            learner: LearnerConfig { behaviour_cloning_alpha: alpha, ..base },
+            hidden: NetworkShape::default().hidden,
+            seed,
+            demonstrations: DemonstrationConfig::default(),
+            behaviour_cloning: BehaviourCloningConfig::default(),
+            actor_frozen_steps: 30_000,
+            random_warmup_steps: 5000,
             exploration_sigma: 0.1,
+            reward_scale: 0.01,
             updates_per_step: 1,
             replay_capacity: HERDING_REPLAY_CAPACITY,
-            reward_scale: 1.0,
-            demo_batch_size: 0,
-            max_episode_steps: u32::MAX,
-            seed: 0,
         }
     }
 }
 
-/// What one episode did.
+/// What one training episode did.
 #[derive(Clone, Debug, PartialEq)]
 pub struct EpisodeReport<I> {
-    /// 0-based index of the episode in this trainer (or in the evaluation).
+    /// 0-based episode index (continuing across a resume).
     pub episode: usize,
     /// The seed given to `reset`.
     pub seed: u64,
@@ -75,53 +137,169 @@ pub struct EpisodeReport<I> {
     pub episode_return: f64,
     /// Ended by a terminal event.
     pub terminal: bool,
-    /// Ended by truncation (a time-out or the loop's guard).
+    /// Ended by truncation (a time-out).
     pub truncated: bool,
-    /// Environment steps so far in this trainer, this episode included.
+    /// Environment steps of RL so far, this episode included (demonstrations not counted).
     pub total_steps: u64,
-    /// Mean critic loss over this episode's updates, if any.
-    pub mean_critic_loss: Option<f32>,
-    /// Mean behaviour-cloning term of this episode's TD3+BC actor updates, if any.
-    pub mean_behaviour_cloning_loss: Option<f32>,
-    /// The info of the last step.
-    pub last_info: Option<I>,
+    /// Mean critic loss of the episode's updates, if any.
+    pub critic_loss: Option<f32>,
+    /// Mean Q_1(s, a) over the episode's update batches, if any (scaled reward units).
+    pub mean_q: Option<f32>,
+    /// Mean actor loss of the episode's actor updates, if any.
+    pub actor_loss: Option<f32>,
+    /// Mean cloning term of the episode's TD3+BC actor updates, if any.
+    pub behaviour_cloning_loss: Option<f32>,
+    /// Whether the actor was still frozen at the end of the episode.
+    pub actor_frozen: bool,
+    /// The task's facts of the last step.
+    pub info: I,
 }
 
-/// The loop's state: learner, replay, demonstrations and generators.
-pub struct Trainer {
+/// Running means of the update statistics of one episode.
+#[derive(Clone, Copy, Debug, Default)]
+struct EpisodeMeans {
+    critic: (f32, usize),
+    q: (f32, usize),
+    actor: (f32, usize),
+    cloning: (f32, usize),
+}
+
+impl EpisodeMeans {
+    fn add(slot: &mut (f32, usize), value: Option<f32>) {
+        if let Some(v) = value {
+            slot.0 += v;
+            slot.1 += 1;
+        }
+    }
+
+    fn mean(slot: (f32, usize)) -> Option<f32> {
+        (slot.1 > 0).then(|| slot.0 / slot.1 as f32)
+    }
+}
+
+/// A training run: the environment, the learner, the replay and the demonstrations.
+pub struct TrainingRun<E: Environment> {
     config: TrainingConfig,
+    env: E,
     learner: Learner,
     replay: ReplayBuffer,
     demonstrations: Option<DemonstrationSet>,
     rng: ChaCha8Rng,
     episode_seeds: ChaCha8Rng,
+    policy: ActorInference,
     total_steps: u64,
     episodes_done: usize,
+    frozen: bool,
+    random_warmup: u64,
+    /// What the demonstrations were, when collected.
+    pub demonstration_stats: Option<DemonstrationStats>,
+    /// Behaviour-cloning losses (means of the first and last 100 steps), when it ran.
+    pub behaviour_cloning_loss: Option<(f32, f32)>,
 }
 
-impl Trainer {
-    /// A trainer with an empty replay buffer sized for the learner's networks.
-    pub fn new(learner: Learner, config: TrainingConfig) -> Self {
-        let shape = learner.shape();
+fn mean(values: &[f32]) -> f32 {
+    if values.is_empty() { 0.0 } else { values.iter().sum::<f32>() / values.len() as f32 }
+}
+
+impl<E: Demonstrator> TrainingRun<E> {
+    /// A fresh run: demonstrations, behaviour cloning and the frozen phase as the pipeline says.
+    pub fn new(config: TrainingConfig, env: E) -> Self {
+        Self::build(config, env, None, 0)
+    }
+
+    /// A run that continues from trained networks after `episodes_done` episodes: no
+    /// behaviour cloning, no frozen phase and no random warm-up; td3bc collects fresh
+    /// demonstrations for its cloning term (without seeding the replay).
+    pub fn resume(
+        config: TrainingConfig,
+        env: E,
+        actor: Actor,
+        critics: Option<CriticSet>,
+        episodes_done: usize,
+    ) -> Self {
+        Self::build(config, env, Some((actor, critics)), episodes_done)
+    }
+
+    fn build(
+        config: TrainingConfig,
+        mut env: E,
+        networks: Option<(Actor, Option<CriticSet>)>,
+        episodes_done: usize,
+    ) -> Self {
+        let backend = ComputeBackend::default();
+        let shape = NetworkShape { state_dim: env.state_dim(), action_dim: env.action_dim(), hidden: config.hidden };
+        let learner_config = config.learner;
+        let mut rng = ChaCha8Rng::seed_from_u64(config.seed);
+        let mut replay = ReplayBuffer::new(config.replay_capacity, shape.state_dim, shape.action_dim);
+        let resumed = networks.is_some();
+        let mut learner = match networks {
+            Some((actor, critics)) => {
+                let critics = critics.unwrap_or_else(|| {
+                    CriticSet::new(
+                        shape,
+                        learner_config.critic_count(),
+                        config.seed.wrapping_add(1000),
+                        &backend.device(),
+                    )
+                });
+                Learner::from_networks(actor, critics, learner_config, backend, config.seed)
+            }
+            None => Learner::new(shape, learner_config, backend, config.seed),
+        };
+        let (mut demonstrations, mut demonstration_stats, mut behaviour_cloning_loss) = (None, None, None);
+        if config.pipeline.uses_demonstrations() {
+            let mut set = DemonstrationSet::new(shape.state_dim, shape.action_dim);
+            let seed_replay = (!resumed).then_some(&mut replay);
+            let stats = collect_demonstrations(
+                &mut env,
+                &config.demonstrations,
+                config.reward_scale,
+                &mut set,
+                seed_replay,
+                &mut rng,
+            );
+            demonstration_stats = Some(stats);
+            if !resumed {
+                let losses = behaviour_clone(&mut learner, &set, &config.behaviour_cloning, &mut rng);
+                let k = losses.len().min(100);
+                behaviour_cloning_loss = Some((mean(&losses[..k]), mean(&losses[losses.len() - k..])));
+            }
+            demonstrations = Some(set);
+        }
+        let frozen = !resumed && config.pipeline.uses_demonstrations() && config.actor_frozen_steps > 0;
+        // Fresh optimisers after cloning; an infinite policy delay while frozen.
+        let config_now = if frozen { frozen_config(learner_config) } else { learner_config };
+        learner = Learner::from_networks(learner.actor(), learner.critics(), config_now, backend, config.seed);
+        let random_warmup =
+            if resumed || config.pipeline.uses_demonstrations() { 0 } else { config.random_warmup_steps };
+        let policy = ActorInference::from_actor(&learner.actor());
+        env.policy_changed(&policy);
         Self {
-            replay: ReplayBuffer::new(config.replay_capacity, shape.state_dim, shape.action_dim),
-            learner,
-            demonstrations: None,
-            rng: ChaCha8Rng::seed_from_u64(config.seed),
-            episode_seeds: ChaCha8Rng::seed_from_u64(config.seed ^ 0xe915_0de5),
-            total_steps: 0,
-            episodes_done: 0,
+            episode_seeds: ChaCha8Rng::seed_from_u64(config.seed ^ 0xe915_0de5 ^ episodes_done as u64),
             config,
+            env,
+            learner,
+            replay,
+            demonstrations,
+            rng,
+            policy,
+            total_steps: 0,
+            episodes_done,
+            frozen,
+            random_warmup,
+            demonstration_stats,
+            behaviour_cloning_loss,
         }
     }
+}
 
-    /// Uses `demos` for the TD3+BC term (when the learner has an α).
-    pub fn with_demonstrations(mut self, demos: DemonstrationSet) -> Self {
-        self.demonstrations = Some(demos);
-        self
-    }
+/// The learner settings while the actor is frozen: critic updates only.
+fn frozen_config(config: LearnerConfig) -> LearnerConfig {
+    LearnerConfig { policy_delay: usize::MAX, ..config }
+}
 
-    /// The loop settings.
+impl<E: Environment> TrainingRun<E> {
+    /// The settings.
     pub fn config(&self) -> &TrainingConfig {
         &self.config
     }
@@ -131,14 +309,14 @@ impl Trainer {
         &self.learner
     }
 
-    /// The learner, mutably (e.g. for behaviour-cloning pre-training).
-    pub fn learner_mut(&mut self) -> &mut Learner {
-        &mut self.learner
+    /// The current actor, ready for inference.
+    pub fn policy(&self) -> &ActorInference {
+        &self.policy
     }
 
-    /// The learner, consuming the trainer.
-    pub fn into_learner(self) -> Learner {
-        self.learner
+    /// The environment.
+    pub fn env(&self) -> &E {
+        &self.env
     }
 
     /// The replay buffer.
@@ -146,55 +324,58 @@ impl Trainer {
         &self.replay
     }
 
-    /// The replay buffer, mutably, e.g. to seed it with demonstration transitions.
-    pub fn replay_mut(&mut self) -> &mut ReplayBuffer {
-        &mut self.replay
-    }
-
-    /// Environment steps taken so far.
-    pub fn total_steps(&self) -> u64 {
-        self.total_steps
-    }
-
-    /// Episodes run so far.
+    /// Episodes done (including those before a resume).
     pub fn episodes_done(&self) -> usize {
         self.episodes_done
     }
 
-    /// Runs `config.episodes` episodes, calling `on_episode` after each; it may stop early.
-    pub fn train<E, F>(&mut self, env: &mut E, mut on_episode: F)
-    where
-        E: Environment,
-        F: FnMut(&EpisodeReport<E::Info>, &Learner) -> ControlFlow<()>,
-    {
-        for _ in 0..self.config.episodes {
-            let report = self.run_episode(env);
-            if on_episode(&report, &self.learner).is_break() {
-                break;
-            }
+    /// Environment steps of RL so far.
+    pub fn total_steps(&self) -> u64 {
+        self.total_steps
+    }
+
+    /// The demonstrations, when the pipeline uses them.
+    pub fn demonstrations(&self) -> Option<&DemonstrationSet> {
+        self.demonstrations.as_ref()
+    }
+
+    /// Ends the frozen phase once its steps are done: the learner continues with the
+    /// fine-tuning settings from the current networks.
+    fn maybe_unfreeze(&mut self) {
+        if self.frozen && self.total_steps >= self.config.actor_frozen_steps {
+            self.frozen = false;
+            self.learner = Learner::from_networks(
+                self.learner.actor(),
+                self.learner.critics(),
+                self.config.learner,
+                ComputeBackend::default(),
+                self.config.seed.wrapping_add(self.total_steps),
+            );
         }
     }
 
-    /// One training episode from the next episode seed.
-    pub fn run_episode<E: Environment>(&mut self, env: &mut E) -> EpisodeReport<E::Info> {
+    /// The action of state `state`: uniform during the warm-up, else the actor's with noise.
+    fn explore(&mut self, state: &[f32]) -> Vec<f32> {
+        if self.total_steps < self.random_warmup {
+            uniform_action(self.env.action_dim(), &mut self.rng)
+        } else {
+            let mut a = self.policy.act(state);
+            add_gaussian_noise(&mut a, self.config.exploration_sigma, &mut self.rng);
+            a
+        }
+    }
+
+    /// One training episode.
+    pub fn run_episode(&mut self) -> EpisodeReport<E::Info> {
         let seed = self.episode_seeds.random::<u64>();
-        let mut state = env.reset(seed);
-        let mut policy = ActorInference::from_actor(&self.learner.actor());
-        let (mut steps, mut episode_return) = (0u32, 0.0);
-        let (mut loss_sum, mut loss_count) = (0.0f32, 0usize);
-        let (mut bc_sum, mut bc_count) = (0.0f32, 0usize);
+        let mut state = self.env.reset(seed);
         let batch_size = self.learner.config().batch_size;
-        let demo_batch = if self.config.demo_batch_size == 0 { batch_size } else { self.config.demo_batch_size };
+        let (mut steps, mut episode_return) = (0u32, 0.0);
+        let mut means = EpisodeMeans::default();
         loop {
-            let mut action = if self.total_steps < self.config.warmup_steps {
-                uniform_action(env.action_dim(), &mut self.rng)
-            } else {
-                let mut a = policy.act(&state).to_vec();
-                add_gaussian_noise(&mut a, self.config.exploration_sigma, &mut self.rng);
-                a
-            };
-            env.project_action(&mut action);
-            let outcome = env.step(&action);
+            let mut action = self.explore(&state);
+            self.env.project_action(&mut action);
+            let outcome = self.env.step(&action);
             steps += 1;
             self.total_steps += 1;
             episode_return += outcome.reward;
@@ -205,24 +386,28 @@ impl Trainer {
                 next_state: &outcome.state,
                 terminal: outcome.terminal,
             });
-            if self.total_steps >= self.config.warmup_steps && self.replay.len() >= batch_size {
+            if self.total_steps >= self.random_warmup && self.replay.len() >= batch_size {
+                let mut actor_changed = false;
                 for _ in 0..self.config.updates_per_step {
                     let batch = self.replay.sample(batch_size, &mut self.rng);
-                    let demos = self.demonstrations.as_ref().map(|d| d.sample(demo_batch, &mut self.rng));
+                    let demos = self.demonstrations.as_ref().map(|d| d.sample(batch_size, &mut self.rng));
                     let stats = self.learner.update(&batch, demos.as_ref());
-                    loss_sum += stats.critic_loss;
-                    loss_count += 1;
-                    if let Some(bc) = stats.behaviour_cloning_loss {
-                        bc_sum += bc;
-                        bc_count += 1;
+                    if self.frozen {
+                        self.learner.update_targets(self.learner.config().target_rate);
                     }
-                    if stats.actor_loss.is_some() {
-                        policy = ActorInference::from_actor(&self.learner.actor());
-                    }
+                    EpisodeMeans::add(&mut means.critic, Some(stats.critic_loss));
+                    EpisodeMeans::add(&mut means.q, Some(stats.mean_q));
+                    EpisodeMeans::add(&mut means.actor, stats.actor_loss);
+                    EpisodeMeans::add(&mut means.cloning, stats.behaviour_cloning_loss);
+                    actor_changed |= stats.actor_loss.is_some();
+                }
+                if actor_changed {
+                    self.policy = ActorInference::from_actor(&self.learner.actor());
+                    self.env.policy_changed(&self.policy);
                 }
             }
-            let cut = steps >= self.config.max_episode_steps;
-            if outcome.terminal || outcome.truncated || cut {
+            self.maybe_unfreeze();
+            if outcome.terminal || outcome.truncated {
                 let report = EpisodeReport {
                     episode: self.episodes_done,
                     seed,
@@ -231,9 +416,12 @@ impl Trainer {
                     terminal: outcome.terminal,
                     truncated: !outcome.terminal,
                     total_steps: self.total_steps,
-                    mean_critic_loss: (loss_count > 0).then(|| loss_sum / loss_count as f32),
-                    mean_behaviour_cloning_loss: (bc_count > 0).then(|| bc_sum / bc_count as f32),
-                    last_info: Some(outcome.info),
+                    critic_loss: EpisodeMeans::mean(means.critic),
+                    mean_q: EpisodeMeans::mean(means.q),
+                    actor_loss: EpisodeMeans::mean(means.actor),
+                    behaviour_cloning_loss: EpisodeMeans::mean(means.cloning),
+                    actor_frozen: self.frozen,
+                    info: outcome.info,
                 };
                 self.episodes_done += 1;
                 return report;
@@ -243,41 +431,29 @@ impl Trainer {
     }
 }
 
-/// Runs the deterministic policy (no noise) for one episode per seed, each cut at
-/// `max_steps` if the task does not end it.
+/// Runs the deterministic `policy` (no noise) for one episode per seed, each cut at
+/// `max_steps` if the task does not end it; returns (steps, undiscounted return, terminal,
+/// the last step's info) per episode.
 pub fn evaluate<E: Environment>(
     env: &mut E,
-    policy: &mut ActorInference,
+    policy: &ActorInference,
     seeds: &[u64],
     max_steps: u32,
-) -> Vec<EpisodeReport<E::Info>> {
-    let mut total_steps = 0;
+) -> Vec<(u32, f64, bool, E::Info)> {
+    env.policy_changed(policy);
     seeds
         .iter()
-        .enumerate()
-        .map(|(episode, &seed)| {
+        .map(|&seed| {
             let mut state = env.reset(seed);
             let (mut steps, mut episode_return) = (0u32, 0.0);
             loop {
-                let mut action = policy.act(&state).to_vec();
+                let mut action = policy.act(&state);
                 env.project_action(&mut action);
                 let outcome = env.step(&action);
                 steps += 1;
-                total_steps += 1;
                 episode_return += outcome.reward;
                 if outcome.terminal || outcome.truncated || steps >= max_steps {
-                    return EpisodeReport {
-                        episode,
-                        seed,
-                        steps,
-                        episode_return,
-                        terminal: outcome.terminal,
-                        truncated: !outcome.terminal,
-                        total_steps,
-                        mean_critic_loss: None,
-                        mean_behaviour_cloning_loss: None,
-                        last_info: Some(outcome.info),
-                    };
+                    return (steps, episode_return, outcome.terminal, outcome.info);
                 }
                 state = outcome.state;
             }
@@ -288,12 +464,12 @@ pub fn evaluate<E: Environment>(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::demonstrations::TeacherStep;
     use crate::environment::StepOutcome;
-    use crate::learner::LearnerConfig;
-    use crate::network::{ComputeBackend, NetworkShape};
 
     /// Episodes of 3 steps: the last one is terminal for even seeds and a time-out for
     /// odd ones; the task executes at most half the proposed action; reward = step index.
+    /// Its teacher always proposes 0.25.
     struct ThreeSteps {
         seed: u64,
         steps: u32,
@@ -328,26 +504,45 @@ mod tests {
         }
     }
 
+    impl Demonstrator for ThreeSteps {
+        fn teacher_reset(&mut self, seed: u64, _index: usize, _count: usize) -> Vec<f32> {
+            self.reset(seed)
+        }
+        fn teacher_step(&mut self, noise: &[f32]) -> TeacherStep<u32> {
+            let state = vec![self.steps as f32];
+            let mut executed = vec![0.25 + noise[0]];
+            self.project_action(&mut executed);
+            let outcome = self.step(&executed);
+            TeacherStep { state, label: Some(vec![0.25]), executed, outcome }
+        }
+        fn succeeded(info: &u32) -> bool {
+            *info == 3
+        }
+    }
+
+    fn tiny(pipeline: Pipeline, warmup: u64) -> TrainingConfig {
+        TrainingConfig {
+            hidden: 4,
+            random_warmup_steps: warmup,
+            reward_scale: 0.5,
+            seed: 3,
+            demonstrations: DemonstrationConfig { episodes: 2, ..DemonstrationConfig::default() },
+            behaviour_cloning: BehaviourCloningConfig { steps: 5, batch_size: 4, learning_rate: 1e-3 },
+            actor_frozen_steps: 4,
+            ..TrainingConfig::new(pipeline, Algorithm::Ddpg, 3)
+        }
+    }
+
     #[test]
     fn stores_executed_actions_scaled_rewards_and_only_true_terminals() {
-        let shape = NetworkShape { state_dim: 1, action_dim: 1, hidden: 4 };
-        let learner = Learner::new(shape, LearnerConfig::ddpg(), ComputeBackend::default(), 0);
-        let config =
-            TrainingConfig { episodes: 8, warmup_steps: 1000, reward_scale: 0.5, seed: 3, ..TrainingConfig::default() };
-        let mut trainer = Trainer::new(learner, config);
-        let mut env = ThreeSteps { seed: 0, steps: 0 };
-        let mut reports = Vec::new();
-        trainer.train(&mut env, |r, _| {
-            reports.push(r.clone());
-            ControlFlow::Continue(())
-        });
-        assert_eq!(reports.len(), 8);
-        assert_eq!(trainer.total_steps(), 24);
-        let replay = trainer.replay();
+        let mut run = TrainingRun::new(tiny(Pipeline::Pure, 1000), ThreeSteps { seed: 0, steps: 0 });
+        let reports: Vec<EpisodeReport<u32>> = (0..8).map(|_| run.run_episode()).collect();
+        assert_eq!(run.total_steps(), 24);
+        let replay = run.replay();
         assert_eq!(replay.len(), 24);
         let mut saw_terminal = false;
         for (i, report) in reports.iter().enumerate() {
-            assert_eq!((report.steps, report.episode_return, report.last_info), (3, 6.0, Some(3)));
+            assert_eq!((report.episode, report.steps, report.episode_return, report.info), (i, 3, 6.0, 3));
             assert_eq!(report.terminal, report.seed % 2 == 0);
             assert_eq!(report.truncated, !report.terminal);
             for k in 0..3 {
@@ -359,19 +554,37 @@ mod tests {
             }
         }
         assert!(saw_terminal && reports.iter().any(|r| r.truncated));
-        assert!(reports.iter().all(|r| r.mean_critic_loss.is_none()), "no updates during the warm-up");
+        assert!(reports.iter().all(|r| r.critic_loss.is_none()), "no updates during the warm-up");
     }
 
     #[test]
     fn updates_start_after_the_warm_up() {
-        let shape = NetworkShape { state_dim: 1, action_dim: 1, hidden: 4 };
-        let learner =
-            Learner::new(shape, LearnerConfig { batch_size: 4, ..LearnerConfig::ddpg() }, ComputeBackend::default(), 0);
-        let config = TrainingConfig { episodes: 4, warmup_steps: 6, seed: 1, ..TrainingConfig::default() };
-        let mut trainer = Trainer::new(learner, config);
-        let mut env = ThreeSteps { seed: 0, steps: 0 };
-        trainer.train(&mut env, |_, _| ControlFlow::Continue(()));
+        let config = TrainingConfig {
+            learner: LearnerConfig { batch_size: 4, ..LearnerConfig::ddpg() },
+            ..tiny(Pipeline::Pure, 6)
+        };
+        let mut run = TrainingRun::new(config, ThreeSteps { seed: 0, steps: 0 });
+        let reports: Vec<_> = (0..4).map(|_| run.run_episode()).collect();
         // Steps 6..=12 update once each.
-        assert_eq!(trainer.learner().updates(), 7);
+        assert_eq!(run.learner().updates(), 7);
+        assert!(reports[3].critic_loss.is_some() && reports[3].mean_q.is_some() && reports[3].actor_loss.is_some());
+        assert!(reports[0].critic_loss.is_none());
+    }
+
+    #[test]
+    fn a_cloning_pipeline_seeds_the_replay_and_freezes_the_actor_first() {
+        let config = TrainingConfig {
+            learner: LearnerConfig { batch_size: 2, ..LearnerConfig::ddpg() },
+            ..tiny(Pipeline::Bc, 0)
+        };
+        let mut run = TrainingRun::new(config, ThreeSteps { seed: 0, steps: 0 });
+        let stats = run.demonstration_stats.unwrap();
+        assert_eq!((stats.episodes, stats.pairs, stats.transitions), (2, 6, 6));
+        assert!(run.behaviour_cloning_loss.is_some());
+        assert_eq!(run.replay().len(), 6, "the demonstrations' transitions seed the replay");
+        let first = run.run_episode();
+        assert!(first.actor_frozen && first.actor_loss.is_none(), "4 frozen steps: critic only");
+        let second = run.run_episode();
+        assert!(!second.actor_frozen && second.actor_loss.is_some());
     }
 }

@@ -36,6 +36,7 @@ pub const CPU_LATENCY_DEVICE: &str = "/dev/cpu_dma_latency";
 /// How the cores are kept from halting during a run.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
+#[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
 pub enum KeepAwake {
     /// Leave the cores to the kernel's idle policy (default).
     #[default]

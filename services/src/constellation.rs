@@ -23,7 +23,7 @@ use std::time::Duration;
 
 use herding::formation::Formation;
 use herding::scenario::{InitialState, MAX_ATTACKERS, MAX_DEFENDERS, Scenario, ScenarioError};
-use herding::world::{MissionContext, START_STREAM, WorldOptions, initial_estimates, mission_rng};
+use herding::world::{MissionContext, START_STREAM, StepRange, WorldOptions, initial_estimates, mission_rng};
 use herding_policy::choice::StrategyKind;
 use herding_runtime::fault::FaultSpecError;
 use herding_runtime::{FaultPlan, FaultSpec, KeepAwake, RestartPolicy, WaitMode};
@@ -33,7 +33,7 @@ use serde::{Deserialize, Serialize};
 pub const DEFAULT_CONSTELLATION: &str = include_str!("../../scenarios/constellation.toml");
 
 /// How the stages are paced.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, Serialize, Deserialize, clap::ValueEnum)]
 #[serde(rename_all = "kebab-case")]
 pub enum TimingMode {
     /// Each stage waits for its inputs of step k; deterministic.
@@ -54,7 +54,7 @@ impl TimingMode {
 }
 
 /// How the defenders' estimates travel (`timing.estimate_exchange`).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, Serialize, Deserialize, clap::ValueEnum)]
 #[serde(rename_all = "kebab-case")]
 pub enum EstimateExchange {
     /// Every defender subscribes to every defender's Estimate_i(k) and keeps its
@@ -208,7 +208,7 @@ pub struct Constellation {
     /// The defending-phase strategy.
     #[serde(default)]
     pub strategy: StrategyKind,
-    /// Checkpoint folder of the policy (default: the shipped `models/policy`).
+    /// Checkpoint folder of the policy (default: the shipped model, embedded in the binary).
     #[serde(default)]
     pub model: Option<PathBuf>,
     /// The defenders' start estimates θ_i(0) perturbed by ± this fraction of each
@@ -362,8 +362,15 @@ impl Constellation {
             });
         }
         let context = MissionContext::of(&scenario, &start);
-        let options =
-            WorldOptions { perturb_estimates: self.perturb_estimates.filter(|&p| p > 0.0), ..WorldOptions::default() };
+        let sensor_dropout = faults.sensor_dropout_window().map(|(start, end)| StepRange {
+            start: u32::try_from(start).unwrap_or(u32::MAX),
+            end: u32::try_from(end).unwrap_or(u32::MAX),
+        });
+        let options = WorldOptions {
+            perturb_estimates: self.perturb_estimates.filter(|&p| p > 0.0),
+            sensor_dropout,
+            ..WorldOptions::default()
+        };
         Ok(Mission { scenario, start, context, faults, options })
     }
 

@@ -6,7 +6,7 @@
 use std::path::{Path, PathBuf};
 use std::time::Duration;
 
-use herding_policy::choice::{StrategyKind, build_strategy};
+use herding_policy::choice::Strategy;
 use herding_runtime::clock::MonotonicTime;
 use herding_runtime::{
     AwakeCores, AwakeReport, ChildSpec, LatencySummary, RestartPolicy, RunPrefix, Supervisor, SupervisorConfig,
@@ -81,16 +81,12 @@ fn output_error(path: &Path) -> impl FnOnce(std::io::Error) -> LaunchError + '_ 
 /// Runs `constellation` with the programs of `bin_dir`, writing into `out`.
 pub fn launch(constellation: &Constellation, out: &Path, bin_dir: &Path) -> Result<RunResult, LaunchError> {
     let mission = constellation.mission()?;
-    if constellation.strategy == StrategyKind::Policy {
-        if let Err(e) = build_strategy(StrategyKind::Policy, constellation.model.as_deref()) {
-            let model = constellation
-                .model
-                .clone()
-                .unwrap_or_else(herding_policy::choice::shipped_model_dir)
-                .display()
-                .to_string();
-            return Err(LaunchError::MissingModel { model, reason: e.to_string() });
-        }
+    if let Err(e) = Strategy::load(constellation.strategy, constellation.model.as_deref()) {
+        let model = match &constellation.model {
+            Some(dir) => dir.display().to_string(),
+            None => herding_policy::checkpoint::SHIPPED_MODEL_NAME.to_string(),
+        };
+        return Err(LaunchError::MissingModel { model, reason: e.to_string() });
     }
     let mut programs = Vec::new();
     for name in PROGRAMS {

@@ -4,11 +4,20 @@
 //! lockstep constellation with the same packet-loss fault drops.
 
 use herding::world::LinkDelivery;
-use herding_runtime::LinkLoss;
+use herding_runtime::{LinkLoss, LossModel, StepWindow};
 
 /// [`LinkDelivery`] over the runtime's seeded link loss.
 #[derive(Debug, Clone)]
 pub struct LossyLinks(pub LinkLoss);
+
+impl LossyLinks {
+    /// Bernoulli loss with probability `rate` on every link at every step, seeded by `seed`
+    /// (what `herd run --loss rate` injects); lossless for a rate of 0.
+    pub fn bernoulli(rate: f64, seed: u64) -> Self {
+        let model = if rate > 0.0 { LossModel::Bernoulli { rate } } else { LossModel::Lossless };
+        Self(LinkLoss::new(model, seed, StepWindow::ALWAYS))
+    }
+}
 
 impl LinkDelivery for LossyLinks {
     fn delivered(&mut self, step: u32, from: usize, to: usize) -> bool {
@@ -19,7 +28,6 @@ impl LinkDelivery for LossyLinks {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use herding_runtime::{LossModel, StepWindow};
 
     #[test]
     fn in_process_links_drop_what_a_receiver_side_link_loss_drops() {

@@ -92,6 +92,12 @@ impl StageProcess {
     }
 
     /// Stalls for the injected delay of this process at `step`, if any (logged).
+    ///
+    /// Every stage calls it at one point of its step: right before it publishes its first
+    /// output of step k (the plant before WorldState(k), sensing before Observation(k), a
+    /// defender before Estimate_i(k), the exchange before EstimateBatch(k), the controller
+    /// before Command(k)). So a delay of d ms holds that output back by d ms after the stage
+    /// had everything it needed to send it.
     pub fn injected_delay(&mut self, step: u64) {
         if let Some(d) = self.mission.faults.delay_at(&self.child.name, step) {
             self.stats

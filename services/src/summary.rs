@@ -1,6 +1,8 @@
-//! `summary.json` of a constellation run: the outcome and metrics the plant saw, the
-//! latency percentiles of the monitor, the restarts and faults, the measured link drop
-//! rate and the deadline misses of every process.
+//! `summary.json`, one schema for `herd sim` and `herd run` ([`MissionReport`]): what
+//! identifies the mission, its outcome and metrics ([`MissionSummary`], measured the same
+//! way in process and by the plant), and for a constellation run the latency percentiles
+//! of the monitor, the restarts and faults, the measured link drop rate and the deadline
+//! misses of every process ([`RunDetails`]; absent for a simulation).
 
 use std::collections::BTreeMap;
 use std::path::PathBuf;
@@ -9,7 +11,11 @@ use herding_runtime::supervisor::{RestartRecord, SupervisorStatus};
 use herding_runtime::{AwakeReport, FaultLog, LatencySummary};
 use serde::{Deserialize, Serialize};
 
-use crate::constellation::Constellation;
+use herding::scenario::InitKind;
+use herding::world::{MissionSummary, MissionTally};
+use herding_policy::choice::StrategyKind;
+
+use crate::constellation::{Constellation, Mission};
 use crate::launch::RunResult;
 use crate::stage::plant::PlantSummary;
 use crate::stats::LinkTally;
@@ -64,36 +70,91 @@ pub struct Cleanup {
     pub stragglers_killed: Vec<String>,
 }
 
-/// `summary.json`.
+/// What a constellation run adds to `summary.json`.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct RunSummary {
+pub struct RunDetails {
+    /// The constellation's name.
     pub constellation: String,
-    pub scenario: String,
-    pub seed: u64,
-    pub strategy: String,
+    /// "lockstep" or "realtime".
     pub mode: String,
+    /// The realtime step rate, Hz.
     pub rate_hz: f64,
+    /// The run's iceoryx2 prefix.
     pub run_id: String,
-    /// "delivered", "breach", "timeout", "step-limit", "stopped" (or "error").
-    pub outcome: String,
-    pub steps: u32,
-    pub mission: Option<PlantSummary>,
+    /// The monitor's latency percentiles and verdict.
     pub latency: Option<LatencySummary>,
+    /// Restarts of any process.
     pub restart_count: usize,
+    /// Each restart.
     pub restarts: Vec<RestartRecord>,
     /// Kills and restarts (supervisor), delays and sensor dropouts (processes), by step.
     pub faults: FaultLog,
+    /// The defender-to-defender links as the receivers decided.
     pub links: LinkSummary,
     /// Per process: steps whose input missed its deadline; `plant` counts held commands.
     pub misses: BTreeMap<String, Misses>,
     /// How the cores were kept awake (`timing.keep_cores_awake`), and what it cost.
     pub keep_cores_awake: AwakeReport,
+    /// The clean-up of shared memory and stragglers.
     pub cleanup: Cleanup,
+    /// How many of the plant's steps overran the realtime clock.
+    pub clock_misses: u64,
+    /// Which steps those were.
+    pub clock_missed_steps: Vec<u64>,
 }
 
-impl RunSummary {
-    /// The summary of `result`, a run of `constellation`.
-    pub fn of(constellation: &Constellation, result: &RunResult) -> Self {
+/// `summary.json` of `herd sim` and `herd run`: one schema, so that a simulation and a run
+/// of the same mission can be compared key by key.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct MissionReport {
+    /// The scenario's name.
+    pub scenario: String,
+    /// "policy" or "scripted".
+    pub strategy: String,
+    /// The mission seed (start and sensing noise).
+    pub seed: u64,
+    /// The drawn start, "front" or "behind".
+    pub init: String,
+    /// Outcome, steps and the mission's metrics (a run that never got a plant summary
+    /// says "error" with no steps).
+    #[serde(flatten)]
+    pub mission: MissionSummary,
+    /// Time to the first true surround, s (`null` if never).
+    pub time_to_surround_s: Option<f64>,
+    /// Mission duration, s.
+    pub duration_s: f64,
+    /// Mean compute time of one in-process world step, µs (`herd sim`; varies between runs).
+    pub step_time_us: Option<f64>,
+    /// What a constellation run adds (absent for `herd sim`).
+    #[serde(flatten)]
+    pub run: Option<RunDetails>,
+}
+
+impl MissionReport {
+    /// The report of a mission summarised as `mission`, with `dt` s per step.
+    pub fn new(
+        scenario: &str,
+        strategy: StrategyKind,
+        seed: u64,
+        init: InitKind,
+        mission: MissionSummary,
+        dt: f64,
+    ) -> Self {
+        Self {
+            scenario: scenario.to_string(),
+            strategy: strategy.name().to_string(),
+            seed,
+            init: init.name().to_string(),
+            time_to_surround_s: mission.first_surround_step.map(|k| f64::from(k) * dt),
+            duration_s: f64::from(mission.steps) * dt,
+            mission,
+            step_time_us: None,
+            run: None,
+        }
+    }
+
+    /// The report of `result`, a run of `constellation` (whose mission is `mission`).
+    pub fn of_run(constellation: &Constellation, mission: &Mission, result: &RunResult) -> Self {
         let plant: Option<&PlantSummary> = result.plant.as_ref();
         let mut faults = result.supervisor.fault_log.clone();
         for p in &result.processes {
@@ -112,18 +173,32 @@ impl RunSummary {
                 Misses { count: plant.command_misses, steps: plant.command_missed_steps.clone() },
             );
         }
+        let summary = plant.map(|p| p.mission.clone()).unwrap_or_else(|| {
+            let start = &mission.start;
+            MissionSummary::new(
+                "error",
+                &MissionTally::default(),
+                0,
+                0,
+                start.defenders.len(),
+                start.attackers.len(),
+                start.attacker_params,
+            )
+        });
         let report = &result.supervisor;
-        Self {
+        let mut out = Self::new(
+            &mission.scenario.name,
+            constellation.strategy,
+            constellation.seed,
+            mission.start.init,
+            summary,
+            mission.context.model.dt,
+        );
+        out.run = Some(RunDetails {
             constellation: constellation.name.clone(),
-            scenario: constellation.scenario.clone(),
-            seed: constellation.seed,
-            strategy: format!("{:?}", constellation.strategy).to_lowercase(),
             mode: constellation.timing.mode.name().into(),
             rate_hz: constellation.timing.rate_hz,
             run_id: result.run_id.clone(),
-            outcome: plant.map_or_else(|| "error".to_string(), |p| p.outcome.clone()),
-            steps: plant.map_or(0, |p| p.steps),
-            mission: plant.cloned(),
             latency: result.latency.clone(),
             restart_count: report.restarts.len(),
             restarts: report.restarts.clone(),
@@ -137,7 +212,10 @@ impl RunSummary {
                 files_left: report.files_left.clone(),
                 stragglers_killed: report.stragglers_killed.clone(),
             },
-        }
+            clock_misses: plant.map_or(0, |p| p.clock_misses),
+            clock_missed_steps: plant.map(|p| p.clock_missed_steps.clone()).unwrap_or_default(),
+        });
+        out
     }
 }
 

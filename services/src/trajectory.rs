@@ -1,46 +1,36 @@
-//! `trajectory.csv` of a constellation run: one row per step with the true robots
-//! (positions and velocities), the estimates the defenders decided from, θ_i(k+1), the
-//! slots and the outcome flags. Numbers are written in Rust's shortest round-trip form,
-//! so parsing a row gives back the exact `f64` bits: the equivalence test compares the
-//! constellation's file with the rows of the in-process [`World`] character for character.
+//! `trajectory.csv`, one schema for `herd sim` and `herd run`: one row per step, rendered
+//! from the step's [`StepRecord`] (which the in-process World and the plant process measure
+//! the same way), so that a simulation and a run can be compared column by column.
+//! Numbers are written in Rust's shortest round-trip form, so parsing a row gives back the
+//! exact `f64` bits: the equivalence test compares a lockstep run's file with the rows of
+//! the in-process World character for character.
 //!
-//! Columns for N defenders and M attackers: `step, phase, d{i}_x, d{i}_y, d{i}_vx, d{i}_vy`,
-//! `a{j}_x, a{j}_y, a{j}_vx, a{j}_vy`, `est{j}_x, est{j}_y`, `theta{i}_x, theta{i}_y,
-//! theta{i}_phi, theta{i}_zeta, theta{i}_beta`, `slot{i}_x, slot{i}_y`, `D_S, D_P,
-//! min_defender_distance, tracking_error, surrounded_flag, surrounded, breach`.
+//! Columns, for N defenders and M attackers (i < N, j < M):
+//! ```text
+//! step, time_s, phase                       phase 0 defending, 1 guiding
+//! d{i}_x, d{i}_y, d{i}_vx, d{i}_vy          true defenders after the step
+//! a{j}_x, a{j}_y, a{j}_vx, a{j}_vy          true attackers after the step
+//! est{j}_x, est{j}_y                        the estimates the defenders decided from
+//! theta{i}_x, _y, _phi, _zeta, _beta        θ_i(k+1)
+//! slot{i}_x, slot{i}_y                      p_i*(k+1)
+//! D_S, D_P, S_R                             S_R = φ_nea / 2π
+//! consensus_x, _y, _phi, _zeta, _beta       D_σ per parameter
+//! min_defender_distance, tracking_error, strings (how many exist),
+//! surrounded_flag, surrounded, breach, barrier_crossings
+//! ```
 
-use std::fmt::Write;
+use std::f64::consts::PI;
+use std::fmt::Write as _;
+use std::fs::File;
+use std::io::{BufWriter, Write};
+use std::path::{Path, PathBuf};
 
-use herding::dynamics::Robot;
-use herding::formation::Formation;
-use herding::geometry::Disk;
-use herding::math::Vec2;
-use herding::metrics::{distance_to_protected, distance_to_safe, min_pairwise_distance, tracking_error};
-use herding::sensing::SwarmEstimate;
-use herding::world::{Phase, StepRecord, World};
-
-/// The state after one step, as the plant knows it.
-#[derive(Clone, Debug, PartialEq)]
-pub struct TrajectoryRow<'a> {
-    /// Steps taken (1 after the first step).
-    pub step: u32,
-    pub phase: Phase,
-    pub defenders: &'a [Robot],
-    pub attackers: &'a [Robot],
-    /// The estimated attacker positions the defenders decided from.
-    pub estimated: &'a [Vec2],
-    /// θ_i(k+1).
-    pub estimates: &'a [Formation],
-    /// p_i*(k+1).
-    pub slots: &'a [Vec2],
-    pub surrounded_flag: bool,
-    pub surrounded: bool,
-    pub breach: bool,
-}
+use anyhow::{Context, Result};
+use herding::world::{MissionContext, StepRecord};
 
 /// The header for `defenders` defenders and `attackers` attackers.
 pub fn header(defenders: usize, attackers: usize) -> String {
-    let mut c: Vec<String> = vec!["step".into(), "phase".into()];
+    let mut c: Vec<String> = ["step", "time_s", "phase"].map(String::from).to_vec();
     for i in 0..defenders {
         c.extend(["x", "y", "vx", "vy"].map(|p| format!("d{i}_{p}")));
     }
@@ -56,105 +46,198 @@ pub fn header(defenders: usize, attackers: usize) -> String {
     for i in 0..defenders {
         c.extend(["x", "y"].map(|p| format!("slot{i}_{p}")));
     }
+    c.extend(["D_S", "D_P", "S_R"].map(String::from));
+    c.extend(["x", "y", "phi", "zeta", "beta"].map(|p| format!("consensus_{p}")));
     c.extend(
-        ["D_S", "D_P", "min_defender_distance", "tracking_error", "surrounded_flag", "surrounded", "breach"]
-            .map(String::from),
+        [
+            "min_defender_distance",
+            "tracking_error",
+            "strings",
+            "surrounded_flag",
+            "surrounded",
+            "breach",
+            "barrier_crossings",
+        ]
+        .map(String::from),
     );
     c.join(",")
 }
 
-impl TrajectoryRow<'_> {
-    /// The CSV line (no line end); `protected` and `safe` give D_P and D_S.
-    pub fn render(&self, protected: &Disk, safe: &Disk) -> String {
-        let mut line = String::with_capacity(2048);
-        let mut put = |v: &dyn std::fmt::Display| {
-            if !line.is_empty() {
-                line.push(',');
-            }
-            write!(line, "{v}").expect("writing to a String cannot fail");
-        };
-        put(&self.step);
-        put(&self.phase.code());
-        for r in self.defenders.iter().chain(self.attackers) {
-            for v in [r.position.x, r.position.y, r.velocity.x, r.velocity.y] {
-                put(&v);
-            }
+/// The CSV line of one step (no line end); `dt` converts steps to seconds.
+pub fn row(record: &StepRecord, dt: f64) -> String {
+    let mut line = String::with_capacity(2048);
+    let mut put = |v: &dyn std::fmt::Display| {
+        if !line.is_empty() {
+            line.push(',');
         }
-        for p in self.estimated {
-            put(&p.x);
-            put(&p.y);
-        }
-        for t in self.estimates {
-            for v in t.to_array() {
-                put(&v);
-            }
-        }
-        for s in self.slots {
-            put(&s.x);
-            put(&s.y);
-        }
-        let defenders: Vec<Vec2> = self.defenders.iter().map(|d| d.position).collect();
-        let attackers: Vec<Vec2> = self.attackers.iter().map(|a| a.position).collect();
-        put(&distance_to_safe(SwarmEstimate::exact(self.attackers).centre, safe));
-        put(&distance_to_protected(&attackers, protected));
-        put(&min_pairwise_distance(&defenders));
-        put(&tracking_error(&defenders, self.slots));
-        put(&u8::from(self.surrounded_flag));
-        put(&u8::from(self.surrounded));
-        put(&u8::from(self.breach));
-        line
+        write!(line, "{v}").expect("writing to a String cannot fail");
+    };
+    put(&record.step);
+    put(&(f64::from(record.step) * dt));
+    put(&record.phase.code());
+    let robots = |positions: &[herding::math::Vec2], velocities: &[herding::math::Vec2]| {
+        positions.iter().zip(velocities).flat_map(|(p, v)| [p.x, p.y, v.x, v.y]).collect::<Vec<f64>>()
+    };
+    for v in robots(&record.defenders, &record.defender_velocities) {
+        put(&v);
     }
+    for v in robots(&record.attackers, &record.attacker_velocities) {
+        put(&v);
+    }
+    for p in &record.estimated_attackers {
+        put(&p.x);
+        put(&p.y);
+    }
+    for theta in &record.estimates {
+        for v in theta.to_array() {
+            put(&v);
+        }
+    }
+    for s in &record.slots {
+        put(&s.x);
+        put(&s.y);
+    }
+    put(&record.distance_to_safe);
+    put(&record.distance_to_protected);
+    put(&(record.non_escape_angle / (2.0 * PI)));
+    for v in record.consensus_error {
+        put(&v);
+    }
+    put(&record.min_defender_distance);
+    put(&record.tracking_error);
+    put(&record.strings.iter().filter(|&&s| s).count());
+    put(&u8::from(record.surrounded_flag));
+    put(&u8::from(record.surrounded));
+    put(&u8::from(record.breach));
+    put(&record.barrier_crossings);
+    line
 }
 
-/// The row of the in-process `world` right after the step that produced `record`
-/// (the reference of the equivalence test).
-pub fn world_row(world: &World, record: &StepRecord) -> String {
-    let estimates = world.estimates();
-    TrajectoryRow {
-        step: record.step,
-        phase: record.phase,
-        defenders: &world.defenders,
-        attackers: &world.attackers,
-        estimated: &record.estimated_attackers,
-        estimates: &estimates,
-        slots: &record.slots,
-        surrounded_flag: record.surrounded_flag,
-        surrounded: record.surrounded,
-        breach: record.breach,
+/// The whole file of `records`: header and one row per record.
+pub fn render(records: &[StepRecord], defenders: usize, attackers: usize, dt: f64) -> String {
+    let mut text = header(defenders, attackers);
+    text.push('\n');
+    for record in records {
+        text.push_str(&row(record, dt));
+        text.push('\n');
     }
-    .render(&world.context.protected, &world.context.safe)
+    text
+}
+
+/// Writes `trajectory.csv` row by row as a mission runs (the plant process).
+pub struct TrajectoryWriter {
+    path: PathBuf,
+    out: BufWriter<File>,
+    dt: f64,
+}
+
+impl TrajectoryWriter {
+    /// Creates the file at `path` with the header of the mission `ctx` against `attackers`
+    /// attackers.
+    pub fn create(path: &Path, ctx: &MissionContext, attackers: usize) -> Result<Self> {
+        let file = File::create(path).with_context(|| format!("cannot write {}", path.display()))?;
+        let mut writer = Self { path: path.to_path_buf(), out: BufWriter::new(file), dt: ctx.model.dt };
+        writeln!(writer.out, "{}", header(ctx.team_size, attackers))
+            .with_context(|| format!("cannot write {}", writer.path.display()))?;
+        Ok(writer)
+    }
+
+    /// Appends the row of `record`.
+    pub fn write(&mut self, record: &StepRecord) -> Result<()> {
+        writeln!(self.out, "{}", row(record, self.dt)).with_context(|| format!("cannot write {}", self.path.display()))
+    }
+
+    /// Flushes the file.
+    pub fn finish(mut self) -> Result<()> {
+        self.out.flush().with_context(|| format!("cannot write {}", self.path.display()))
+    }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use herding::formation::{Formation, FormationRate};
     use herding::math::vec2;
+    use herding::sensing::SwarmEstimate;
+    use herding::world::Phase;
 
-    #[test]
-    fn row_round_trips_every_f64_exactly_and_matches_the_header() {
-        let d = [Robot { position: vec2(0.1 + 0.2, 1.0 / 3.0), velocity: vec2(-1e-300, 2.5) }; 2];
-        let a = [Robot { position: vec2(7.0, 8.0), velocity: vec2(0.0, 0.0) }];
-        let theta = Formation { centroid: vec2(1.0, 2.0), heading: std::f64::consts::PI, chord: 3.0, opening: 1.25 };
-        let row = TrajectoryRow {
-            step: 3,
+    /// A record of 2 defenders and 1 attacker with distinct, hand-chosen values.
+    fn sample_record(step: u32) -> StepRecord {
+        let theta = Formation { centroid: vec2(1.5, -2.0), heading: 0.25, chord: 2.0, opening: 1.5 };
+        StepRecord {
+            step,
             phase: Phase::Guiding,
-            defenders: &d,
-            attackers: &a,
-            estimated: &[vec2(7.5, 8.5)],
-            estimates: &[theta, theta],
-            slots: &[vec2(0.0, 0.0), vec2(1.0, 0.0)],
+            defenders: vec![vec2(0.1 + 0.2, 1.0 / 3.0), vec2(3.0, 4.0)],
+            defender_velocities: vec![vec2(-1e-300, 2.5), vec2(0.0, 0.0)],
+            attackers: vec![vec2(10.0, 11.0)],
+            attacker_velocities: vec![vec2(-1.0, 0.5)],
+            estimated_attackers: vec![vec2(10.5, 11.5)],
+            estimates: vec![theta, theta],
+            rates: vec![FormationRate::default(); 2],
+            slots: vec![vec2(1.0, 2.0), vec2(3.0, 4.5)],
+            strings: vec![true, false],
+            true_swarm_centre: vec2(10.0, 11.0),
+            true_swarm_radius: 0.0,
+            estimated_swarm: SwarmEstimate::default(),
+            non_escape_angle: PI,
+            distance_to_protected: 7.0,
+            distance_to_safe: 8.0,
+            consensus_error: [0.1, 0.2, 0.3, 0.4, 0.5],
+            min_defender_distance: 2.5,
+            tracking_error: 0.75,
             surrounded_flag: true,
             surrounded: false,
             breach: false,
-        };
-        let disk = Disk { centre: vec2(0.0, 0.0), radius: 1.0 };
-        let line = row.render(&disk, &disk);
+            barrier_crossings: 3,
+        }
+    }
+
+    #[test]
+    fn a_row_has_one_value_per_header_column_in_order() {
+        let names: Vec<String> = header(2, 1).split(',').map(String::from).collect();
+        let line = row(&sample_record(12), 0.1);
         let values: Vec<&str> = line.split(',').collect();
-        assert_eq!(values.len(), header(2, 1).split(',').count());
-        assert_eq!(values[0], "3");
-        assert_eq!(values[1], "1");
-        assert_eq!(values[2].parse::<f64>().unwrap().to_bits(), (0.1_f64 + 0.2).to_bits());
-        assert_eq!(values[3].parse::<f64>().unwrap().to_bits(), (1.0_f64 / 3.0).to_bits());
-        assert_eq!(values[4].parse::<f64>().unwrap().to_bits(), (-1e-300_f64).to_bits());
+        assert_eq!(names.len(), values.len());
+        let value = |name: &str| values[names.iter().position(|n| n == name).unwrap_or_else(|| panic!("{name}"))];
+        assert_eq!(value("step"), "12");
+        assert_eq!(value("time_s").parse::<f64>().unwrap(), 1.2000000000000002);
+        assert_eq!(value("phase"), "1");
+        assert_eq!(value("d1_x"), "3");
+        assert_eq!(value("d0_vy"), "2.5");
+        assert_eq!(value("a0_y"), "11");
+        assert_eq!(value("a0_vx"), "-1");
+        assert_eq!(value("est0_x"), "10.5");
+        assert_eq!(value("theta1_phi"), "0.25");
+        assert_eq!(value("theta0_beta"), "1.5");
+        assert_eq!(value("slot1_y"), "4.5");
+        assert_eq!(value("D_S"), "8");
+        assert_eq!(value("D_P"), "7");
+        assert_eq!(value("S_R"), "0.5");
+        assert_eq!(value("consensus_zeta"), "0.4");
+        assert_eq!(value("min_defender_distance"), "2.5");
+        assert_eq!(value("tracking_error"), "0.75");
+        assert_eq!(value("strings"), "1");
+        assert_eq!(value("surrounded_flag"), "1");
+        assert_eq!(value("surrounded"), "0");
+        assert_eq!(value("barrier_crossings"), "3");
+    }
+
+    #[test]
+    fn every_f64_round_trips_exactly() {
+        let line = row(&sample_record(3), 0.1);
+        let values: Vec<&str> = line.split(',').collect();
+        let bits = |k: usize| values[k].parse::<f64>().unwrap().to_bits();
+        assert_eq!(bits(3), (0.1_f64 + 0.2).to_bits());
+        assert_eq!(bits(4), (1.0_f64 / 3.0).to_bits());
+        assert_eq!(bits(5), (-1e-300_f64).to_bits());
+    }
+
+    #[test]
+    fn render_writes_the_header_and_one_line_per_record() {
+        let text = render(&[sample_record(1), sample_record(2)], 2, 1, 0.1);
+        let lines: Vec<&str> = text.lines().collect();
+        assert_eq!(lines.len(), 3);
+        assert!(lines[0].starts_with("step,time_s,phase,d0_x,d0_y,d0_vx,d0_vy,d1_x"));
+        assert!(lines[2].starts_with("2,"));
     }
 }

@@ -1,7 +1,11 @@
 //! The command line of `herd`, as clap derive types. The doc comments are `--help`.
 
-use clap::{Args, Parser, Subcommand, ValueEnum};
+use clap::{Args, Parser, Subcommand};
 use herding::scenario::{HiddenSource, InitKind};
+use herding_policy::choice::StrategyKind;
+use herding_policy::learner::Algorithm;
+use herding_policy::reward::RewardVariant;
+use herding_policy::training::Pipeline;
 
 /// Exit codes, written once here for `--help` and once in `main.rs` for the process.
 pub const EXIT_CODES: &str = "\
@@ -61,16 +65,17 @@ pub struct MissionArgs {
     pub strategy: StrategyKind,
     /// Where the formation starts relative to the swarm (default: the scenario's).
     #[arg(long, value_enum)]
-    pub init: Option<InitArg>,
+    pub init: Option<InitKind>,
     /// Whether the attackers' hidden parameters are the fixed set or drawn per mission
     /// (default: the scenario's).
     #[arg(long, value_enum)]
-    pub hidden: Option<HiddenArg>,
+    pub hidden: Option<HiddenSource>,
     /// Overrides one scenario key before validation, e.g. `--set model.sensing.profile=off`;
     /// may be repeated.
     #[arg(long = "set", value_name = "KEY.PATH=VALUE")]
     pub overrides: Vec<String>,
-    /// The checkpoint folder of `--strategy policy` (default: the shipped `models/policy`).
+    /// The checkpoint folder of `--strategy policy` (default: the shipped model, embedded
+    /// in the binary).
     #[arg(long, value_name = "DIR")]
     pub model: Option<std::path::PathBuf>,
     /// "Without negotiation" (SPEC.md §9): c_theta = 0 and the start estimates perturbed
@@ -98,11 +103,16 @@ pub struct EvalArgs {
     #[arg(long, default_value_t = 100, value_parser = clap::value_parser!(u64).range(1..))]
     pub trials: u64,
     /// Worker threads (default: all cores).
-    #[arg(long)]
-    pub threads: Option<usize>,
+    #[arg(long, value_parser = clap::value_parser!(u64).range(1..))]
+    pub threads: Option<u64>,
     /// Print one JSON object instead of a table.
     #[arg(long)]
     pub json: bool,
+    /// Also write one CSV row per trial to FILE: seed, start, outcome, steps and the
+    /// attackers' hidden parameters, so that a failing trial can be rerun (`herd sim --seed`)
+    /// and studied.
+    #[arg(long, value_name = "FILE")]
+    pub trials_csv: Option<std::path::PathBuf>,
 }
 
 /// `herd scenario ...`.
@@ -117,64 +127,6 @@ pub enum ScenarioCommand {
     },
 }
 
-/// The defending-phase strategy.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
-pub enum StrategyKind {
-    /// The hand-written formation script (the non-learned reference).
-    Scripted,
-    /// The learned policy.
-    Policy,
-}
-
-impl StrategyKind {
-    /// The name used on the command line and in outputs.
-    pub fn name(self) -> &'static str {
-        match self {
-            StrategyKind::Scripted => "scripted",
-            StrategyKind::Policy => "policy",
-        }
-    }
-}
-
-/// `--init`.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
-pub enum InitArg {
-    /// The formation between the protected area and the swarm.
-    Front,
-    /// The formation on the far side of the protected area.
-    Behind,
-    /// Front or behind, 50/50 per mission.
-    Mixed,
-}
-
-impl From<InitArg> for InitKind {
-    fn from(arg: InitArg) -> Self {
-        match arg {
-            InitArg::Front => InitKind::Front,
-            InitArg::Behind => InitKind::Behind,
-            InitArg::Mixed => InitKind::Mixed,
-        }
-    }
-}
-
-/// `--hidden`.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
-pub enum HiddenArg {
-    /// The scenario's fixed attacker parameters.
-    Fixed,
-    /// Drawn per mission from the scenario's ranges.
-    Drawn,
-}
-
-impl From<HiddenArg> for HiddenSource {
-    fn from(arg: HiddenArg) -> Self {
-        match arg {
-            HiddenArg::Fixed => HiddenSource::Fixed,
-            HiddenArg::Drawn => HiddenSource::Drawn,
-        }
-    }
-}
-
 /// `herd train`.
 #[derive(Debug, Clone, Args)]
 pub struct TrainArgs {
@@ -182,18 +134,22 @@ pub struct TrainArgs {
     #[arg(long, default_value = "train", value_name = "NAME|FILE")]
     pub scenario: String,
     /// Where the training episodes start.
-    #[arg(long, value_enum, default_value_t = InitArg::Mixed)]
-    pub init: InitArg,
+    #[arg(long, value_enum, default_value_t = InitKind::Mixed)]
+    pub init: InitKind,
     /// The reward form (SPEC.md §7).
-    #[arg(long, value_enum, default_value_t = RewardArg::StateDependent)]
-    pub reward: RewardArg,
+    #[arg(long, value_enum, default_value_t = RewardVariant::StateDependent)]
+    pub reward: RewardVariant,
     /// The learner.
-    #[arg(long = "algo", value_enum, default_value_t = AlgoArg::Td3)]
-    pub algorithm: AlgoArg,
+    #[arg(long = "algo", value_enum, default_value_t = Algorithm::Td3)]
+    pub algorithm: Algorithm,
     /// pure: RL from scratch; bc: behaviour cloning then plain RL; td3bc: behaviour
     /// cloning then RL with the BC term kept.
-    #[arg(long, value_enum, default_value_t = PipelineArg::Td3bc)]
-    pub pipeline: PipelineArg,
+    #[arg(long, value_enum, default_value_t = Pipeline::Td3bc)]
+    pub pipeline: Pipeline,
+    /// Train without the velocity observation (SPEC.md §8: the state's relative velocity
+    /// fixed), for the ablation of Fig. 7 (`herd experiment ablation --no-velocity-model`).
+    #[arg(long)]
+    pub no_velocity_observation: bool,
     /// Training episodes (after the demonstrations).
     #[arg(long, default_value_t = 3000)]
     pub episodes: usize,
@@ -240,37 +196,6 @@ pub struct TrainArgs {
     /// Overrides one scenario key, e.g. `--set model.sensing.profile=off`; may be repeated.
     #[arg(long = "set", value_name = "KEY.PATH=VALUE")]
     pub overrides: Vec<String>,
-}
-
-/// `--reward`.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
-pub enum RewardArg {
-    /// The paper's state-dependent reward.
-    StateDependent,
-    /// The static-weight variant (paper Fig. 6).
-    Static,
-    /// The state-dependent reward keeping f_dis above pi.
-    DistanceKept,
-}
-
-/// `--algo`.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
-pub enum AlgoArg {
-    /// DDPG (the paper's).
-    Ddpg,
-    /// TD3.
-    Td3,
-}
-
-/// `--pipeline`.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
-pub enum PipelineArg {
-    /// RL from scratch.
-    Pure,
-    /// Behaviour cloning, then plain RL.
-    Bc,
-    /// Behaviour cloning, then TD3+BC-regularised RL.
-    Td3bc,
 }
 
 #[cfg(test)]
@@ -327,11 +252,11 @@ pub enum ExperimentCommand {
 #[derive(Debug, Clone, Args)]
 pub struct RewardsArgs {
     /// The learner of all four runs (`herd train --pipeline`).
-    #[arg(long, value_enum, default_value_t = PipelineArg::Pure)]
-    pub pipeline: PipelineArg,
+    #[arg(long, value_enum, default_value_t = Pipeline::Pure)]
+    pub pipeline: Pipeline,
     /// The RL algorithm of all four runs.
-    #[arg(long = "algo", value_enum, default_value_t = AlgoArg::Ddpg)]
-    pub algorithm: AlgoArg,
+    #[arg(long = "algo", value_enum, default_value_t = Algorithm::Ddpg)]
+    pub algorithm: Algorithm,
     /// Training episodes of each run (the shared budget).
     #[arg(long, default_value_t = 600)]
     pub episodes: usize,
@@ -359,7 +284,8 @@ pub struct ExperimentCommon {
     /// Who decides the formation in the defending phase.
     #[arg(long, value_enum, default_value_t = StrategyKind::Policy)]
     pub strategy: StrategyKind,
-    /// The checkpoint folder of `--strategy policy` (default: the shipped `models/policy`).
+    /// The checkpoint folder of `--strategy policy` (default: the shipped model, embedded
+    /// in the binary).
     #[arg(long, value_name = "DIR")]
     pub model: Option<std::path::PathBuf>,
     /// Seed of trial 0; trial t uses seed + t (the same seeds in every cell or variant).
@@ -372,8 +298,8 @@ pub struct ExperimentCommon {
     #[arg(long)]
     pub quick: bool,
     /// Worker threads (default: all cores).
-    #[arg(long)]
-    pub threads: Option<usize>,
+    #[arg(long, value_parser = clap::value_parser!(u64).range(1..))]
+    pub threads: Option<u64>,
     /// Results folder (default out/experiment/<name>).
     #[arg(long, value_name = "DIR")]
     pub out: Option<std::path::PathBuf>,
@@ -419,9 +345,10 @@ pub struct AblationArgs {
     pub shown_seed: Option<u64>,
     /// Where the formation starts (default: the scenario's).
     #[arg(long, value_enum)]
-    pub init: Option<InitArg>,
-    /// A policy trained without velocity observation for that variant (default: the
-    /// full policy with its velocity features fixed, an input ablation).
+    pub init: Option<InitKind>,
+    /// A policy trained without velocity observation (`herd train
+    /// --no-velocity-observation`; its metadata must say so) for that variant (default:
+    /// the full policy with its velocity features fixed, an input ablation).
     #[arg(long, value_name = "DIR")]
     pub no_velocity_model: Option<std::path::PathBuf>,
 }

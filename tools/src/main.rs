@@ -9,8 +9,6 @@ mod command;
 mod experiment;
 mod figures;
 mod mission;
-mod stats;
-mod trajectory_csv;
 
 use std::process::ExitCode;
 

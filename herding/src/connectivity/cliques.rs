@@ -1,7 +1,7 @@
-//! Maximal cliques containing one vertex (Bron–Kerbosch with Tomita pivoting, u64 bitsets). OWNER: helper H2.
+//! Maximal cliques containing one vertex (Bron–Kerbosch with Tomita pivoting, u64 bitsets).
 //!
-//! notes/connectivity.md §8.4: the maximal cliques of G that contain i are exactly the
-//! output of Bron–Kerbosch started from R = {i}, P = N(i), X = ∅. Each recursion picks the
+//! Every clique through i lies in {i} ∪ N(i), so the maximal cliques of G that contain i are
+//! exactly the output of Bron–Kerbosch started from R = {i}, P = N(i), X = ∅. Each recursion picks the
 //! pivot u ∈ P ∪ X maximising |P ∩ N(u)| and branches only on P \ N(u) (Tomita et al.).
 //! Sets are `u64` bitsets (bit j = defender j), so the graph has at most 64 vertices.
 

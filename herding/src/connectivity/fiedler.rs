@@ -1,4 +1,7 @@
-//! λ2 of a weighted clique and dλ2/dp_k from the Fiedler vector (notes/connectivity.md §8.2). OWNER: helper H2.
+//! λ2 of a weighted clique and dλ2/dp_k from the Fiedler vector (SPEC.md §9, paper Appendix A).
+//!
+//! For a simple eigenvalue, first-order perturbation gives dλ2/dx = vᵀ (dL/dx) v, and
+//! vᵀ L v = Σ_{i<j} a_ij (v_i − v_j)², in which only the edges touching k depend on p_k:
 //!
 //! ```text
 //! a_ij = h(r_ij) = (1 + cos(π r_ij / r_com)) / 2   for r_ij <= r_com, else 0

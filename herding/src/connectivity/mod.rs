@@ -1,10 +1,10 @@
-//! The connectivity term u_c (SPEC.md §9, notes/connectivity.md). OWNER: helper H2.
+//! The connectivity term u_c (SPEC.md §9, paper Appendix A).
 //!
 //! - [`ProtectedGraph`]: the graph whose cliques are protected, with hysteresis
 //!   (an edge enters at r <= 0.8 r_com and leaves at r > r_com);
 //! - [`cliques`]: maximal cliques containing a vertex, Bron–Kerbosch with pivoting on u64 bitsets;
 //! - [`fiedler`]: λ2 of a weighted clique and its gradient from the Fiedler vector;
-//! - [`barrier_derivative`]: dg(λ2; δ1, δ2)/dλ2 of the barrier of notes/connectivity.md §8.3.
+//! - [`barrier_derivative`]: dg(λ2; δ1, δ2)/dλ2 of the barrier g of paper Eq. 2 on λ2.
 
 pub mod cliques;
 pub mod fiedler;
@@ -13,6 +13,7 @@ use std::collections::VecDeque;
 use std::f64::consts::PI;
 
 use crate::math::{Real, Vec2};
+use crate::negotiation::within_comm_radius;
 
 /// The most defenders a [`ProtectedGraph`] holds: one bit of a u64 per defender.
 pub const MAX_GRAPH_SIZE: usize = 64;
@@ -71,7 +72,7 @@ pub fn communication_graph_connected(positions: &[Vec2], comm_radius: Real) -> b
     let mut count = 1;
     while let Some(i) = queue.pop_front() {
         for j in 0..n {
-            if !reached[j] && (positions[i] - positions[j]).norm() <= comm_radius {
+            if !reached[j] && within_comm_radius(positions[i], positions[j], comm_radius) {
                 reached[j] = true;
                 count += 1;
                 queue.push_back(j);
@@ -81,7 +82,7 @@ pub fn communication_graph_connected(positions: &[Vec2], comm_radius: Real) -> b
     count == n
 }
 
-/// dg(λ; δ1, δ2)/dλ of the barrier of notes/connectivity.md §8.3, taken at
+/// dg(λ; δ1, δ2)/dλ of the barrier g(λ; δ1, δ2) (the kernel of paper Eq. 2 on λ2), taken at
 /// max(λ, δ1 + 0.01(δ2 − δ1)) (SPEC.md §9):
 ///
 /// ```text

@@ -1,4 +1,4 @@
-//! Analytic arc geometry (SPEC.md §5): never from the (possibly zig-zagged) slots. OWNER: helper H1.
+//! Analytic arc geometry (SPEC.md §5): never from the (possibly zig-zagged) slots.
 //!
 //! With δ = β'/(N − 1):
 //! ```text

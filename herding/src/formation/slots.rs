@@ -1,5 +1,5 @@
 //! Slot positions: where each defender stands for a deployment (p_c, φ, ζ', β')
-//! (SPEC.md §5, paper Appendix A as settled there). OWNER: helper H1.
+//! (SPEC.md §5, paper Appendix A as settled there).
 //!
 //! With δ = β'/(N − 1) and i = 1..N (0-based k = i − 1 in code):
 //! ```text

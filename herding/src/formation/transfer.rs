@@ -1,4 +1,4 @@
-//! Scale-adaptive transfer and barrier correction (SPEC.md §9, Appendices D, E). OWNER: helper H1.
+//! Scale-adaptive transfer and barrier correction (SPEC.md §9, Appendices D, E).
 //! Turns θ at policy scale into the deployment values ζ', β' the slots use.
 //!
 //! ```text

@@ -1,5 +1,5 @@
 //! Scenarios (SPEC.md §1, §11): the TOML files, their validation, `--set` overrides and
-//! the sampling of initial conditions. OWNER: helper H3.
+//! the sampling of initial conditions.
 //!
 //! - `file`: `ScenarioFile` mirrors the TOML (`deny_unknown_fields` everywhere); private;
 //! - `validate`: `ScenarioFile` → [`Scenario`], every check naming origin, field, value, reason;
@@ -47,22 +47,35 @@ pub const MAX_ATTACKERS: usize = 32;
 /// Where the formation starts relative to the swarm (SPEC.md §11 train).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
+#[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
 pub enum InitKind {
-    /// p_c between p_p and the swarm.
+    /// The formation between the protected area and the swarm (p_c between p_p and the swarm).
     Front,
-    /// p_c on the far side of p_p from the swarm.
+    /// The formation on the far side of the protected area from the swarm.
     Behind,
-    /// Front or behind, 50/50 per episode.
+    /// Front or behind, 50/50 per mission.
     Mixed,
+}
+
+impl InitKind {
+    /// The name in files and outputs: "front", "behind", "mixed".
+    pub fn name(self) -> &'static str {
+        match self {
+            InitKind::Front => "front",
+            InitKind::Behind => "behind",
+            InitKind::Mixed => "mixed",
+        }
+    }
 }
 
 /// Whether the attackers' hidden parameters are the fixed set or drawn per episode.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
+#[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
 pub enum HiddenSource {
-    /// The scenario's fixed set (SPEC.md §3; the first 2000 training episodes).
+    /// The scenario's fixed attacker parameters (SPEC.md §3; the first 2000 training episodes).
     Fixed,
-    /// Drawn from the scenario's ranges each episode (Table II).
+    /// Drawn per mission from the scenario's ranges (Table II).
     Drawn,
 }
 

@@ -9,7 +9,7 @@
 
 use crate::formation::{Deployment, Formation, FormationRate};
 use crate::math::Vec2;
-use crate::negotiation::EstimateMessage;
+use crate::negotiation::{EstimateMessage, within_comm_radius};
 
 use super::phase::Phase;
 use super::stages::{self, DefenderStrategy, GuidingShape, MissionContext, Observation};
@@ -63,6 +63,22 @@ impl DefenderStage {
         strategy: &mut dyn DefenderStrategy,
         ctx: &MissionContext,
     ) -> EstimateMessage {
+        let proposed = match observation.phase {
+            Phase::Defending => strategy.decide(self.index, observation, &self.theta),
+            Phase::Guiding => FormationRate::default(),
+        };
+        self.decide_with(observation, proposed, ctx)
+    }
+
+    /// As [`decide`](Self::decide), with the strategy's rate for this defender already
+    /// known (`proposed`, used only while defending): the in-process World asks the
+    /// strategy once for the whole team ([`DefenderStrategy::decide_team`]).
+    pub fn decide_with(
+        &mut self,
+        observation: &Observation,
+        proposed: FormationRate,
+        ctx: &MissionContext,
+    ) -> EstimateMessage {
         match (self.last_phase, observation.phase) {
             (Phase::Defending, Phase::Guiding) => {
                 self.guiding = Some(GuidingShape { swarm_radius: observation.swarm.radius });
@@ -75,7 +91,7 @@ impl DefenderStage {
         let radius = observation.swarm.radius;
         let before = stages::deployment_of(&self.theta, radius, self.guiding.as_ref(), n, &ctx.model);
         let rate = match observation.phase {
-            Phase::Defending => ctx.model.action_bounds.clip(strategy.decide(self.index, observation, &self.theta)),
+            Phase::Defending => ctx.model.action_bounds.clip(proposed),
             Phase::Guiding => stages::guiding_rate(&self.theta, &before, &observation.swarm, ctx),
         };
         let message = stages::estimate_message(self.index, &self.theta, &observation.defenders, ctx.model.comm_radius);
@@ -108,7 +124,7 @@ pub fn received_by(
     messages
         .iter()
         .filter(|m| m.sender != receiver)
-        .filter(|m| (observation.defenders[m.sender].position - me).norm() <= comm_radius)
+        .filter(|m| within_comm_radius(observation.defenders[m.sender].position, me, comm_radius))
         .filter(|m| delivered(m.sender))
         .copied()
         .collect()

@@ -18,9 +18,9 @@ use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
 use crate::attackers::AttackerParams;
-use crate::connectivity::{ProtectedGraph, communication_graph_connected};
+use crate::connectivity::ProtectedGraph;
 use crate::dynamics::Robot;
-use crate::formation::Formation;
+use crate::formation::{Formation, FormationRate};
 use crate::geometry::Disk;
 use crate::math::Vec2;
 use crate::negotiation::EstimateMessage;
@@ -29,7 +29,7 @@ use crate::sensing::SwarmEstimate;
 
 pub use defender::{DefenderDecision, DefenderStage, received_by};
 pub use phase::{Phase, PhaseEvent, PhaseTracker};
-pub use record::{MissionSummary, StepRecord};
+pub use record::{MissionSummary, MissionTally, StepInputs, StepRecord};
 pub use sensing_stage::SensingStage;
 pub use stages::{DefenderStrategy, GuidingShape, LinkDelivery, MissionContext, Observation, PerfectLinks};
 
@@ -59,20 +59,46 @@ impl Outcome {
     }
 }
 
+/// Steps `start..end` of a mission (0-based step indices, `end` excluded).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct StepRange {
+    /// The first step inside.
+    pub start: u32,
+    /// The first step after.
+    pub end: u32,
+}
+
+impl StepRange {
+    /// Whether step `k` lies inside.
+    pub fn contains(&self, k: u32) -> bool {
+        (self.start..self.end).contains(&k)
+    }
+}
+
 /// Options of one mission that are not part of the scenario.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
 pub struct WorldOptions {
     /// End on the first true "surrounded" (training episodes) instead of running the guiding phase.
     pub end_on_surround: bool,
     /// "Without negotiation" starts (SPEC.md §9): p_c equal, the other components of each θ_i
     /// perturbed uniformly by ± this fraction of each parameter's range. `None`: all equal.
     pub perturb_estimates: Option<f64>,
+    /// A sensor dropout: on these steps the navigation system measures no attacker and
+    /// predicts its estimates instead ([`SensingStage::predict`]); the constellation's
+    /// `sensor_dropout` fault. It must start at step 1 or later.
+    pub sensor_dropout: Option<StepRange>,
 }
 
-impl Default for WorldOptions {
-    fn default() -> Self {
-        Self { end_on_surround: false, perturb_estimates: None }
-    }
+/// The start-estimate perturbation of "without negotiation" (SPEC.md §9): ±10 % of each
+/// parameter's range.
+pub const WITHOUT_NEGOTIATION_PERTURBATION: f64 = 0.1;
+
+/// "Without negotiation" (SPEC.md §9, paper Fig. 7): c_θ = 0, so no defender hears another,
+/// and the start estimates perturbed by ±[`WITHOUT_NEGOTIATION_PERTURBATION`] of each
+/// parameter's range (p_c equal), so that the defenders start in disagreement.
+pub fn without_negotiation(scenario: &mut Scenario, options: &mut WorldOptions) {
+    scenario.model.negotiation.gain = 0.0;
+    options.perturb_estimates = Some(WITHOUT_NEGOTIATION_PERTURBATION);
 }
 
 /// Stream numbers of the ChaCha generator: the start, the sensing noise, the estimate perturbation.
@@ -87,20 +113,11 @@ pub fn mission_rng(seed: u64, stream: u64) -> ChaCha8Rng {
     rng
 }
 
-/// Running totals of a mission's safety metrics.
-#[derive(Clone, Copy, Debug, PartialEq, Default, Serialize, Deserialize)]
-pub struct SafetyTotals {
-    pub barrier_crossings: u32,
-    pub obstacle_penetrations: u32,
-    /// Minimum inter-defender distance over the mission, m.
-    pub min_defender_distance: f64,
-    /// Steps on which the communication graph was connected.
-    pub connected_steps: u32,
-}
-
 /// One mission in one process. All fields are public so that tools and tests can look in.
 pub struct World {
+    /// The fixed facts of the mission.
     pub context: MissionContext,
+    /// The swarm's hidden parameters (defenders never see them).
     pub attacker_params: AttackerParams,
     /// True defender states.
     pub defenders: Vec<Robot>,
@@ -114,10 +131,11 @@ pub struct World {
     pub graph: ProtectedGraph,
     /// Steps taken so far.
     pub step: u32,
+    /// How the mission ended (None while it runs).
     pub outcome: Option<Outcome>,
-    /// First step at which the true state was surrounded.
-    pub first_surround_step: Option<u32>,
-    pub totals: SafetyTotals,
+    /// The running totals (safety metrics, first surround).
+    pub totals: MissionTally,
+    /// The options it was started with.
     pub options: WorldOptions,
     /// The latest step's record (None before the first step).
     pub last: Option<StepRecord>,
@@ -137,8 +155,7 @@ impl World {
             graph: ProtectedGraph::default(),
             step: 0,
             outcome: None,
-            first_surround_step: None,
-            totals: SafetyTotals { min_defender_distance: f64::INFINITY, ..SafetyTotals::default() },
+            totals: MissionTally::default(),
             options,
             last: None,
             context,
@@ -159,11 +176,25 @@ impl World {
     pub fn step(&mut self, strategy: &mut dyn DefenderStrategy, links: &mut dyn LinkDelivery) -> &StepRecord {
         debug_assert!(self.outcome.is_none(), "stepping a finished mission");
         let ctx = &self.context;
-        let (observation, _event) = self.sensing.observe(self.step, &self.defenders, &self.attackers, ctx);
+        let dropout = self.options.sensor_dropout.is_some_and(|w| w.contains(self.step));
+        let predicted = if dropout { self.sensing.predict(self.step, &self.defenders, ctx) } else { None };
+        let (observation, _event) = match predicted {
+            Some(observed) => observed,
+            None => self.sensing.observe(self.step, &self.defenders, &self.attackers, ctx),
+        };
 
-        // Every defender decides and sends θ_i(k); then each negotiates with what arrived.
-        let messages: Vec<EstimateMessage> =
-            self.defender_stages.iter_mut().map(|d| d.decide(&observation, strategy, ctx)).collect();
+        // The strategy decides for the whole team at once (one batch for a learned policy);
+        // every defender then sends θ_i(k), and negotiates with what arrived.
+        let proposed = match observation.phase {
+            Phase::Defending => strategy.decide_team(&observation, &self.estimates()),
+            Phase::Guiding => vec![FormationRate::default(); self.defender_stages.len()],
+        };
+        let messages: Vec<EstimateMessage> = self
+            .defender_stages
+            .iter_mut()
+            .zip(proposed)
+            .map(|(d, rate)| d.decide_with(&observation, rate, ctx))
+            .collect();
         let step = self.step;
         let decisions: Vec<DefenderDecision> = self
             .defender_stages
@@ -187,11 +218,22 @@ impl World {
             stages::plant_step(&mut self.defenders, &mut self.attackers, &commands, &self.attacker_params, ctx);
         let truth = stages::check_outcome(&self.defenders, &self.attackers, ctx);
         self.step += 1;
-        if truth.surrounded && self.first_surround_step.is_none() {
-            self.first_surround_step = Some(self.step);
-        }
-        let record = record::StepRecord::measure(self, &observation, &rates, &slot_positions, &report, &truth);
-        self.accumulate(&record, &report);
+        let estimates = self.estimates();
+        let record = StepRecord::measure(
+            &StepInputs {
+                step: self.step,
+                observation: &observation,
+                defenders: &self.defenders,
+                attackers: &self.attackers,
+                estimates: &estimates,
+                rates: &rates,
+                slots: &slot_positions,
+                report: &report,
+                truth: &truth,
+            },
+            &self.context,
+        );
+        self.totals.add(&record, &report, self.context.model.comm_radius);
         let tracker = self.sensing.tracker;
         self.outcome = stages::decide_outcome(
             &truth,
@@ -215,18 +257,18 @@ impl World {
         self.outcome.expect("loop ends with an outcome")
     }
 
-    fn accumulate(&mut self, record: &StepRecord, report: &stages::PlantReport) {
-        self.totals.barrier_crossings += report.barrier_crossings;
-        self.totals.obstacle_penetrations += report.obstacle_penetrations;
-        self.totals.min_defender_distance = self.totals.min_defender_distance.min(record.min_defender_distance);
-        if communication_graph_connected(&record.defenders, self.context.model.comm_radius) {
-            self.totals.connected_steps += 1;
-        }
-    }
-
-    /// The summary of the mission so far.
+    /// The summary of the mission so far ("running" while unfinished).
     pub fn summary(&self) -> MissionSummary {
-        MissionSummary::of(self)
+        let tracker = self.tracker();
+        MissionSummary::new(
+            self.outcome.map_or("running", Outcome::name),
+            &self.totals,
+            tracker.defending_steps,
+            tracker.reopen_count,
+            self.defenders.len(),
+            self.attackers.len(),
+            self.attacker_params,
+        )
     }
 
     /// True attacker positions.

@@ -40,6 +40,31 @@ impl SensingStage {
         ctx: &MissionContext,
     ) -> (Observation, PhaseEvent) {
         let swarm = self.navigation.observe(&mut self.rng, attackers);
+        self.broadcast(step, defenders, swarm, ctx)
+    }
+
+    /// Observation(k) during a sensor dropout: the attackers are not measured, their
+    /// estimates are predicted one step ([`Navigation::predict`]); the defenders' own states
+    /// are still known exactly (SPEC.md §4), and the flag and the phase are evaluated as on
+    /// any step. `None` before the first measurement, when there is nothing to predict from.
+    pub fn predict(
+        &mut self,
+        step: u32,
+        defenders: &[Robot],
+        ctx: &MissionContext,
+    ) -> Option<(Observation, PhaseEvent)> {
+        let swarm = self.navigation.predict()?;
+        Some(self.broadcast(step, defenders, swarm, ctx))
+    }
+
+    /// The flag from the estimates, the phase update and the observation to broadcast.
+    fn broadcast(
+        &mut self,
+        step: u32,
+        defenders: &[Robot],
+        swarm: crate::sensing::SwarmEstimate,
+        ctx: &MissionContext,
+    ) -> (Observation, PhaseEvent) {
         let estimated: Vec<Vec2> = swarm.attackers.iter().map(|a| a.position).collect();
         let flag = surrounded_flag(defenders, &estimated, &ctx.model);
         let event = self.tracker.update(flag);

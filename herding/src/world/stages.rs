@@ -22,7 +22,7 @@ use crate::formation::{Deployment, Formation, FormationRate};
 use crate::geometry::{Disk, segments_intersect};
 use crate::guiding::{guiding_velocity, loop_radius};
 use crate::math::{Real, Vec2, clip_norm, rotate};
-use crate::negotiation::{EstimateMessage, negotiate};
+use crate::negotiation::{EstimateMessage, negotiate, neighbours_within};
 use crate::outcome::{breached, surrounded};
 use crate::params::ModelParams;
 use crate::sensing::SwarmEstimate;
@@ -58,11 +58,21 @@ pub struct MissionContext {
 /// What the defenders decide: per defender, from the shared observation and its own
 /// estimate θ_i, the action a_i = dθ/dt (SPEC.md §9). A strategy may keep state per
 /// defender; `reset` starts a new mission.
+///
+/// A defender process asks [`decide`](Self::decide) for its one defender; the in-process
+/// World asks [`decide_team`](Self::decide_team) once per defending step for the whole
+/// team, which a strategy may answer in one batch (the learned policy: one forward pass of
+/// the actor for all N states). Both must give the same rates.
 pub trait DefenderStrategy {
     /// Starts a new mission.
     fn reset(&mut self, context: &MissionContext);
     /// a_i for defender `defender` (0-based). The World clips it to the action box.
     fn decide(&mut self, defender: usize, observation: &Observation, own: &Formation) -> FormationRate;
+    /// a_i for every defender i, `own[i]` its estimate θ_i, in index order. The default asks
+    /// [`decide`](Self::decide) for defender 0, 1, ... in turn.
+    fn decide_team(&mut self, observation: &Observation, own: &[Formation]) -> Vec<FormationRate> {
+        own.iter().enumerate().map(|(i, theta)| self.decide(i, observation, theta)).collect()
+    }
 }
 
 /// Whether the estimate sent on the link `from -> to` at `step` arrives.
@@ -146,9 +156,7 @@ pub fn guiding_rate(
 
 /// The defender's decision stage after its rate is known: the message it sends.
 pub fn estimate_message(sender: usize, theta: &Formation, defenders: &[Robot], comm_radius: Real) -> EstimateMessage {
-    let me = defenders[sender].position;
-    let neighbour_count =
-        defenders.iter().enumerate().filter(|&(j, d)| j != sender && (d.position - me).norm() <= comm_radius).count();
+    let neighbour_count = neighbours_within(sender, defenders.iter().map(|d| d.position), comm_radius).count();
     EstimateMessage { sender, theta: *theta, neighbour_count }
 }
 

@@ -122,6 +122,15 @@ pub enum FaultSpecError {
     /// More than one packet_loss entry.
     #[error("at most one packet_loss fault, but {0} are given")]
     SeveralPacketLosses(usize),
+    /// More than one sensor_dropout entry.
+    #[error("at most one sensor_dropout fault, but {0} are given")]
+    SeveralDropouts(usize),
+    /// A sensor dropout from step 0: before its first measurement the navigation system
+    /// has no estimate to predict from.
+    #[error(
+        "sensor_dropout from step 0: the navigation system needs one measurement to predict from, so start_step must be 1 or later"
+    )]
+    DropoutAtStart,
     /// A window ends before it starts.
     #[error("{what}: end step {end} is before start step {start}")]
     EmptyWindow {
@@ -184,7 +193,8 @@ impl Default for FaultPlan {
 }
 
 impl FaultPlan {
-    /// Validates `specs` (at most one packet_loss; probabilities in [0, 1]).
+    /// Validates `specs` (at most one packet_loss and one sensor_dropout; probabilities in
+    /// [0, 1]; windows not empty; a dropout from step 1 on).
     pub fn new(specs: &[FaultSpec]) -> Result<Self, FaultSpecError> {
         let losses: Vec<&PacketLossSpec> =
             specs.iter().filter_map(|s| if let FaultSpec::PacketLoss(p) = s { Some(p) } else { None }).collect();
@@ -208,9 +218,15 @@ impl FaultPlan {
                             end: s.end_step,
                         });
                     }
+                    if s.start_step == 0 {
+                        return Err(FaultSpecError::DropoutAtStart);
+                    }
                     plan.dropouts.push(s.clone());
                 }
             }
+        }
+        if plan.dropouts.len() > 1 {
+            return Err(FaultSpecError::SeveralDropouts(plan.dropouts.len()));
         }
         Ok(plan)
     }
@@ -240,5 +256,10 @@ impl FaultPlan {
     /// Whether sensor data is withheld at `step`.
     pub fn sensor_dropout(&self, step: u64) -> bool {
         self.dropouts.iter().any(|s| (s.start_step..s.end_step).contains(&step))
+    }
+
+    /// The sensor dropout's steps `[start, end)`, if there is one.
+    pub fn sensor_dropout_window(&self) -> Option<(u64, u64)> {
+        self.dropouts.first().map(|s| (s.start_step, s.end_step))
     }
 }

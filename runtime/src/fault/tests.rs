@@ -93,3 +93,19 @@ fn fault_log_round_trips_through_json_with_steps() {
     let back: FaultLog = serde_json::from_str(&json).unwrap();
     assert_eq!(back, log);
 }
+
+#[test]
+fn a_sensor_dropout_must_start_after_the_first_measurement_and_come_alone() {
+    let from_zero = parse("[[fault]]\nsensor_dropout = { start_step = 0, end_step = 10 }").unwrap();
+    let err = FaultPlan::new(&from_zero).unwrap_err();
+    assert_eq!(err, FaultSpecError::DropoutAtStart);
+    assert!(err.to_string().contains("start_step must be 1 or later"), "{err}");
+    let two = parse(
+        "[[fault]]\nsensor_dropout = { start_step = 1, end_step = 3 }\n[[fault]]\nsensor_dropout = { start_step = 5, end_step = 6 }",
+    )
+    .unwrap();
+    assert_eq!(FaultPlan::new(&two).unwrap_err(), FaultSpecError::SeveralDropouts(2));
+    let one = parse("[[fault]]\nsensor_dropout = { start_step = 4, end_step = 9 }").unwrap();
+    assert_eq!(FaultPlan::new(&one).unwrap().sensor_dropout_window(), Some((4, 9)));
+    assert_eq!(FaultPlan::new(&[]).unwrap().sensor_dropout_window(), None);
+}

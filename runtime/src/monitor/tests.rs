@@ -2,6 +2,8 @@
 
 use std::time::Duration;
 
+use base64::Engine;
+
 use super::*;
 
 /// 1..=1000 µs once each: p50 = 500, p99 = 990, p99.9 = 999, max = 1000.
@@ -106,7 +108,7 @@ fn interval_log_reads_back_with_tags_and_counts() {
         .filter_map(|e| match e.unwrap() {
             LogEntry::Interval(h) => {
                 let mut deserializer = hdrhistogram::serialization::Deserializer::new();
-                let bytes = base64_decode(h.encoded_histogram());
+                let bytes = base64::engine::general_purpose::STANDARD.decode(h.encoded_histogram()).unwrap();
                 let hist: hdrhistogram::Histogram<u64> = deserializer.deserialize(&mut bytes.as_slice()).unwrap();
                 Some((h.tag().map(|t| t.as_str().to_owned()).unwrap_or_default(), hist.len()))
             }
@@ -114,23 +116,4 @@ fn interval_log_reads_back_with_tags_and_counts() {
         })
         .collect();
     assert_eq!(entries, vec![("sensing".into(), 10), ("end_to_end".into(), 5), ("sensing".into(), 5)],);
-}
-
-/// Minimal standard base64 decoder for the test (the log's histograms are base64).
-fn base64_decode(text: &str) -> Vec<u8> {
-    let value = |c: u8| match c {
-        b'A'..=b'Z' => c - b'A',
-        b'a'..=b'z' => c - b'a' + 26,
-        b'0'..=b'9' => c - b'0' + 52,
-        b'+' => 62,
-        _ => 63,
-    };
-    let clean: Vec<u8> = text.bytes().filter(|c| *c != b'=').collect();
-    let mut out = Vec::new();
-    for chunk in clean.chunks(4) {
-        let n = chunk.iter().enumerate().fold(0u32, |acc, (i, c)| acc | (u32::from(value(*c)) << (18 - 6 * i)));
-        let bytes = [(n >> 16) as u8, (n >> 8) as u8, n as u8];
-        out.extend_from_slice(&bytes[..chunk.len() - 1]);
-    }
-    out
 }

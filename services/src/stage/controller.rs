@@ -41,7 +41,6 @@ pub fn run(args: &StageArgs) -> Result<()> {
         let deadline = MonotonicTime::now() + wait;
         let (defenders, _) = message.payload.robots()?;
         let collected = decisions.collect_step(step, &sources, deadline)?;
-        p.injected_delay(step);
         let mut missing = false;
         let mut slots = Vec::with_capacity(n);
         let mut velocities = Vec::with_capacity(n);
@@ -64,6 +63,7 @@ pub fn run(args: &StageArgs) -> Result<()> {
         }
         let terms = control_commands(&defenders, &slots, &velocities, &mut graph, &ctx);
         let u: Vec<Vec2> = terms.iter().map(|t| t.total()).collect();
+        p.injected_delay(step);
         commands.publish(step, &CommandMsg::new(&u))?;
     }
     p.finish(step)

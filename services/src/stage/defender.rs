@@ -18,10 +18,10 @@ use std::time::Instant;
 
 use anyhow::{Context, Result, bail};
 use herding::metrics::mean_formation;
-use herding::negotiation::EstimateMessage;
+use herding::negotiation::{EstimateMessage, neighbours_within};
 use herding::world::stages::estimate_message;
 use herding::world::{DefenderStage, DefenderStrategy, Observation, SensingStage, received_by};
-use herding_policy::choice::build_strategy;
+use herding_policy::choice::Strategy;
 use herding_runtime::clock::MonotonicTime;
 use herding_runtime::{Connect, LinkLoss, Receive, TopicSubscriber};
 
@@ -32,11 +32,7 @@ use crate::process::{StageArgs, StageProcess};
 
 /// The neighbours of `i` within r_com by the observed positions (what it waits for).
 pub fn neighbours(i: usize, observation: &Observation, comm_radius: f64) -> Vec<u32> {
-    let me = observation.defenders[i].position;
-    (0..observation.defenders.len())
-        .filter(|&j| j != i && (observation.defenders[j].position - me).norm() <= comm_radius)
-        .map(|j| j as u32)
-        .collect()
+    neighbours_within(i, observation.defenders.iter().map(|d| d.position), comm_radius).map(|j| j as u32).collect()
 }
 
 /// Where a defender's neighbours' estimates come from (`timing.estimate_exchange`).
@@ -139,8 +135,10 @@ pub fn run(args: &StageArgs) -> Result<()> {
         bail!("--index {i} is out of range: the constellation has {n} defenders");
     }
     let c = &p.constellation;
-    let mut strategy = build_strategy(c.strategy, c.model.as_deref())
-        .with_context(|| format!("cannot build the {:?} strategy (model {:?})", c.strategy, c.model))?;
+    let model = c.model.as_deref();
+    let mut strategy = Strategy::load(c.strategy, model)
+        .with_context(|| format!("cannot build the {} strategy", c.strategy.name()))?
+        .instance();
     let mut observations = p.ports.observation.subscriber()?;
     let mut inbox = EstimateInbox::open(&p)?;
     let estimate_out = p.ports.estimate.publisher(i as u32)?;
@@ -170,12 +168,12 @@ pub fn run(args: &StageArgs) -> Result<()> {
             break;
         }
         let observation = message.payload.to_observation()?;
-        p.injected_delay(step);
         let sources = neighbours(i, &observation, r_com);
         let deadline = MonotonicTime::now() + window;
         let (own, arrived) = match stage.as_mut() {
             Some(stage) => {
                 let own = stage.decide(&observation, strategy.as_mut(), &ctx);
+                p.injected_delay(step);
                 estimate_out.publish(step, &EstimateMsg::from_message(&own))?;
                 (stage, inbox.collect(step, &sources, deadline)?)
             }
@@ -186,6 +184,7 @@ pub fn run(args: &StageArgs) -> Result<()> {
                 p.stats.joined_at = Some(step);
                 let joined = stage.insert(DefenderStage::new(i, theta));
                 let own = joined.decide(&observation, strategy.as_mut(), &ctx);
+                p.injected_delay(step);
                 estimate_out.publish(step, &EstimateMsg::from_message(&own))?;
                 (joined, arrived)
             }

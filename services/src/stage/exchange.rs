@@ -48,8 +48,8 @@ pub fn run(args: &StageArgs) -> Result<()> {
             break;
         }
         let deadline = MonotonicTime::now() + window;
-        p.injected_delay(step);
         let collected = estimates.collect_step(step, &senders, deadline)?;
+        p.injected_delay(step);
         batch_out.publish(step, &EstimateBatchMsg::new(collected.messages.iter().map(|m| m.payload)))?;
     }
     p.finish(step)

@@ -3,55 +3,48 @@
 //!
 //! ```text
 //! step k: WorldState(k) out -> wait Command(k) (deadline; hold the last one if late)
-//!         -> plant_step -> check_outcome -> decide_outcome (phase and defending steps
-//!            from Observation(k)) -> trajectory row -> StepReport(k) out
+//!         -> the step's observation and decisions -> plant_step -> check_outcome
+//!         -> StepRecord (as the in-process World measures it) -> trajectory row
+//!         -> decide_outcome -> StepReport(k) out
 //! ```
 //!
 //! At the end it publishes a terminal WorldState so that every stage winds down, and
-//! writes `trajectory.csv` and `plant.json` into the run folder.
+//! writes `trajectory.csv` (the schema of `herd sim`) and `plant.json` into the run folder.
 
-use std::io::{BufWriter, Write};
 use std::path::Path;
 use std::time::Duration;
 
 use anyhow::{Context, Result};
-use herding::connectivity::communication_graph_connected;
+use herding::attackers::AttackerParams;
 use herding::dynamics::Robot;
-use herding::formation::Formation;
+use herding::formation::{Formation, FormationRate};
 use herding::math::Vec2;
-use herding::metrics::min_pairwise_distance;
-use herding::sensing::SwarmEstimate;
-use herding::world::stages::{check_outcome, decide_outcome, plant_step};
-use herding::world::{Observation, Phase};
+use herding::world::stages::{TrueOutcome, check_outcome, decide_outcome, plant_step};
+use herding::world::{MissionContext, MissionSummary, MissionTally, Observation, StepInputs, StepRecord};
 use herding_runtime::clock::MonotonicTime;
+use herding_runtime::topic::{TopicPublisher, TopicSubscriber};
 use herding_runtime::{Clock, HoldLast, LockstepClock, RealtimeClock, Receive};
 use serde::{Deserialize, Serialize};
 
-use crate::constellation::TimingMode;
-use crate::messages::{ObservationMsg, StepReportMsg, WorldStateMsg, status};
+use crate::constellation::{Timing, TimingMode};
+use crate::messages::{CommandMsg, DecisionMsg, ObservationMsg, StepReportMsg, WorldStateMsg, status};
 use crate::process::{StageArgs, StageProcess};
-use crate::trajectory::{self, TrajectoryRow};
+use crate::trajectory::TrajectoryWriter;
 
-/// `plant.json`: the mission as the plant saw it.
-#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+/// `plant.json`: the mission as the plant saw it (the mission part of `summary.json`) and
+/// its deadline misses.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct PlantSummary {
-    /// "delivered", "breach", "timeout", "step-limit" or "stopped".
-    pub outcome: String,
-    pub steps: u32,
-    pub defending_steps: u32,
-    pub reopen_count: u32,
-    pub first_surround_step: Option<u32>,
-    pub min_defender_distance: f64,
-    pub barrier_crossings: u32,
-    pub obstacle_penetrations: u32,
-    pub connected_fraction: f64,
-    pub defenders: usize,
-    pub attackers: usize,
+    /// The mission, measured as the in-process World measures it.
+    #[serde(flatten)]
+    pub mission: MissionSummary,
     /// Steps whose command missed its deadline (the last command was held).
     pub command_misses: u64,
+    /// Which steps those were.
     pub command_missed_steps: Vec<u64>,
     /// Steps that overran the realtime clock's deadline.
     pub clock_misses: u64,
+    /// Which steps those were.
     pub clock_missed_steps: Vec<u64>,
 }
 
@@ -60,16 +53,26 @@ impl PlantSummary {
     pub fn read(out: &Path) -> Result<Self> {
         let path = out.join("plant.json");
         let text = std::fs::read_to_string(&path).with_context(|| format!("cannot read {}", path.display()))?;
-        Ok(serde_json::from_str(&text)?)
+        serde_json::from_str(&text).with_context(|| format!("{} is not a plant summary", path.display()))
     }
 }
 
+/// The plant's clock: lockstep (as fast as the stages go) or realtime.
 enum StepClock {
     Lockstep(LockstepClock),
     Realtime(RealtimeClock),
 }
 
 impl StepClock {
+    fn of(timing: &Timing) -> Self {
+        match timing.mode {
+            TimingMode::Lockstep => {
+                StepClock::Lockstep(LockstepClock::new(timing.steps).with_stall_timeout(timing.input_wait(0.0, 4)))
+            }
+            TimingMode::Realtime => StepClock::Realtime(RealtimeClock::new(timing.rate_hz, timing.steps)),
+        }
+    }
+
     fn next_step(&mut self) -> Option<u64> {
         match self {
             StepClock::Lockstep(c) => c.next_step(),
@@ -84,19 +87,131 @@ impl StepClock {
             StepClock::Realtime(c) => c.within_current_step(0.9),
         }
     }
+
+    /// The steps that overran their deadline (realtime only).
+    fn misses(&self) -> (u64, Vec<u64>) {
+        match self {
+            StepClock::Lockstep(_) => (0, Vec::new()),
+            StepClock::Realtime(c) => (c.misses(), c.missed_steps().to_vec()),
+        }
+    }
+}
+
+/// The plant's topics.
+struct PlantPorts {
+    commands: TopicSubscriber<CommandMsg>,
+    observations: TopicSubscriber<ObservationMsg>,
+    decisions: TopicSubscriber<DecisionMsg>,
+    world_out: TopicPublisher<WorldStateMsg>,
+    report_out: TopicPublisher<StepReportMsg>,
+}
+
+/// What the plant knows between steps: the true robots and the latest inputs.
+struct PlantState {
+    ctx: MissionContext,
+    defenders: Vec<Robot>,
+    attackers: Vec<Robot>,
+    /// The swarm's hidden parameters.
+    params: AttackerParams,
+    /// θ_i(k+1), p_i*(k+1) and a_i of the latest decision of each defender.
+    thetas: Vec<Formation>,
+    slots: Vec<Vec2>,
+    rates: Vec<FormationRate>,
+    held_command: HoldLast<Vec<Vec2>>,
+    held_observation: HoldLast<ObservationMsg>,
+    tally: MissionTally,
+    command_misses: Vec<u64>,
+    /// The phase tracker's counts of the latest observation.
+    defending_steps: u32,
+    reopen_count: u32,
+}
+
+/// What one step's inputs were.
+struct StepInputsReceived {
+    command: Vec<Vec2>,
+    command_held: bool,
+    received_ns: u64,
+    observation: ObservationMsg,
+}
+
+impl PlantState {
+    /// Waits for Command(k) until its deadline (holding the last one if it is late), then
+    /// takes Observation(k) and the step's decisions, which came before the command.
+    fn receive(
+        &mut self,
+        k: u64,
+        ports: &mut PlantPorts,
+        deadline: MonotonicTime,
+    ) -> Result<Option<StepInputsReceived>> {
+        let n = self.defenders.len();
+        let arrived = match ports.commands.receive_step(k, deadline)? {
+            Receive::Message(c) => Some(c.payload.to_commands()?),
+            Receive::TimedOut => None,
+            Receive::Terminated => return Ok(None),
+        };
+        let received_ns = if arrived.is_some() { MonotonicTime::now().as_nanos() } else { 0 };
+        let command_held = arrived.is_none();
+        if command_held {
+            self.command_misses.push(k);
+        }
+        let command = self.held_command.update(k, arrived).cloned().unwrap_or_else(|| vec![Vec2::zeros(); n]);
+        // Observation(k) and the decisions came before the command; wait briefly only.
+        let soon = MonotonicTime::now() + Duration::from_millis(if command_held { 1 } else { 200 });
+        let observation = match ports.observations.receive_step(k, soon)? {
+            Receive::Message(o) => Some(o.payload),
+            _ => None,
+        };
+        let observation = *self.held_observation.update(k, observation).context("no observation ever arrived")?;
+        let sources: Vec<u32> = (0..n as u32).collect();
+        for d in ports.decisions.collect_step(k, &sources, soon)?.messages {
+            let d = d.payload.to_decision()?;
+            self.thetas[d.defender] = d.theta_next;
+            self.slots[d.defender] = d.slot;
+            self.rates[d.defender] = d.rate;
+        }
+        Ok(Some(StepInputsReceived { command, command_held, received_ns, observation }))
+    }
+
+    /// Moves the world with the step's command and measures it as the World does.
+    fn advance(&mut self, k: u64, inputs: &StepInputsReceived) -> Result<StepRecord> {
+        let seen: Observation = inputs.observation.to_observation()?;
+        let report = plant_step(&mut self.defenders, &mut self.attackers, &inputs.command, &self.params, &self.ctx);
+        let truth = check_outcome(&self.defenders, &self.attackers, &self.ctx);
+        let record = StepRecord::measure(
+            &StepInputs {
+                step: k as u32 + 1,
+                observation: &seen,
+                defenders: &self.defenders,
+                attackers: &self.attackers,
+                estimates: &self.thetas,
+                rates: &self.rates,
+                slots: &self.slots,
+                report: &report,
+                truth: &truth,
+            },
+            &self.ctx,
+        );
+        self.tally.add(&record, &report, self.ctx.model.comm_radius);
+        self.defending_steps = inputs.observation.defending_steps;
+        self.reopen_count = inputs.observation.reopen_count;
+        Ok(record)
+    }
 }
 
 /// The plant process's life.
 pub fn run(args: &StageArgs) -> Result<()> {
     let mut p = StageProcess::start(args)?;
-    let (n, m) = (p.mission.defenders(), p.mission.attackers());
-    let mut commands = p.ports.command.subscriber()?;
-    let mut observations = p.ports.observation.subscriber()?;
-    let mut decisions = p.ports.decision.subscriber()?;
-    let world_out = p.ports.world_state.publisher(0)?;
-    let report_out = p.ports.step_report.publisher(0)?;
+    let mut ports = PlantPorts {
+        commands: p.ports.command.subscriber()?,
+        observations: p.ports.observation.subscriber()?,
+        decisions: p.ports.decision.subscriber()?,
+        world_out: p.ports.world_state.publisher(0)?,
+        report_out: p.ports.step_report.publisher(0)?,
+    };
     let mut start_gate = p.child.start_gate(&p.node)?;
-    if !p.connect(&[&commands, &observations, &decisions, &world_out, &report_out])? {
+    let connected =
+        p.connect(&[&ports.commands, &ports.observations, &ports.decisions, &ports.world_out, &ports.report_out])?;
+    if !connected {
         return p.finish(0);
     }
     p.ready()?;
@@ -104,149 +219,95 @@ pub fn run(args: &StageArgs) -> Result<()> {
     if !start_gate.wait()? {
         return p.finish(0);
     }
-    let ctx = p.mission.context.clone();
     let timing = p.constellation.timing.clone();
-    let steps_limit = timing.steps;
-    let mut clock = match timing.mode {
-        TimingMode::Lockstep => {
-            StepClock::Lockstep(LockstepClock::new(steps_limit).with_stall_timeout(timing.input_wait(0.0, 4)))
-        }
-        TimingMode::Realtime => StepClock::Realtime(RealtimeClock::new(timing.rate_hz, steps_limit)),
-    };
+    let mut clock = StepClock::of(&timing);
     let start = p.mission.start.clone();
-    let mut defenders: Vec<Robot> = start.defenders.clone();
-    let mut attackers: Vec<Robot> = start.attackers.clone();
-    let params = start.attacker_params;
-    let initial = p.mission.initial_estimates(p.constellation.seed);
-    let csv_path = p.out.join("trajectory.csv");
-    let file = std::fs::File::create(&csv_path).with_context(|| format!("cannot write {}", csv_path.display()))?;
-    let mut csv = BufWriter::new(file);
-    writeln!(csv, "{}", trajectory::header(n, m))?;
-
-    let mut held_command: HoldLast<Vec<Vec2>> = HoldLast::new();
-    let mut held_observation: HoldLast<ObservationMsg> = HoldLast::new();
-    let mut thetas: Vec<Formation> = initial.clone();
-    let mut slots: Vec<Vec2> = defenders.iter().map(|d| d.position).collect();
-    let mut summary = PlantSummary {
-        outcome: status::name(status::RUNNING).into(),
-        min_defender_distance: f64::INFINITY,
-        defenders: n,
-        attackers: m,
-        ..PlantSummary::default()
+    let mut state = PlantState {
+        ctx: p.mission.context.clone(),
+        thetas: p.mission.initial_estimates(p.constellation.seed),
+        slots: start.defenders.iter().map(|d| d.position).collect(),
+        rates: vec![FormationRate::default(); start.defenders.len()],
+        defenders: start.defenders.clone(),
+        attackers: start.attackers.clone(),
+        params: start.attacker_params,
+        held_command: HoldLast::new(),
+        held_observation: HoldLast::new(),
+        tally: MissionTally::default(),
+        command_misses: Vec::new(),
+        defending_steps: 0,
+        reopen_count: 0,
     };
-    let mut connected_steps = 0_u32;
+    let mut trajectory = TrajectoryWriter::create(&p.out.join("trajectory.csv"), &state.ctx, state.attackers.len())?;
     let mut final_status = status::STOPPED;
-    let sources: Vec<u32> = (0..n as u32).collect();
     let mut step = 0;
     // A soak goes on past the outcome; the first outcome is the run's.
     let mut soak_outcome: Option<u32> = None;
     while let Some(k) = clock.next_step() {
         step = k;
         p.beat(k)?;
-        let header = world_out.publish(k, &WorldStateMsg::new(&defenders, &attackers, status::RUNNING))?;
         p.injected_delay(k);
-        let arrived = match commands.receive_step(k, clock.command_deadline())? {
-            Receive::Message(c) => Some(c.payload.to_commands()?),
-            Receive::TimedOut => None,
-            Receive::Terminated => break,
-        };
-        let received_ns = if arrived.is_some() { MonotonicTime::now().as_nanos() } else { 0 };
-        let command_held = arrived.is_none();
-        if command_held {
-            summary.command_misses += 1;
-            summary.command_missed_steps.push(k);
-        }
-        let u = held_command.update(k, arrived).cloned().unwrap_or_else(|| vec![Vec2::zeros(); n]);
-        // Observation(k) and the decisions came before the command; wait briefly only.
-        let soon = MonotonicTime::now() + Duration::from_millis(if command_held { 1 } else { 200 });
-        let observation = match observations.receive_step(k, soon)? {
-            Receive::Message(o) => Some(o.payload),
-            _ => None,
-        };
-        let observation = *held_observation.update(k, observation).context("no observation ever arrived")?;
-        for d in decisions.collect_step(k, &sources, soon)?.messages {
-            let d = d.payload.to_decision()?;
-            thetas[d.defender] = d.theta_next;
-            slots[d.defender] = d.slot;
-        }
-        let seen: Observation = observation.to_observation()?;
-
-        let report = plant_step(&mut defenders, &mut attackers, &u, &params, &ctx);
-        let truth = check_outcome(&defenders, &attackers, &ctx);
-        let steps = k as u32 + 1;
-        summary.steps = steps;
-        if truth.surrounded && summary.first_surround_step.is_none() {
-            summary.first_surround_step = Some(steps);
-        }
-        summary.barrier_crossings += report.barrier_crossings;
-        summary.obstacle_penetrations += report.obstacle_penetrations;
-        let positions: Vec<Vec2> = defenders.iter().map(|d| d.position).collect();
-        summary.min_defender_distance = summary.min_defender_distance.min(min_pairwise_distance(&positions));
-        if communication_graph_connected(&positions, ctx.model.comm_radius) {
-            connected_steps += 1;
-        }
-        summary.defending_steps = observation.defending_steps;
-        summary.reopen_count = observation.reopen_count;
-        let phase = if observation.phase == 0 { Phase::Defending } else { Phase::Guiding };
+        let header =
+            ports.world_out.publish(k, &WorldStateMsg::new(&state.defenders, &state.attackers, status::RUNNING))?;
+        let Some(inputs) = state.receive(k, &mut ports, clock.command_deadline())? else { break };
+        let record = state.advance(k, &inputs)?;
+        trajectory.write(&record)?;
         let outcome = decide_outcome(
-            &truth,
-            phase,
-            observation.defending_steps,
-            steps,
-            SwarmEstimate::exact(&attackers).centre,
+            &TrueOutcome { breach: record.breach, surrounded: record.surrounded },
+            record.phase,
+            inputs.observation.defending_steps,
+            record.step,
+            record.true_swarm_centre,
             false,
-            &ctx,
+            &state.ctx,
         );
-        let estimated: Vec<Vec2> = seen.swarm.attackers.iter().map(|a| a.position).collect();
-        let row = TrajectoryRow {
-            step: steps,
-            phase,
-            defenders: &defenders,
-            attackers: &attackers,
-            estimated: &estimated,
-            estimates: &thetas,
-            slots: &slots,
-            surrounded_flag: seen.surrounded,
-            surrounded: truth.surrounded,
-            breach: truth.breach,
-        };
-        writeln!(csv, "{}", row.render(&ctx.protected, &ctx.safe))?;
         let mut now_status = outcome.map_or(status::RUNNING, status::of_outcome);
         if timing.soak && status::is_terminal(now_status) {
             soak_outcome.get_or_insert(now_status);
             now_status = status::RUNNING;
         }
-        if now_status == status::RUNNING && steps_limit == Some(k + 1) {
+        if now_status == status::RUNNING && timing.steps == Some(k + 1) {
             now_status = soak_outcome.unwrap_or(status::STEP_LIMIT);
         }
-        report_out.publish(
-            k,
-            &StepReportMsg {
-                status: now_status,
-                command_held: u32::from(command_held),
-                world_published_ns: header.publish_time_ns,
-                command_received_ns: received_ns,
-            },
-        )?;
+        let report = StepReportMsg {
+            status: now_status,
+            command_held: u32::from(inputs.command_held),
+            world_published_ns: header.publish_time_ns,
+            command_received_ns: inputs.received_ns,
+        };
+        ports.report_out.publish(k, &report)?;
         if status::is_terminal(now_status) {
             final_status = now_status;
             break;
         }
     }
     if final_status == status::STOPPED {
-        report_out.publish(step, &StepReportMsg { status: status::STOPPED, ..StepReportMsg::default() })?;
+        ports.report_out.publish(step, &StepReportMsg { status: status::STOPPED, ..StepReportMsg::default() })?;
     }
     // Every stage winds down on the terminal world state.
-    world_out.publish(step + 1, &WorldStateMsg::new(&defenders, &attackers, final_status))?;
-    csv.flush()?;
-    summary.outcome = status::name(final_status).into();
-    summary.connected_fraction = if summary.steps == 0 { 1.0 } else { connected_steps as f64 / summary.steps as f64 };
-    if let StepClock::Realtime(c) = &clock {
-        summary.clock_misses = c.misses();
-        summary.clock_missed_steps = c.missed_steps().to_vec();
-    }
-    let path = p.out.join("plant.json");
-    std::fs::write(&path, serde_json::to_string_pretty(&summary)? + "\n")
-        .with_context(|| format!("cannot write {}", path.display()))?;
+    ports.world_out.publish(step + 1, &WorldStateMsg::new(&state.defenders, &state.attackers, final_status))?;
+    trajectory.finish()?;
+    write_summary(&p.out, &state, status::name(final_status), clock.misses())?;
     p.finish(step)
+}
+
+/// Writes `plant.json`.
+fn write_summary(out: &Path, state: &PlantState, outcome: &str, clock_misses: (u64, Vec<u64>)) -> Result<()> {
+    let summary = PlantSummary {
+        mission: MissionSummary::new(
+            outcome,
+            &state.tally,
+            state.defending_steps,
+            state.reopen_count,
+            state.defenders.len(),
+            state.attackers.len(),
+            state.params,
+        ),
+        command_misses: state.command_misses.len() as u64,
+        command_missed_steps: state.command_misses.clone(),
+        clock_misses: clock_misses.0,
+        clock_missed_steps: clock_misses.1,
+    };
+    let path = out.join("plant.json");
+    std::fs::write(&path, serde_json::to_string_pretty(&summary)? + "\n")
+        .with_context(|| format!("cannot write {}", path.display()))
 }

@@ -1,8 +1,10 @@
 //! The sensing process: the navigation system of SPEC.md §4 on the true world state.
 //!
 //! WorldState(k) in -> [`SensingStage::observe`] -> Observation(k) out (with the phase
-//! tracker's counters). During an injected sensor dropout it does not measure and
-//! republishes the last observation as step k (hold last).
+//! tracker's counters). During an injected sensor dropout it measures no attacker and
+//! predicts their estimates instead ([`SensingStage::predict`]); the defenders' own states,
+//! the flag and the phase are as on any step (what the in-process World does with the same
+//! `WorldOptions::sensor_dropout`).
 
 use anyhow::Result;
 use herding::world::SensingStage;
@@ -22,8 +24,8 @@ pub fn run(args: &StageArgs) -> Result<()> {
     }
     p.ready()?;
     let ctx = p.mission.context.clone();
+    let dropout = p.mission.options.sensor_dropout;
     let mut sensing = SensingStage::new(&ctx, p.mission.attackers(), p.constellation.seed);
-    let mut last: Option<ObservationMsg> = None;
     let mut step = 0;
     while let Some(message) = next_message(&mut world_states)? {
         step = message.header.step;
@@ -32,22 +34,19 @@ pub fn run(args: &StageArgs) -> Result<()> {
             observations.publish(step, &ObservationMsg::terminal(step as u32, message.payload.status))?;
             break;
         }
-        p.injected_delay(step);
-        let held = last.filter(|_| p.mission.faults.sensor_dropout(step));
-        let out = match held {
-            Some(mut m) => {
+        let (defenders, attackers) = message.payload.robots()?;
+        let k = step as u32;
+        let predicted =
+            if dropout.is_some_and(|w| w.contains(k)) { sensing.predict(k, &defenders, &ctx) } else { None };
+        let observation = match predicted {
+            Some((observation, _)) => {
                 p.stats.faults.record(step, FaultEvent::SensorDropout);
-                m.step = step as u32;
-                m
+                observation
             }
-            None => {
-                let (defenders, attackers) = message.payload.robots()?;
-                let (observation, _) = sensing.observe(step as u32, &defenders, &attackers, &ctx);
-                ObservationMsg::from_observation(&observation).with_tracker(&sensing.tracker)
-            }
+            None => sensing.observe(k, &defenders, &attackers, &ctx).0,
         };
-        observations.publish(step, &out)?;
-        last = Some(out);
+        p.injected_delay(step);
+        observations.publish(step, &ObservationMsg::from_observation(&observation).with_tracker(&sensing.tracker))?;
     }
     p.finish(step)
 }

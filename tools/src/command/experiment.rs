@@ -1,39 +1,28 @@
-//! `herd experiment comm|ablation`: the paper's Table III and Fig. 7 on the shared
-//! experiment harness (parallel trials, progress bar, results folder, `--trials`,
-//! `--quick`).
+//! `herd experiment comm|ablation|rewards`: the paper's Table III, Fig. 7 and Fig. 6 on
+//! the shared harness (`herding_policy::mission` and `evaluation`: parallel trials,
+//! progress bar, results folder, `--trials`, `--quick`).
 
-use anyhow::Result;
-use herding::scenario::InitKind;
-use herding::world::DefenderStrategy;
+use anyhow::{Result, bail};
+use herding_policy::choice::{Strategy, StrategyKind};
+use herding_policy::herding_training::TrainingPlan;
+use herding_policy::mission::MissionPlan;
+use herding_policy::training::TrainingConfig;
 
 use super::{Verdict, print};
-use crate::cli::{AblationArgs, CommArgs, ExperimentCommand, ExperimentCommon, RewardsArgs, StrategyKind};
-use crate::experiment::{ablation, comm, comm_constellation, rewards, threads};
-use crate::mission::{choice_kind, load_policy, load_scenario};
-
-type Factory = Box<dyn Fn() -> Result<Box<dyn DefenderStrategy + Send>> + Sync>;
-
-/// The strategy factory of the common arguments (a policy is loaded once and cloned);
-/// `without_velocity` fixes the policy's velocity features.
-fn factory(common: &ExperimentCommon, without_velocity: bool) -> Result<Factory> {
-    Ok(match common.strategy {
-        StrategyKind::Scripted => {
-            Box::new(
-                || Ok(Box::new(herding::scripted::ScriptedStrategy::default()) as Box<dyn DefenderStrategy + Send>),
-            )
-        }
-        StrategyKind::Policy => {
-            let mut policy = load_policy(common.model.as_deref())?;
-            if without_velocity {
-                policy = policy.without_velocity_observation();
-            }
-            Box::new(move || Ok(Box::new(policy.clone()) as Box<dyn DefenderStrategy + Send>))
-        }
-    })
-}
+use crate::cli::{AblationArgs, CommArgs, ExperimentCommand, ExperimentCommon, RewardsArgs};
+use crate::experiment::{ablation, comm, comm_constellation, rewards};
+use crate::mission::{load_scenario, load_strategy, threads};
 
 fn trials(common: &ExperimentCommon, quick_trials: usize) -> usize {
     common.trials.map_or(if common.quick { quick_trials } else { 100 }, |t| t as usize)
+}
+
+/// The missions of the common arguments: their scenario and strategy (loaded once).
+fn base_plan(common: &ExperimentCommon) -> Result<MissionPlan> {
+    Ok(MissionPlan::new(
+        load_scenario(&common.scenario, &common.overrides)?,
+        load_strategy(common.strategy, common.model.as_deref())?,
+    ))
 }
 
 /// Runs an experiment.
@@ -47,20 +36,19 @@ pub fn run(command: &ExperimentCommand) -> Result<Verdict> {
 
 fn run_comm(args: &CommArgs) -> Result<Verdict> {
     let common = &args.common;
-    let scenario = load_scenario(&common.scenario, &common.overrides)?;
-    let strategy = factory(common, false)?;
+    let base = base_plan(common)?;
     let trials = trials(common, 3);
     if args.constellation {
-        return run_comm_constellation(args, &scenario, strategy.as_ref(), trials);
+        return run_comm_constellation(args, &base, trials);
     }
+    let scenario_name = base.scenario.name.clone();
     let plan = comm::CommPlan {
-        scenario: &scenario,
+        base,
         radii: args.radii.clone(),
         losses: args.losses.clone(),
         trials,
         seed: common.seed,
         threads: threads(common.threads),
-        strategy: strategy.as_ref(),
         quiet: common.quiet,
         perturb: args.perturb,
     };
@@ -69,7 +57,7 @@ fn run_comm(args: &CommArgs) -> Result<Verdict> {
         "Table III: success rate, ours (paper): {}, {} trials per cell, {}, start estimates perturbed by {}",
         common.strategy.name(),
         trials,
-        scenario.name,
+        scenario_name,
         args.perturb
     );
     let out = common.out.clone().unwrap_or_else(|| "out/experiment/comm".into());
@@ -84,12 +72,7 @@ fn run_comm(args: &CommArgs) -> Result<Verdict> {
 
 /// `herd experiment comm --constellation`: each cell through the constellation and in
 /// process, trial by trial.
-fn run_comm_constellation(
-    args: &CommArgs,
-    scenario: &herding::scenario::Scenario,
-    strategy: &(dyn Fn() -> Result<Box<dyn DefenderStrategy + Send>> + Sync),
-    trials: usize,
-) -> Result<Verdict> {
+fn run_comm_constellation(args: &CommArgs, base: &MissionPlan, trials: usize) -> Result<Verdict> {
     let common = &args.common;
     let out = common.out.clone().unwrap_or_else(|| "out/experiment/comm-constellation".into());
     let mut report = String::new();
@@ -100,10 +83,8 @@ fn run_comm_constellation(
             let plan = comm_constellation::CellPlan {
                 scenario_name: &common.scenario,
                 overrides: &common.overrides,
-                scenario,
-                strategy_kind: choice_kind(common.strategy),
+                base,
                 model: common.model.as_deref(),
-                strategy,
                 comm_radius: radius,
                 loss,
                 perturb: args.perturb,
@@ -127,32 +108,46 @@ fn run_comm_constellation(
     Ok(Verdict::Success)
 }
 
+/// The strategy of the "without velocity observation" variant: a policy trained without
+/// it (`--no-velocity-model`, whose metadata must say so), or the full policy with its
+/// velocity features fixed. The scripted strategy observes no velocity to take away.
+fn no_velocity_strategy(args: &AblationArgs, full: &Strategy) -> Result<Strategy> {
+    let common = &args.common;
+    match (common.strategy, &args.no_velocity_model) {
+        (StrategyKind::Scripted, _) => bail!(
+            "the velocity ablation needs --strategy policy: the scripted strategy does not observe the swarm's \
+             velocity, so its \"without velocity observation\" variant would be the full method again"
+        ),
+        (StrategyKind::Policy, Some(dir)) => {
+            let strategy = load_strategy(StrategyKind::Policy, Some(dir))?;
+            let Strategy::Policy(policy) = &strategy else { unreachable!("a policy was loaded") };
+            if policy.encoder().velocity_observation {
+                bail!(
+                    "--no-velocity-model {}: its metadata says velocity_observation = true, so it is not a policy \
+                     trained without velocity observation (train one with `herd train --no-velocity-observation`)",
+                    dir.display()
+                );
+            }
+            Ok(strategy)
+        }
+        (StrategyKind::Policy, None) => match full {
+            Strategy::Policy(policy) => Ok(Strategy::Policy(policy.clone().without_velocity_observation())),
+            Strategy::Scripted => unreachable!("--strategy policy loads a policy"),
+        },
+    }
+}
+
 fn run_ablation(args: &AblationArgs) -> Result<Verdict> {
     let common = &args.common;
-    let scenario = load_scenario(&common.scenario, &common.overrides)?;
-    let full = factory(common, false)?;
-    let blind: Factory = match (&args.no_velocity_model, common.strategy) {
-        (Some(path), _) => {
-            let policy = load_policy(Some(path))?;
-            Box::new(move || Ok(Box::new(policy.clone()) as Box<dyn DefenderStrategy + Send>))
-        }
-        (None, _) => factory(common, true)?,
-    };
-    let variants = ablation::variants(&scenario, full.as_ref(), blind.as_ref());
+    let mut full = base_plan(common)?;
+    full.init = args.init;
+    let variants = ablation::variants(&full, no_velocity_strategy(args, &full.strategy)?);
     let trials = trials(common, 3);
     let out = common.out.clone().unwrap_or_else(|| "out/experiment/ablation".into());
-    let init = args.init.map(InitKind::from);
-    let (results, written) = ablation::run(
-        &variants,
-        init,
-        args.shown_seed.unwrap_or(common.seed),
-        common.seed,
-        trials,
-        threads(common.threads),
-        &out,
-        common.quiet,
-    )?;
-    let mut report = ablation::markdown(&results, args.shown_seed.unwrap_or(common.seed));
+    let shown_seed = args.shown_seed.unwrap_or(common.seed);
+    let (results, written) =
+        ablation::run(&variants, shown_seed, common.seed, trials, threads(common.threads), &out, common.quiet)?;
+    let mut report = ablation::markdown(&results, shown_seed);
     for path in written {
         report += &format!("wrote {}\n", path.display());
     }
@@ -162,53 +157,45 @@ fn run_ablation(args: &AblationArgs) -> Result<Verdict> {
 
 /// `herd experiment rewards`: trains (or reuses) the four runs, then compares them.
 fn run_rewards(args: &RewardsArgs) -> Result<Verdict> {
-    use clap::ValueEnum;
-    let name = |v: &dyn Fn() -> Option<clap::builder::PossibleValue>| {
-        v().map(|p| p.get_name().to_string()).unwrap_or_default()
-    };
-    let pipeline = name(&|| args.pipeline.to_possible_value());
-    let algorithm = name(&|| args.algorithm.to_possible_value());
     let episodes = if args.quick { 3 } else { args.episodes };
     if episodes == 0 {
-        anyhow::bail!("--episodes must be at least 1 (the runs' shared budget)");
+        bail!("--episodes must be at least 1 (the runs' shared budget)");
     }
-    let learner = format!("--pipeline {pipeline} --algo {algorithm}, {episodes} episodes, seed {}", args.seed);
+    let learner = format!(
+        "--pipeline {} --algo {:?}, {episodes} episodes, seed {}",
+        args.pipeline.name(),
+        args.algorithm,
+        args.seed
+    )
+    .to_lowercase();
     let out = args.out.clone().unwrap_or_else(|| "out/experiment/rewards".into());
+    let scenario = load_scenario("train", &[])?;
     let mut runs = Vec::new();
-    for init in ["front", "behind"] {
-        for reward in ["state-dependent", "static"] {
-            let dir = rewards::run_dir(&out, reward, init);
+    for init in [herding::InitKind::Front, herding::InitKind::Behind] {
+        for reward in
+            [herding_policy::reward::RewardVariant::StateDependent, herding_policy::reward::RewardVariant::StaticWeight]
+        {
+            let dir = rewards::run_dir(&out, reward.name(), init.name());
             let finished = dir.join("train.csv").is_file() && dir.join("eval.json").is_file();
             if !(args.reuse && finished) {
-                let mut argv: Vec<String> = [
-                    "herd",
-                    "train",
-                    "--init",
-                    init,
-                    "--reward",
-                    reward,
-                    "--pipeline",
-                    &pipeline,
-                    "--algo",
-                    &algorithm,
-                ]
-                .iter()
-                .map(|s| s.to_string())
-                .collect();
-                argv.extend(["--episodes".into(), episodes.to_string(), "--seed".into(), args.seed.to_string()]);
-                argv.extend(["--out".into(), dir.display().to_string()]);
+                let mut training = TrainingConfig::new(args.pipeline, args.algorithm, args.seed);
+                let mut plan = TrainingPlan::new(scenario.clone(), training, dir.clone());
                 if args.quick {
-                    argv.extend(
-                        ["--eval-episodes", "3", "--demo-episodes", "3", "--bc-steps", "5", "--frozen-steps", "50"]
-                            .map(String::from),
-                    );
+                    training.demonstrations.episodes = 3;
+                    training.behaviour_cloning.steps = 5;
+                    training.actor_frozen_steps = 50;
+                    plan.training = training;
+                    plan.eval_episodes = 3;
                 }
-                let cli = <crate::cli::Cli as clap::Parser>::try_parse_from(&argv)?;
-                let crate::cli::Command::Train(train) = cli.command else { unreachable!("parsed as herd train") };
-                eprintln!("training {reward} from {init} into {}", dir.display());
-                super::train::run(&train)?;
+                plan.init = init;
+                plan.reward = reward;
+                plan.episodes = episodes;
+                plan.threads = threads(None);
+                plan.command_line = format!("herd experiment rewards ({} from {})", reward.name(), init.name());
+                eprintln!("training {} from {} into {}", reward.name(), init.name(), dir.display());
+                super::train::train_with_progress(&plan, false)?;
             }
-            runs.push(rewards::read_run(&dir, reward, init)?);
+            runs.push(rewards::read_run(&dir, reward.name(), init.name())?);
         }
     }
     let written = rewards::write_results(&out, &runs, &learner)?;

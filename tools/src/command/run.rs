@@ -7,21 +7,19 @@
 //! process's statistics under `processes/`. Exit code: 0 delivered (or the `--steps`
 //! limit reached), 1 breach or timeout, 2 an error.
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 use anyhow::{Context, Result, bail};
-use clap::{Args, ValueEnum};
+use clap::Args;
 use herding_runtime::fault::{LossModelKind, PacketLossSpec};
 use herding_runtime::{AwakeReport, FaultSpec, KeepAwake, LatencySummary};
 use herding_services::constellation::{Constellation, EstimateExchange, TimingMode};
 use herding_services::launch::{launch, programs_next_to_current_exe};
 use herding_services::stage::monitor::files;
-use herding_services::summary::RunSummary;
-use plotters::coord::Shift;
-use plotters::prelude::*;
+use herding_services::summary::MissionReport;
 
 use super::{Verdict, print};
-use crate::figures::{self, Figure};
+use crate::figures::{self, latency::LatencyFigure, latency::read_percentiles};
 
 /// `herd run`.
 #[derive(Debug, Clone, Args)]
@@ -35,7 +33,7 @@ pub struct RunArgs {
     pub out: PathBuf,
     /// Timing mode (overrides the file).
     #[arg(long, value_enum)]
-    pub mode: Option<ModeArg>,
+    pub mode: Option<TimingMode>,
     /// Realtime step rate, Hz (overrides the file).
     #[arg(long, value_name = "HZ")]
     pub rate: Option<f64>,
@@ -57,11 +55,11 @@ pub struct RunArgs {
     /// request, needs root) or spin (a SCHED_IDLE spinning thread per core); off leaves
     /// them to the kernel (overrides the file). For 15 Hz soaks on a virtual machine.
     #[arg(long, value_enum, value_name = "HOW")]
-    pub keep_cores_awake: Option<AwakeArg>,
+    pub keep_cores_awake: Option<KeepAwake>,
     /// How the estimates travel: direct (every defender to every defender) or relay
     /// (through an exchange process, one batch a step: for large teams) (overrides the file).
     #[arg(long, value_enum, value_name = "HOW")]
-    pub estimate_exchange: Option<ExchangeArg>,
+    pub estimate_exchange: Option<EstimateExchange>,
     /// Bernoulli packet loss on the defender links (replaces the file's packet_loss).
     #[arg(long, value_name = "P")]
     pub loss: Option<f64>,
@@ -79,47 +77,6 @@ pub struct RunArgs {
     pub print_graph: bool,
 }
 
-/// `--mode`.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
-pub enum ModeArg {
-    Lockstep,
-    Realtime,
-}
-
-/// `--keep-cores-awake`.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
-pub enum AwakeArg {
-    Off,
-    IdlePoll,
-    Spin,
-}
-
-impl From<AwakeArg> for KeepAwake {
-    fn from(arg: AwakeArg) -> Self {
-        match arg {
-            AwakeArg::Off => KeepAwake::Off,
-            AwakeArg::IdlePoll => KeepAwake::IdlePoll,
-            AwakeArg::Spin => KeepAwake::Spin,
-        }
-    }
-}
-
-/// `--estimate-exchange`.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
-pub enum ExchangeArg {
-    Direct,
-    Relay,
-}
-
-impl From<ExchangeArg> for EstimateExchange {
-    fn from(arg: ExchangeArg) -> Self {
-        match arg {
-            ExchangeArg::Direct => EstimateExchange::Direct,
-            ExchangeArg::Relay => EstimateExchange::Relay,
-        }
-    }
-}
-
 /// The constellation of the arguments: the file (or the embedded default) with the
 /// command-line overrides applied, validated.
 pub fn constellation_of(args: &RunArgs) -> Result<Constellation> {
@@ -128,10 +85,7 @@ pub fn constellation_of(args: &RunArgs) -> Result<Constellation> {
         None => Constellation::default_embedded(),
     };
     if let Some(mode) = args.mode {
-        c.timing.mode = match mode {
-            ModeArg::Lockstep => TimingMode::Lockstep,
-            ModeArg::Realtime => TimingMode::Realtime,
-        };
+        c.timing.mode = mode;
     }
     if let Some(rate) = args.rate {
         c.timing.rate_hz = rate;
@@ -153,10 +107,10 @@ pub fn constellation_of(args: &RunArgs) -> Result<Constellation> {
         c.timing.realtime_priority = priority;
     }
     if let Some(how) = args.keep_cores_awake {
-        c.timing.keep_cores_awake = how.into();
+        c.timing.keep_cores_awake = how;
     }
     if let Some(how) = args.estimate_exchange {
-        c.timing.estimate_exchange = how.into();
+        c.timing.estimate_exchange = how;
     }
     if let Some(scenario) = &args.scenario {
         c.scenario = scenario.clone();
@@ -214,13 +168,15 @@ pub fn run(args: &RunArgs) -> Result<Verdict> {
     }
     let result = launch(&constellation, &args.out, &programs_next_to_current_exe())?;
     let out = args.out.as_path();
-    let summary = RunSummary::of(&constellation, &result);
+    let summary = MissionReport::of_run(&constellation, &mission, &result);
+    let run = summary.run.as_ref().context("a run's report has its run details")?;
     let path = out.join("summary.json");
     std::fs::write(&path, serde_json::to_string_pretty(&summary)? + "\n")
         .with_context(|| format!("cannot write {}", path.display()))?;
     let mut written = vec![path, out.join("trajectory.csv"), out.join(files::SUMMARY), out.join(files::INTERVAL_LOG)];
-    let curves = read_percentiles(&out.join(files::PERCENTILES)).unwrap_or_default();
-    if !curves.is_empty() {
+    let percentiles = out.join(files::PERCENTILES);
+    if percentiles.is_file() {
+        let curves = read_percentiles(&percentiles)?;
         let title = format!(
             "{} ({} + {}, {}): latency percentiles",
             constellation.name,
@@ -235,43 +191,42 @@ pub fn run(args: &RunArgs) -> Result<Verdict> {
     let mut report = format!(
         "{}: {} after {} steps ({} + {}, {}, seed {}), {} restart(s)\n",
         constellation.name,
-        summary.outcome,
-        summary.steps,
+        summary.mission.outcome,
+        summary.mission.steps,
         mission.defenders(),
         mission.attackers(),
         constellation.timing.mode.name(),
         constellation.seed,
-        summary.restart_count
+        run.restart_count
     );
-    if summary.links.delivered + summary.links.lost > 0 && summary.links.lost > 0 {
+    let links = &run.links;
+    if links.lost > 0 {
         report.push_str(&format!(
             "links: {} delivered, {} lost ({:.1} %), {} late\n",
-            summary.links.delivered,
-            summary.links.lost,
-            100.0 * summary.links.drop_rate,
-            summary.links.late
+            links.delivered,
+            links.lost,
+            100.0 * links.drop_rate,
+            links.late
         ));
     }
-    if let Some(latency) = &summary.latency {
+    if let Some(latency) = &run.latency {
         report.push_str(&latency_table(latency));
     }
-    report.push_str(&awake_line(&summary.keep_cores_awake));
-    if !summary.cleanup.files_left.is_empty() {
-        report.push_str(&format!(
-            "warning: {} shared-memory file(s) of the run remain\n",
-            summary.cleanup.files_left.len()
-        ));
+    report.push_str(&awake_line(&run.keep_cores_awake));
+    if !run.cleanup.files_left.is_empty() {
+        report
+            .push_str(&format!("warning: {} shared-memory file(s) of the run remain\n", run.cleanup.files_left.len()));
     }
     for path in written.iter().filter(|p| p.exists()) {
         report.push_str(&format!("wrote {}\n", path.display()));
     }
     print(&report)?;
-    match summary.outcome.as_str() {
+    match summary.mission.outcome.as_str() {
         "delivered" | "step-limit" => Ok(Verdict::Success),
         "breach" | "timeout" => Ok(Verdict::MissionFailed),
         other => bail!(
             "the constellation did not finish the mission ({other}; supervisor: {:?}); see the processes' messages above",
-            summary.cleanup.status
+            run.cleanup.status
         ),
     }
 }
@@ -309,98 +264,6 @@ pub fn latency_table(latency: &LatencySummary) -> String {
         latency.judged_stage.as_deref().unwrap_or("-")
     ));
     t
-}
-
-/// One stage's percentile curve: (percentile, µs).
-type Curve = (String, Vec<(f64, f64)>);
-
-fn read_percentiles(path: &Path) -> Result<Vec<Curve>> {
-    let text = std::fs::read_to_string(path)?;
-    let mut curves: Vec<Curve> = Vec::new();
-    for line in text.lines().skip(1) {
-        let mut parts = line.split(',');
-        let (Some(stage), Some(p), Some(v)) = (parts.next(), parts.next(), parts.next()) else { continue };
-        let (Ok(p), Ok(v)) = (p.parse::<f64>(), v.parse::<f64>()) else { continue };
-        match curves.last_mut() {
-            Some((s, points)) if s == stage => points.push((p, v)),
-            _ => curves.push((stage.to_string(), vec![(p, v)])),
-        }
-    }
-    Ok(curves)
-}
-
-/// The percentile plot: latency (log µs) over the percentile on the usual
-/// "number of nines" axis, x = log10(1 / (1 − p)).
-struct LatencyFigure {
-    title: String,
-    curves: Vec<Curve>,
-    budget_us: f64,
-}
-
-/// x = log10(1/(1 − p/100)), capped at 5 nines.
-fn nines(percentile: f64) -> f64 {
-    let rest = (1.0 - percentile / 100.0).max(1e-5);
-    -rest.log10()
-}
-
-const PALETTE: [RGBColor; 7] = [
-    RGBColor(31, 90, 180),
-    RGBColor(200, 40, 40),
-    RGBColor(40, 160, 70),
-    RGBColor(230, 140, 20),
-    RGBColor(120, 60, 170),
-    RGBColor(90, 90, 90),
-    RGBColor(20, 160, 170),
-];
-
-impl Figure for LatencyFigure {
-    fn size(&self) -> (u32, u32) {
-        (1000, 650)
-    }
-
-    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String> {
-        let text = |e: &dyn std::fmt::Display| e.to_string();
-        root.fill(&WHITE).map_err(|e| text(&e))?;
-        let max_us =
-            self.curves.iter().flat_map(|(_, c)| c.iter().map(|p| p.1)).fold(self.budget_us, f64::max).max(10.0);
-        let x_max = self.curves.iter().flat_map(|(_, c)| c.iter().map(|p| nines(p.0))).fold(3.0, f64::max);
-        let mut chart = ChartBuilder::on(root)
-            .caption(&self.title, ("sans-serif", 22))
-            .margin(15)
-            .x_label_area_size(45)
-            .y_label_area_size(80)
-            .build_cartesian_2d(0.0..x_max, (1.0..max_us * 2.0).log_scale())
-            .map_err(|e| text(&e))?;
-        chart
-            .configure_mesh()
-            .x_desc("percentile")
-            .y_desc("latency [us]")
-            .label_style(("sans-serif", 14))
-            .x_labels(6)
-            .x_label_formatter(&|x| format!("{:.3}%", 100.0 * (1.0 - 10f64.powf(-x))))
-            .light_line_style(WHITE.mix(0.0))
-            .bold_line_style(BLACK.mix(0.08))
-            .draw()
-            .map_err(|e| text(&e))?;
-        for (k, (stage, curve)) in self.curves.iter().enumerate() {
-            let color = PALETTE[k % PALETTE.len()];
-            let points: Vec<(f64, f64)> = curve.iter().map(|(p, v)| (nines(*p), v.max(1.0))).collect();
-            chart
-                .draw_series(LineSeries::new(points, color.stroke_width(2)))
-                .map_err(|e| text(&e))?
-                .label(stage.as_str())
-                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2)));
-        }
-        let budget = self.budget_us;
-        chart
-            .draw_series(LineSeries::new([(0.0, budget), (x_max, budget)], BLACK.mix(0.5).stroke_width(1)))
-            .map_err(|e| text(&e))?
-            .label("budget")
-            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK.mix(0.5)));
-        figures::draw_legend(&mut chart, SeriesLabelPosition::UpperLeft)?;
-        root.present().map_err(|e| text(&e))?;
-        Ok(())
-    }
 }
 
 #[cfg(test)]
@@ -473,13 +336,5 @@ mod tests {
     #[test]
     fn a_loss_above_one_is_rejected() {
         assert!(constellation_of(&parse(&["--loss", "1.5"])).is_err());
-    }
-
-    #[test]
-    fn nines_axis_maps_percentiles_to_their_number_of_nines() {
-        assert!((nines(90.0) - 1.0).abs() < 1e-9);
-        assert!((nines(99.9) - 3.0).abs() < 1e-9);
-        assert!(nines(0.0).abs() < 1e-12);
-        assert!((nines(100.0) - 5.0).abs() < 1e-9);
     }
 }

@@ -11,70 +11,60 @@
 use std::path::{Path, PathBuf};
 
 use anyhow::Result;
-use herding::scenario::{InitKind, Scenario};
-use herding::world::{DefenderStrategy, START_STREAM, StepRecord, WorldOptions, mission_rng};
+use herding::world::{StepRecord, without_negotiation};
+use herding_policy::choice::Strategy;
+use herding_policy::evaluation::{OutcomeCounts, run_trials};
+use herding_policy::mission::MissionPlan;
 use serde::Serialize;
 
-use super::figures::PanelLines;
-use super::{MissionSpec, parallel_map, progress_bar, run_mission, write};
+use super::{progress_bar, write};
+use crate::figures::panel_lines::PanelLines;
 use crate::figures::trajectory::TrajectoryFigure;
-use crate::stats::{Z_95, wilson_interval};
 
-/// A strategy factory.
-pub type StrategyFactory<'a> = &'a (dyn Fn() -> Result<Box<dyn DefenderStrategy + Send>> + Sync);
-
-/// One variant of the ablation.
-pub struct Variant<'a> {
-    /// "full", "no-negotiation", "no-velocity".
+/// One variant of the ablation: its name ("full", "no-negotiation", "no-velocity") and
+/// the missions it runs.
+pub struct Variant {
+    /// The variant's name.
     pub name: &'static str,
-    pub scenario: Scenario,
-    pub options: WorldOptions,
-    pub strategy: StrategyFactory<'a>,
+    /// Its missions.
+    pub plan: MissionPlan,
 }
 
-/// The three variants of a scenario: `full` and `no_velocity` are the strategy factories
-/// of the policy with and without velocity observation.
-pub fn variants<'a>(
-    scenario: &Scenario,
-    full: StrategyFactory<'a>,
-    no_velocity: StrategyFactory<'a>,
-) -> Vec<Variant<'a>> {
-    let mut silent = scenario.clone();
-    silent.model.negotiation.gain = 0.0;
+/// The three variants of `full` (the method as it is): without negotiation (the same
+/// strategy, SPEC.md §9's "without negotiation"), and without velocity observation (the
+/// strategy `no_velocity`).
+pub fn variants(full: &MissionPlan, no_velocity: Strategy) -> Vec<Variant> {
+    let mut silent = full.clone();
+    without_negotiation(&mut silent.scenario, &mut silent.options);
     vec![
-        Variant { name: "full", scenario: scenario.clone(), options: WorldOptions::default(), strategy: full },
-        Variant {
-            name: "no-negotiation",
-            scenario: silent,
-            options: WorldOptions { perturb_estimates: Some(0.1), ..WorldOptions::default() },
-            strategy: full,
-        },
-        Variant {
-            name: "no-velocity",
-            scenario: scenario.clone(),
-            options: WorldOptions::default(),
-            strategy: no_velocity,
-        },
+        Variant { name: "full", plan: full.clone() },
+        Variant { name: "no-negotiation", plan: silent },
+        Variant { name: "no-velocity", plan: MissionPlan { strategy: no_velocity, ..full.clone() } },
     ]
 }
 
 /// A variant's success over the trials.
 #[derive(Clone, Debug, Serialize)]
 pub struct VariantResult {
+    /// The variant's name.
     pub variant: String,
+    /// Trials.
     pub trials: u64,
+    /// Delivered.
     pub delivered: u64,
+    /// delivered / trials.
     pub success_rate: f64,
+    /// Its Wilson interval.
     pub success_ci95: [f64; 2],
     /// Whether the shown run was surrounded (true state) at some step.
     pub shown_run_surrounded: bool,
+    /// How the shown run ended.
     pub shown_run_outcome: String,
 }
 
 /// Runs the variants: the shown run with every record, then `trials` seeds each.
 pub fn run(
-    variants: &[Variant<'_>],
-    init: Option<InitKind>,
+    variants: &[Variant],
     shown_seed: u64,
     first_seed: u64,
     trials: usize,
@@ -88,30 +78,29 @@ pub fn run(
     let mut written = Vec::new();
     let mut per_trial = String::from("variant,seed,outcome,surrounded,steps\n");
     for v in variants {
-        let spec = MissionSpec { scenario: &v.scenario, init, options: v.options, loss: 0.0, strategy: v.strategy };
-        let shown = run_mission(&spec, shown_seed, true)?;
+        let mut records = Vec::new();
+        let shown = v.plan.run(shown_seed, |r| records.push(r.clone()))?;
         bar.inc(1);
-        written.extend(shown_run_figures(v, init, shown_seed, &shown.records, out)?);
-        let runs = parallel_map(trials, threads, &bar, |t| run_mission(&spec, first_seed + t as u64, false))?;
-        for (t, r) in runs.iter().enumerate() {
+        written.extend(shown_run_figures(v, shown_seed, &records, out)?);
+        let runs = run_trials(&v.plan, first_seed, trials, threads, &|| bar.inc(1))?;
+        for r in &runs {
             per_trial += &format!(
                 "{},{},{},{},{}\n",
                 v.name,
-                first_seed + t as u64,
+                r.seed,
                 r.outcome.name(),
                 r.first_surround_step.is_some(),
                 r.steps
             );
         }
-        let delivered = runs.iter().filter(|r| r.delivered()).count() as u64;
-        let n = runs.len() as u64;
+        let counts = OutcomeCounts::of(&runs);
         results.push(VariantResult {
             variant: v.name.to_string(),
-            trials: n,
-            delivered,
-            success_rate: delivered as f64 / n.max(1) as f64,
-            success_ci95: wilson_interval(delivered, n, Z_95),
-            shown_run_surrounded: shown.first_surround_step.is_some(),
+            trials: counts.trials,
+            delivered: counts.delivered,
+            success_rate: counts.success_rate,
+            success_ci95: counts.success_ci95,
+            shown_run_surrounded: shown.world.totals.first_surround_step.is_some(),
             shown_run_outcome: shown.outcome.name().to_string(),
         });
     }
@@ -131,20 +120,15 @@ pub fn run(
 }
 
 /// The trajectory, parameter-evolution and consensus-error figures of the shown run.
-fn shown_run_figures(
-    v: &Variant<'_>,
-    init: Option<InitKind>,
-    seed: u64,
-    records: &[StepRecord],
-    out: &Path,
-) -> Result<Vec<PathBuf>> {
-    let dt = v.scenario.model.dt;
-    let start = v.scenario.sample_start(&mut mission_rng(seed, START_STREAM), init, None);
+fn shown_run_figures(v: &Variant, seed: u64, records: &[StepRecord], out: &Path) -> Result<Vec<PathBuf>> {
+    let scenario = &v.plan.scenario;
+    let dt = scenario.model.dt;
+    let start = v.plan.start(seed);
     let outcome = if records.iter().any(|r| r.surrounded) { "surrounded" } else { "not surrounded" };
     let title = format!("{} (seed {seed}): {outcome}", v.name);
-    let barrier = v.scenario.model.effective_barrier();
+    let barrier = scenario.model.effective_barrier();
     let mut written = crate::figures::save(
-        &TrajectoryFigure::of(title.clone(), v.scenario.protected, &start, records, dt, barrier),
+        &TrajectoryFigure::of(title.clone(), scenario.protected, &start, records, dt, barrier),
         out,
         &format!("trajectory-{}", v.name),
     )?;

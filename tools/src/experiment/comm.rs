@@ -6,14 +6,17 @@
 //! starts; success means delivered.
 
 use std::path::PathBuf;
+use std::sync::Arc;
 
 use anyhow::Result;
-use herding::scenario::Scenario;
-use herding::world::WorldOptions;
+use herding::world::{LinkDelivery, WorldOptions};
+use herding_policy::evaluation::{OutcomeCounts, run_trials};
+use herding_policy::mission::{LinkModel, MissionPlan};
+use herding_services::links::LossyLinks;
 use serde::Serialize;
 
-use super::{MissionSpec, figures::HeatMap, parallel_map, progress_bar, run_mission, write};
-use crate::stats::{Z_95, wilson_interval};
+use super::{progress_bar, write};
+use crate::figures::heat_map::HeatMap;
 
 /// The paper's Table III, success rate in %, rows r_com = 4, 5, 6 m, columns loss 0.2..0.8.
 pub const PAPER_RADII: [f64; 3] = [4.0, 5.0, 6.0];
@@ -34,18 +37,32 @@ pub struct CommCell {
 }
 
 /// What to run.
-pub struct CommPlan<'a> {
-    pub scenario: &'a Scenario,
+pub struct CommPlan {
+    /// The missions' scenario and strategy (each cell changes r_com, the loss and the start
+    /// estimates).
+    pub base: MissionPlan,
+    /// The communication radii, m (rows).
     pub radii: Vec<f64>,
+    /// The packet loss rates (columns).
     pub losses: Vec<f64>,
+    /// Trials per cell.
     pub trials: usize,
+    /// Seed of trial 0 in every cell.
     pub seed: u64,
+    /// Worker threads.
     pub threads: usize,
-    pub strategy: &'a (dyn Fn() -> anyhow::Result<Box<dyn herding::world::DefenderStrategy + Send>> + Sync),
+    /// No progress bar.
     pub quiet: bool,
     /// θ_i(0) perturbed by ± this fraction of each parameter's range (p_c equal), so that
     /// the defenders start disagreeing and negotiation has work to do; 0: all equal.
     pub perturb: f64,
+}
+
+/// Bernoulli loss with probability `loss` on every link, seeded per mission by its seed
+/// (the constellation's `--loss` model); perfect links for 0.
+pub fn lossy_links(loss: f64) -> Option<LinkModel> {
+    let links = move |seed: u64| -> Box<dyn LinkDelivery + Send> { Box::new(LossyLinks::bernoulli(loss, seed)) };
+    (loss > 0.0).then(|| Arc::new(links) as LinkModel)
 }
 
 pub fn paper_value(radius: f64, loss: f64) -> Option<f64> {
@@ -55,27 +72,25 @@ pub fn paper_value(radius: f64, loss: f64) -> Option<f64> {
 }
 
 /// Runs every cell.
-pub fn run(plan: &CommPlan<'_>) -> Result<Vec<CommCell>> {
+pub fn run(plan: &CommPlan) -> Result<Vec<CommCell>> {
     let cells: Vec<(f64, f64)> = plan.radii.iter().flat_map(|&r| plan.losses.iter().map(move |&l| (r, l))).collect();
     let bar = progress_bar((cells.len() * plan.trials) as u64, "comm", plan.quiet);
     let mut out = Vec::with_capacity(cells.len());
     for &(radius, loss) in &cells {
-        let mut scenario = plan.scenario.clone();
-        scenario.model.comm_radius = radius;
-        let options =
-            WorldOptions { perturb_estimates: (plan.perturb > 0.0).then_some(plan.perturb), ..WorldOptions::default() };
-        let spec = MissionSpec { scenario: &scenario, init: None, options, loss, strategy: plan.strategy };
-        let results =
-            parallel_map(plan.trials, plan.threads, &bar, |t| run_mission(&spec, plan.seed + t as u64, false))?;
-        let delivered = results.iter().filter(|r| r.delivered()).count() as u64;
-        let trials = results.len() as u64;
+        let mut cell = plan.base.clone();
+        cell.scenario.model.comm_radius = radius;
+        cell.options =
+            WorldOptions { perturb_estimates: (plan.perturb > 0.0).then_some(plan.perturb), ..plan.base.options };
+        cell.links = lossy_links(loss);
+        let results = run_trials(&cell, plan.seed, plan.trials, plan.threads, &|| bar.inc(1))?;
+        let counts = OutcomeCounts::of(&results);
         out.push(CommCell {
             comm_radius: radius,
             loss,
-            trials,
-            delivered,
-            success_rate: delivered as f64 / trials.max(1) as f64,
-            success_ci95: wilson_interval(delivered, trials, Z_95),
+            trials: counts.trials,
+            delivered: counts.delivered,
+            success_rate: counts.success_rate,
+            success_ci95: counts.success_ci95,
             paper_percent: paper_value(radius, loss),
         });
     }

@@ -10,28 +10,30 @@
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result};
-use herding::scenario::Scenario;
 use herding::world::WorldOptions;
+use herding_policy::evaluation::{OutcomeCounts, Z_95, run_trials, wilson_interval};
+use herding_policy::mission::MissionPlan;
 use herding_runtime::FaultSpec;
 use herding_runtime::fault::{LossModelKind, PacketLossSpec};
 use herding_services::constellation::{Constellation, TimingMode};
 use herding_services::launch::{launch, programs_next_to_current_exe};
-use herding_services::summary::RunSummary;
+use herding_services::summary::MissionReport;
 use serde::Serialize;
 
-use super::{MissionSpec, parallel_map, progress_bar, run_mission};
-use crate::stats::{Z_95, wilson_interval};
+use super::comm::lossy_links;
+use super::progress_bar;
 
 /// What to run: one cell, `trials` seeds from `seed`.
 pub struct CellPlan<'a> {
     /// The scenario's name or file, as `herd run` takes it.
     pub scenario_name: &'a str,
+    /// Its `--set` overrides.
     pub overrides: &'a [String],
-    /// The resolved scenario, for the in-process twin.
-    pub scenario: &'a Scenario,
-    pub strategy_kind: herding_policy::choice::StrategyKind,
+    /// The in-process twin's missions (resolved scenario and the loaded strategy).
+    pub base: &'a MissionPlan,
+    /// The policy's checkpoint folder for the constellation (`None`: the shipped model).
     pub model: Option<&'a Path>,
-    pub strategy: &'a (dyn Fn() -> anyhow::Result<Box<dyn herding::world::DefenderStrategy + Send>> + Sync),
+    /// The cell's communication radius, m.
     pub comm_radius: f64,
     pub loss: f64,
     pub perturb: f64,
@@ -45,23 +47,36 @@ pub struct CellPlan<'a> {
 /// One seed, both ways.
 #[derive(Clone, Debug, Serialize)]
 pub struct TrialPair {
+    /// The seed.
     pub seed: u64,
+    /// The constellation's outcome.
     pub constellation: String,
+    /// The in-process outcome.
     pub in_process: String,
+    /// The constellation's steps.
     pub constellation_steps: u32,
+    /// The in-process steps.
     pub in_process_steps: u32,
+    /// The constellation's measured link drop rate.
     pub measured_drop_rate: f64,
+    /// Restarts in the constellation.
     pub restarts: usize,
 }
 
 /// The cell, both ways.
 #[derive(Clone, Debug, Serialize)]
 pub struct CellComparison {
+    /// The cell's r_com, m.
     pub comm_radius: f64,
+    /// The cell's loss rate.
     pub loss: f64,
+    /// Trials.
     pub trials: usize,
+    /// Delivered by the constellation.
     pub constellation_delivered: usize,
+    /// Its Wilson interval.
     pub constellation_ci95: [f64; 2],
+    /// Delivered in process.
     pub in_process_delivered: usize,
     /// Trials whose outcome is the same both ways.
     pub agreeing: usize,
@@ -81,7 +96,7 @@ pub fn trial_constellation(plan: &CellPlan<'_>, seed: u64) -> Result<Constellati
     c.overrides = plan.overrides.to_vec();
     c.overrides.push(format!("model.comm_radius={}", plan.comm_radius));
     c.seed = seed;
-    c.strategy = plan.strategy_kind;
+    c.strategy = plan.base.strategy.kind();
     c.model = plan.model.map(Path::to_path_buf);
     c.perturb_estimates = (plan.perturb > 0.0).then_some(plan.perturb);
     c.timing.mode = TimingMode::Lockstep;
@@ -102,13 +117,11 @@ pub fn trial_constellation(plan: &CellPlan<'_>, seed: u64) -> Result<Constellati
 /// Runs the cell through the constellation (one trial at a time: a constellation uses
 /// every core) and in process, and compares them.
 pub fn run(plan: &CellPlan<'_>) -> Result<CellComparison> {
-    let mut scenario = plan.scenario.clone();
-    scenario.model.comm_radius = plan.comm_radius;
-    let options =
-        WorldOptions { perturb_estimates: (plan.perturb > 0.0).then_some(plan.perturb), ..WorldOptions::default() };
-    let spec = MissionSpec { scenario: &scenario, init: None, options, loss: plan.loss, strategy: plan.strategy };
-    let quiet_bar = progress_bar(plan.trials as u64, "in process", true);
-    let reference = parallel_map(plan.trials, 1, &quiet_bar, |t| run_mission(&spec, plan.seed + t as u64, false))?;
+    let mut twin = plan.base.clone();
+    twin.scenario.model.comm_radius = plan.comm_radius;
+    twin.options = WorldOptions { perturb_estimates: (plan.perturb > 0.0).then_some(plan.perturb), ..twin.options };
+    twin.links = lossy_links(plan.loss);
+    let reference = run_trials(&twin, plan.seed, plan.trials, 1, &|| {})?;
 
     let bar = progress_bar(plan.trials as u64, "constellation", plan.quiet);
     let programs = programs_next_to_current_exe();
@@ -120,19 +133,20 @@ pub fn run(plan: &CellPlan<'_>) -> Result<CellComparison> {
         let dir: PathBuf = plan.out.join(format!("trial-{t:03}"));
         std::fs::create_dir_all(&dir).with_context(|| format!("cannot create {}", dir.display()))?;
         let result = launch(&c, &dir, &programs).with_context(|| format!("the constellation of seed {seed} failed"))?;
-        let summary = RunSummary::of(&c, &result);
+        let summary = MissionReport::of_run(&c, &c.mission()?, &result);
         std::fs::write(dir.join("summary.json"), serde_json::to_string_pretty(&summary)? + "\n")
             .with_context(|| format!("cannot write {}", dir.join("summary.json").display()))?;
-        delivered_links += summary.links.delivered;
-        lost_links += summary.links.lost;
+        let run = summary.run.as_ref().context("a run's report has its run details")?;
+        delivered_links += run.links.delivered;
+        lost_links += run.links.lost;
         pairs.push(TrialPair {
             seed,
-            constellation: summary.outcome.clone(),
+            constellation: summary.mission.outcome.clone(),
             in_process: twin.outcome.name().to_string(),
-            constellation_steps: summary.steps,
+            constellation_steps: summary.mission.steps,
             in_process_steps: twin.steps,
-            measured_drop_rate: summary.links.drop_rate,
-            restarts: summary.restart_count,
+            measured_drop_rate: run.links.drop_rate,
+            restarts: run.restart_count,
         });
         bar.inc(1);
     }
@@ -144,7 +158,7 @@ pub fn run(plan: &CellPlan<'_>) -> Result<CellComparison> {
         trials: pairs.len(),
         constellation_delivered,
         constellation_ci95: wilson_interval(constellation_delivered as u64, pairs.len() as u64, Z_95),
-        in_process_delivered: reference.iter().filter(|r| r.delivered()).count(),
+        in_process_delivered: OutcomeCounts::of(&reference).delivered as usize,
         agreeing: pairs.iter().filter(|p| p.constellation == p.in_process).count(),
         identical: pairs
             .iter()

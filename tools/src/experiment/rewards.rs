@@ -1,17 +1,19 @@
 //! Fig. 6: the state-dependent reward against the static-weight one (paper §V-A), from
-//! the front and from behind, every run trained by `herd train` with the same learner,
-//! seed and episode budget. Output: each run's training folder, the four learning curves
-//! in one figure (return and success rate over the last 100 episodes), and a table of
-//! the final deterministic evaluation beside the paper's statements.
+//! the front and from behind, every run trained by `herding_policy::herding_training`
+//! (what `herd train` runs) with the same learner, seed and episode budget. Output: each
+//! run's training folder, the four learning curves in one figure (return and success rate
+//! over the last 100 episodes), and a table of the final deterministic evaluation beside
+//! the paper's statements.
 
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, bail};
+use herding_policy::herding_training::{TrainReport, WINDOW, read_train_csv};
 use serde::Serialize;
 
-use super::figures::PanelLines;
 use super::write;
-use crate::command::train::curve::{WINDOW, running_mean};
+use crate::figures::learning_curve::running_mean;
+use crate::figures::panel_lines::PanelLines;
 
 /// The paper's statement per start (§V-A).
 pub fn paper_statement(init: &str) -> &'static str {
@@ -48,51 +50,25 @@ pub fn run_dir(out: &Path, reward: &str, init: &str) -> PathBuf {
 
 /// Reads a finished `herd train` folder (train.csv and eval.json).
 pub fn read_run(dir: &Path, reward: &str, init: &str) -> Result<RewardRun> {
-    let csv_path = dir.join("train.csv");
-    let text = std::fs::read_to_string(&csv_path).with_context(|| format!("cannot read {}", csv_path.display()))?;
-    let mut lines = text.lines();
-    let header: Vec<&str> = lines.next().unwrap_or_default().split(',').collect();
-    let column = |name: &str| {
-        header.iter().position(|h| *h == name).with_context(|| format!("{}: no column {name}", csv_path.display()))
-    };
-    let (ret, success) = (column("return")?, column("success")?);
-    let (mut returns, mut successes) = (Vec::new(), Vec::new());
-    for (k, line) in lines.enumerate() {
-        let fields: Vec<&str> = line.split(',').collect();
-        let value = |c: usize| -> Result<f64> {
-            fields
-                .get(c)
-                .and_then(|f| f.parse::<f64>().ok())
-                .with_context(|| format!("{}: row {} has no number in column {c}", csv_path.display(), k + 2))
-        };
-        returns.push(value(ret)?);
-        successes.push(value(success)?);
-    }
+    let rows = read_train_csv(&dir.join("train.csv"))?;
     let eval_path = dir.join("eval.json");
-    let eval: serde_json::Value = serde_json::from_str(
-        &std::fs::read_to_string(&eval_path).with_context(|| format!("cannot read {}", eval_path.display()))?,
-    )
-    .with_context(|| format!("{} is not valid JSON", eval_path.display()))?;
-    let number = |key: &[&str]| -> Result<f64> {
-        let mut v = &eval;
-        for k in key {
-            v = &v[k];
-        }
-        v.as_f64().with_context(|| format!("{}: no number at {}", eval_path.display(), key.join(".")))
-    };
-    let eval_key = if init == "front" { "eval_front" } else { "eval_behind" };
+    let text = std::fs::read_to_string(&eval_path).with_context(|| format!("cannot read {}", eval_path.display()))?;
+    let report: TrainReport =
+        serde_json::from_str(&text).with_context(|| format!("{} is not a training report", eval_path.display()))?;
+    let eval = if init == "front" { &report.eval_front } else { &report.eval_behind };
+    let successes: Vec<f64> = rows.iter().map(|r| f64::from(r.success)).collect();
     let last: Vec<f64> = successes.iter().rev().take(WINDOW).copied().collect();
     Ok(RewardRun {
         reward: reward.into(),
         init: init.into(),
         dir: dir.to_path_buf(),
-        episodes: returns.len(),
-        env_steps: number(&["env_steps"])? as u64,
-        wall_time_s: number(&["wall_time_s"])?,
+        episodes: rows.len(),
+        env_steps: report.env_steps,
+        wall_time_s: report.wall_time_s,
         training_success_last_100: last.iter().sum::<f64>() / last.len().max(1) as f64,
-        eval_success: number(&[eval_key, "success_rate"])?,
-        eval_missions: number(&[eval_key, "episodes"])? as u64,
-        returns,
+        eval_success: eval.counts.success_rate,
+        eval_missions: eval.counts.trials,
+        returns: rows.iter().map(|r| r.episode_return).collect(),
         successes,
     })
 }
@@ -162,41 +138,40 @@ pub fn write_results(out: &Path, runs: &[RewardRun], learner: &str) -> Result<Ve
 mod tests {
     use super::*;
 
-    #[test]
-    fn a_training_folder_is_read_back_with_its_curve_and_evaluation() {
-        let dir = std::env::temp_dir().join(format!("herd-rewards-{}", std::process::id()));
-        std::fs::create_dir_all(&dir).unwrap();
-        std::fs::write(
-            dir.join("train.csv"),
-            "episode,steps,return,outcome,success\n0,10,-5.0,breach,0\n1,12,7.5,surrounded,1\n",
-        )
-        .unwrap();
-        std::fs::write(
-            dir.join("eval.json"),
-            r#"{"env_steps": 22, "wall_time_s": 1.5, "eval_front": {"success_rate": 0.25, "episodes": 4}, "eval_behind": {"success_rate": 0.75, "episodes": 4}}"#,
-        )
-        .unwrap();
-        let run = read_run(&dir, "static", "behind").unwrap();
-        assert_eq!(run.returns, vec![-5.0, 7.5]);
-        assert_eq!(run.successes, vec![0.0, 1.0]);
-        assert_eq!(run.eval_success, 0.75);
-        assert_eq!(run.training_success_last_100, 0.5);
-        let md = markdown(&[run.clone()], "pure DDPG");
-        assert!(md.contains("| behind | static | 2 | 22 |"), "{md}");
-        assert!(md.contains("below 60 %"), "{md}");
-        let fig = figure(&[run], "t").unwrap();
-        assert_eq!(fig.panels.len(), 4);
-        assert_eq!(fig.panels[3].1.len(), 1, "behind success has the one run");
-        std::fs::remove_dir_all(&dir).unwrap();
+    fn run(reward: &str, init: &str) -> RewardRun {
+        RewardRun {
+            reward: reward.into(),
+            init: init.into(),
+            dir: PathBuf::from("x"),
+            episodes: 2,
+            env_steps: 22,
+            wall_time_s: 1.5,
+            training_success_last_100: 0.5,
+            eval_success: 0.75,
+            eval_missions: 4,
+            returns: vec![-5.0, 7.5],
+            successes: vec![0.0, 1.0],
+        }
     }
 
     #[test]
-    fn a_broken_csv_names_the_file_and_row() {
+    fn the_table_and_figure_hold_each_run_beside_the_paper() {
+        let md = markdown(&[run("static", "behind")], "pure DDPG");
+        assert!(md.contains("| behind | static | 2 | 22 |"), "{md}");
+        assert!(md.contains("below 60 %"), "{md}");
+        let fig = figure(&[run("static", "behind"), run("state-dependent", "front")], "t").unwrap();
+        assert_eq!(fig.panels.len(), 4);
+        assert_eq!(fig.panels[3].1.len(), 1, "behind success has the one run");
+        assert_eq!(fig.panels[1].1[0], vec![0.0, 0.5], "the running success of the front run");
+    }
+
+    #[test]
+    fn a_broken_train_csv_names_the_file_and_line() {
         let dir = std::env::temp_dir().join(format!("herd-rewards-bad-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
-        std::fs::write(dir.join("train.csv"), "episode,return,success\n0,x,1\n").unwrap();
-        let err = read_run(&dir, "static", "front").unwrap_err().to_string();
-        assert!(err.contains("train.csv") && err.contains("row 2"), "{err}");
+        std::fs::write(dir.join("train.csv"), "episode,steps,return,outcome,success\n0,x,1,breach,0\n").unwrap();
+        let err = format!("{:#}", read_run(&dir, "static", "front").unwrap_err());
+        assert!(err.contains("train.csv") && err.contains("line: 2"), "{err}");
         std::fs::remove_dir_all(&dir).unwrap();
     }
 }

@@ -103,7 +103,7 @@ impl Figure for MetricsFigure {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::trajectory_csv::tests::sample_record;
+    use crate::figures::tests::sample_record;
 
     #[test]
     fn series_take_one_value_per_record() {

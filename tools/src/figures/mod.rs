@@ -1,7 +1,18 @@
-//! Figures of one mission, each drawn once for any plotters backend and saved as
-//! PNG and SVG: the trajectory (like the paper's) and the metrics over time.
+//! Every figure `herd` draws, one file each, drawn once for any plotters backend and
+//! saved as PNG and SVG:
+//!
+//! - [`trajectory`]: one mission's robots, strings and areas, like the paper's;
+//! - [`metrics`]: one mission's metrics over time;
+//! - [`learning_curve`]: a training run's return, success, Q estimate and losses (Fig. 6);
+//! - [`panel_lines`]: lines in stacked panels (Fig. 7's parameters, Fig. 6's four runs);
+//! - [`heat_map`]: success rates on a grid (Table III);
+//! - [`latency`]: a constellation run's latency percentiles.
 
+pub mod heat_map;
+pub mod latency;
+pub mod learning_curve;
 pub mod metrics;
+pub mod panel_lines;
 pub mod trajectory;
 
 use std::path::{Path, PathBuf};
@@ -77,7 +88,7 @@ pub fn thinned_indices(len: usize, max_points: usize) -> Vec<usize> {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
 
     #[test]
@@ -94,6 +105,39 @@ mod tests {
     #[test]
     fn embedded_font_registers() {
         register_font().unwrap();
+    }
+
+    /// A record of 2 defenders and 1 attacker with distinct, hand-chosen values.
+    pub(crate) fn sample_record(step: u32) -> herding::world::StepRecord {
+        use herding::Vec2;
+        use herding::formation::{Formation, FormationRate};
+        let theta = Formation { centroid: Vec2::new(1.5, -2.0), heading: 0.25, chord: 2.0, opening: 1.5 };
+        herding::world::StepRecord {
+            step,
+            phase: herding::world::Phase::Guiding,
+            defenders: vec![Vec2::new(1.0, 2.0), Vec2::new(3.0, 4.0)],
+            defender_velocities: vec![Vec2::zeros(); 2],
+            attackers: vec![Vec2::new(10.0, 11.0)],
+            attacker_velocities: vec![Vec2::zeros()],
+            estimated_attackers: vec![Vec2::new(10.5, 11.5)],
+            estimates: vec![theta, theta],
+            rates: vec![FormationRate::default(); 2],
+            slots: vec![Vec2::new(1.0, 2.0), Vec2::new(3.0, 4.0)],
+            strings: vec![true, false],
+            true_swarm_centre: Vec2::new(10.0, 11.0),
+            true_swarm_radius: 0.0,
+            estimated_swarm: herding::sensing::SwarmEstimate::default(),
+            non_escape_angle: std::f64::consts::PI,
+            distance_to_protected: 7.0,
+            distance_to_safe: 8.0,
+            consensus_error: [0.1, 0.2, 0.3, 0.4, 0.5],
+            min_defender_distance: 2.5,
+            tracking_error: 0.75,
+            surrounded_flag: false,
+            surrounded: false,
+            breach: false,
+            barrier_crossings: 0,
+        }
     }
 
     /// A synthetic mission: 6 defenders closing a ring around 3 attackers that drift right.
@@ -139,7 +183,7 @@ mod tests {
         let dir = std::env::temp_dir().join(format!("herd-figures-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
         let written = save(&synthetic_trajectory(), &dir, "trajectory").unwrap();
-        let records: Vec<_> = (1..50).map(crate::trajectory_csv::tests::sample_record).collect();
+        let records: Vec<_> = (1..50).map(sample_record).collect();
         let written_metrics =
             save(&metrics::MetricsFigure::of("synthetic".into(), &records, 0.1), &dir, "metrics").unwrap();
         for path in written.iter().chain(&written_metrics) {

@@ -1,14 +1,12 @@
 //! Shared memory is removed at the end, on SIGINT, and after a SIGKILLed supervisor.
 
-mod support;
-
 use std::time::Duration;
 
-use support::*;
+use crate::support::*;
 
 #[test]
 fn a_finished_run_leaves_no_shared_memory() {
-    let _one = exclusive();
+    let _guard = exclusive();
     let before = iceoryx2_files();
     let out = out_dir("finished");
     let summary = herd_summary(&["--steps", "30"], &out, 0);
@@ -19,7 +17,7 @@ fn a_finished_run_leaves_no_shared_memory() {
 
 #[test]
 fn sigint_stops_the_run_with_exit_2_and_removes_its_shared_memory() {
-    let _one = exclusive();
+    let _guard = exclusive();
     let before = iceoryx2_files();
     let out = out_dir("sigint");
     let out_text = out.display().to_string();
@@ -35,7 +33,7 @@ fn sigint_stops_the_run_with_exit_2_and_removes_its_shared_memory() {
 
 #[test]
 fn after_a_sigkilled_supervisor_the_next_run_leaves_no_shared_memory() {
-    let _one = exclusive();
+    let _guard = exclusive();
     let before = iceoryx2_files();
     let out = out_dir("sigkill");
     let out_text = out.display().to_string();

@@ -8,8 +8,10 @@ use herding_runtime::ZeroCopySend;
 use herding_runtime::node::RunPrefix;
 use herding_runtime::supervisor::RunFootprint;
 
-/// The test node binary (src/bin/testnode.rs).
-pub const TESTNODE: &str = env!("CARGO_BIN_EXE_herd-runtime-testnode");
+/// The runtime's test node binary (`runtime/src/bin/testnode.rs`).
+pub fn testnode() -> PathBuf {
+    crate::support::programs().join("herd-runtime-testnode")
+}
 
 /// Must match `Probe` in src/bin/testnode.rs (same type name, size, alignment).
 #[repr(C)]

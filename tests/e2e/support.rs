@@ -1,18 +1,34 @@
-//! What the end-to-end tests share: the built programs (`herd` and the stage binaries,
-//! brought up to date once per test binary with the same profile), running `herd run` with a time
-//! limit, the in-process reference trajectory, and the host's iceoryx2 files.
+//! What the tests share: the guards that keep them apart in one process, the built programs
+//! (`herd`, the stage binaries and the runtime's test node, brought up to date once with
+//! the same profile), running `herd run` with a time limit, the in-process reference
+//! trajectory, and the host's iceoryx2 files.
 #![allow(dead_code)]
 
 use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Output, Stdio};
-use std::sync::{Mutex, MutexGuard, OnceLock};
+use std::sync::{OnceLock, RwLock, RwLockReadGuard, RwLockWriteGuard};
 use std::time::{Duration, Instant};
 
-use herding::world::{PerfectLinks, World, WorldOptions};
-use herding_policy::choice::build_strategy;
+use herding::world::{PerfectLinks, World};
+use herding_policy::choice::Strategy;
 use herding_services::constellation::Constellation;
-use herding_services::trajectory::{header, world_row};
+use herding_services::trajectory::{header, row};
+
+/// Taken by every test: exclusively ([`exclusive`]) or shared ([`shared`]).
+static ALONE: RwLock<()> = RwLock::new(());
+
+/// The guard of a test that must run alone in the process: it starts processes, uses
+/// iceoryx2 (whose files on the host it checks before and after), measures time against
+/// deadlines, or keeps the cores busy. Hold it for the whole test.
+pub fn exclusive() -> RwLockWriteGuard<'static, ()> {
+    ALONE.write().unwrap_or_else(|e| e.into_inner())
+}
+
+/// The guard of a light in-process test, which may run beside other light ones.
+pub fn shared() -> RwLockReadGuard<'static, ()> {
+    ALONE.read().unwrap_or_else(|e| e.into_inner())
+}
 
 /// The target folder of this profile (the test executable lives in `<dir>/deps`).
 fn profile_dir() -> PathBuf {
@@ -20,8 +36,8 @@ fn profile_dir() -> PathBuf {
     exe.parent().and_then(Path::parent).expect("target/<profile>/deps/<test>").to_path_buf()
 }
 
-/// Builds `herd` and the stage programs once (same profile as the tests) and returns
-/// the folder holding them.
+/// Builds `herd`, the stage programs and the runtime's test node once (same profile as
+/// the tests) and returns the folder holding them.
 pub fn programs() -> &'static Path {
     static DIR: OnceLock<PathBuf> = OnceLock::new();
     DIR.get_or_init(|| {
@@ -43,11 +59,14 @@ pub fn programs() -> &'static Path {
     })
 }
 
-/// One `herd run` at a time per test binary (so that the host's shared-memory files
-/// before and after belong to it); the guard is held for the whole test.
-pub fn exclusive() -> MutexGuard<'static, ()> {
-    static LOCK: Mutex<()> = Mutex::new(());
-    LOCK.lock().unwrap_or_else(|e| e.into_inner())
+/// The `herd` program.
+pub fn herd_program() -> PathBuf {
+    programs().join("herd")
+}
+
+/// `herd` with `args` (any command) to its end, from the test's working folder.
+pub fn herd_cli(args: &[&str]) -> Output {
+    Command::new(herd_program()).args(args).output().expect("the herd binary runs")
 }
 
 /// A fresh output folder for one run.
@@ -60,7 +79,7 @@ pub fn out_dir(name: &str) -> PathBuf {
 
 /// `herd run` with `args` (not yet waited for).
 pub fn spawn_herd(args: &[&str]) -> Child {
-    Command::new(programs().join("herd"))
+    Command::new(herd_program())
         .arg("run")
         .args(args)
         .stdout(Stdio::piped())
@@ -117,14 +136,20 @@ pub fn herd_summary(args: &[&str], out: &Path, code: i32) -> serde_json::Value {
 pub fn in_process_trajectory(seed: u64, steps: u32) -> String {
     let mut c = Constellation::default_embedded();
     c.seed = seed;
+    in_process_trajectory_of(&c, steps)
+}
+
+/// The in-process twin of the constellation `c` (its mission, World options and strategy,
+/// perfect links): its trajectory rows with the header, `steps` steps at most.
+pub fn in_process_trajectory_of(c: &Constellation, steps: u32) -> String {
     let mission = c.mission().unwrap();
-    let mut world = World::new(&mission.scenario, mission.start.clone(), seed, WorldOptions::default());
-    let mut strategy = build_strategy(c.strategy, c.model.as_deref()).unwrap();
+    let mut world = World::new(&mission.scenario, mission.start.clone(), c.seed, mission.options);
+    let mut strategy = Strategy::load(c.strategy, c.model.as_deref()).unwrap().instance();
     strategy.reset(&world.context);
+    let dt = mission.context.model.dt;
     let mut text = header(mission.defenders(), mission.attackers()) + "\n";
     while world.outcome.is_none() && world.step < steps {
-        let record = world.step(strategy.as_mut(), &mut PerfectLinks).clone();
-        text.push_str(&world_row(&world, &record));
+        text.push_str(&row(world.step(strategy.as_mut(), &mut PerfectLinks), dt));
         text.push('\n');
     }
     text

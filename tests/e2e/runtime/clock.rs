@@ -1,5 +1,6 @@
 //! The realtime clock against the wall: misses only when a step overruns.
 
+use crate::support::exclusive;
 use std::time::Duration;
 
 use herding_runtime::clock::{Clock, ManualClock, MonotonicTime, RealtimeClock};
@@ -19,6 +20,7 @@ fn run_30_steps(stall: Duration) -> (RealtimeClock, Vec<(u64, MonotonicTime)>) {
 
 #[test]
 fn fifteen_hertz_for_thirty_steps_has_no_misses_and_keeps_the_grid() {
+    let _guard = exclusive();
     let (clock, starts) = run_30_steps(Duration::ZERO);
     assert_eq!(clock.misses(), 0, "missed {:?}", clock.missed_steps());
     assert_eq!(starts.len(), 30);
@@ -33,6 +35,7 @@ fn fifteen_hertz_for_thirty_steps_has_no_misses_and_keeps_the_grid() {
 
 #[test]
 fn a_100_ms_stall_costs_exactly_one_miss() {
+    let _guard = exclusive();
     // 100 ms = 1.5 T: step 10 overruns its deadline 11T; step 11 starts late
     // but ends before 12T, so the grid is regained.
     let (clock, starts) = run_30_steps(Duration::from_millis(100));
@@ -43,6 +46,7 @@ fn a_100_ms_stall_costs_exactly_one_miss() {
 
 #[test]
 fn a_150_ms_stall_costs_two_misses() {
+    let _guard = exclusive();
     // 150 ms = 2.25 T: step 10 ends after 12T, so step 11 misses 12T too.
     let (clock, _) = run_30_steps(Duration::from_millis(150));
     assert_eq!(clock.missed_steps(), &[10, 11]);
@@ -50,6 +54,7 @@ fn a_150_ms_stall_costs_two_misses() {
 
 #[test]
 fn shared_epoch_puts_two_clocks_on_one_grid() {
+    let _guard = exclusive();
     let epoch = MonotonicTime::now() + Duration::from_millis(20);
     let a = RealtimeClock::with_epoch(epoch, 15.0, None);
     let b = RealtimeClock::with_epoch(epoch, 15.0, None).starting_at(5);
@@ -59,6 +64,7 @@ fn shared_epoch_puts_two_clocks_on_one_grid() {
 
 #[test]
 fn manual_clock_gives_only_released_steps() {
+    let _guard = exclusive();
     let mut clock = ManualClock::new(Duration::from_millis(5));
     assert_eq!(clock.next_step(), None);
     clock.release(2);

@@ -1,10 +1,9 @@
 //! The supervisor with real child processes (src/bin/testnode.rs `child`).
 
-mod common;
-
+use crate::support::exclusive;
 use std::time::Duration;
 
-use common::{TESTNODE, assert_no_files_left};
+use super::common::{assert_no_files_left, testnode};
 use herding_runtime::fault::{FaultEvent, KillSpec};
 use herding_runtime::node::RunPrefix;
 use herding_runtime::supervisor::{
@@ -12,7 +11,7 @@ use herding_runtime::supervisor::{
 };
 
 fn child(name: &str) -> ChildSpec {
-    ChildSpec::new(name, TESTNODE).args(["child"])
+    ChildSpec::new(name, testnode()).args(["child"])
 }
 
 fn config(tag: &str) -> SupervisorConfig {
@@ -23,6 +22,7 @@ fn config(tag: &str) -> SupervisorConfig {
 
 #[test]
 fn a_killed_child_is_restarted_counted_and_logged_with_its_step() {
+    let _guard = exclusive();
     let config = config("restart");
     let prefix = config.prefix.clone();
     let mut supervisor = Supervisor::new(config, vec![child("a"), child("b")]).unwrap();
@@ -54,6 +54,7 @@ fn a_killed_child_is_restarted_counted_and_logged_with_its_step() {
 
 #[test]
 fn a_silent_child_is_killed_after_the_heartbeat_timeout_and_restarted() {
+    let _guard = exclusive();
     let mut config = config("hang");
     config.heartbeat_timeout = Some(Duration::from_millis(300));
     let prefix = config.prefix.clone();
@@ -70,6 +71,7 @@ fn a_silent_child_is_killed_after_the_heartbeat_timeout_and_restarted() {
 
 #[test]
 fn children_that_finish_end_the_run_without_restarts() {
+    let _guard = exclusive();
     let config = config("finish");
     let prefix = config.prefix.clone();
     let short = |n: &str| child(n).env("HERD_TEST_STEPS", "5").env("HERD_TEST_PERIOD_MS", "10");
@@ -86,6 +88,7 @@ fn children_that_finish_end_the_run_without_restarts() {
 
 #[test]
 fn a_child_that_waits_for_the_start_signal_begins_only_after_every_child_is_ready() {
+    let _guard = exclusive();
     let config = config("startgate");
     let prefix = config.prefix.clone();
     let logs = std::env::temp_dir().join(format!("herd-startgate-{}", std::process::id()));
@@ -126,6 +129,7 @@ fn a_child_that_waits_for_the_start_signal_begins_only_after_every_child_is_read
 
 #[test]
 fn a_failing_child_without_restarts_left_makes_the_supervisor_give_up() {
+    let _guard = exclusive();
     let config = config("giveup");
     let failing = child("f")
         .env("HERD_TEST_STEPS", "3")
@@ -143,6 +147,7 @@ fn a_failing_child_without_restarts_left_makes_the_supervisor_give_up() {
 
 #[test]
 fn a_child_that_never_reports_ready_is_named_in_the_error() {
+    let _guard = exclusive();
     let mut config = config("notready");
     config.ready_timeout = Duration::from_millis(400);
     config.shutdown_grace = Duration::from_millis(300);
@@ -161,6 +166,7 @@ fn a_child_that_never_reports_ready_is_named_in_the_error() {
 
 #[test]
 fn duplicate_names_are_refused() {
+    let _guard = exclusive();
     let err = Supervisor::new(config("dup"), vec![child("a"), child("a")]).unwrap_err();
     assert!(matches!(err, SupervisorError::DuplicateName(n) if n == "a"));
 }

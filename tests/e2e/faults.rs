@@ -1,12 +1,10 @@
 //! Injected faults: lossy links and a killed defender.
 
-mod support;
-
-use support::*;
+use crate::support::*;
 
 #[test]
 fn forty_percent_packet_loss_drops_forty_percent_of_the_link_packets() {
-    let _one = exclusive();
+    let _guard = exclusive();
     let before = iceoryx2_files();
     let out = out_dir("loss");
     let summary = herd_summary(&["--loss", "0.4"], &out, 0);
@@ -31,7 +29,7 @@ fn forty_percent_packet_loss_drops_forty_percent_of_the_link_packets() {
 
 #[test]
 fn killed_defender_is_restarted_counted_and_the_mission_completes() {
-    let _one = exclusive();
+    let _guard = exclusive();
     let before = iceoryx2_files();
     let out = out_dir("kill");
     let file = constellation_with(&out, "[[fault]]\nkill = { process = \"defender-3\", step = 50 }\n");
@@ -45,7 +43,7 @@ fn killed_defender_is_restarted_counted_and_the_mission_completes() {
 /// the relayed estimates.
 #[test]
 fn relayed_estimates_keep_the_link_loss_and_the_restart() {
-    let _one = exclusive();
+    let _guard = exclusive();
     let before = iceoryx2_files();
     let out = out_dir("kill-relay");
     let file = constellation_with(&out, "[[fault]]\nkill = { process = \"defender-3\", step = 50 }\n");

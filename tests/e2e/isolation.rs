@@ -1,14 +1,12 @@
 //! Two constellations on one host at once do not interfere.
 
-mod support;
-
 use std::time::Duration;
 
-use support::*;
+use crate::support::*;
 
 #[test]
 fn two_constellations_at_once_give_the_same_results_as_alone() {
-    let _one = exclusive();
+    let _guard = exclusive();
     let before = iceoryx2_files();
     let (a, b) = (out_dir("together-a"), out_dir("together-b"));
     let (a_text, b_text) = (a.display().to_string(), b.display().to_string());

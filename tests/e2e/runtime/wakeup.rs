@@ -11,13 +11,12 @@
 //! publishers answering at once) for thousands of steps and fails on any wait that
 //! outlasts the answers by orders of magnitude.
 
-mod common;
-
+use crate::support::exclusive;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Duration;
 
-use common::{Probe, assert_no_files_left};
+use super::common::{Probe, assert_no_files_left};
 use herding_runtime::clock::MonotonicTime;
 use herding_runtime::node::{RunPrefix, RuntimeNode};
 use herding_runtime::supervisor::RunFootprint;
@@ -34,6 +33,7 @@ fn qos() -> TopicQos {
 
 #[test]
 fn replies_of_many_publishers_wake_the_collector_every_step() {
+    let _guard = exclusive();
     let prefix = RunPrefix::unique("wakeup");
     let footprint;
     {

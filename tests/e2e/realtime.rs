@@ -1,8 +1,6 @@
 //! Realtime at 15 Hz: no misses, and an injected stall costs exactly the expected misses.
 
-mod support;
-
-use support::*;
+use crate::support::*;
 
 fn misses(summary: &serde_json::Value) -> Vec<(String, u64, Vec<u64>)> {
     summary["misses"]
@@ -18,13 +16,12 @@ fn misses(summary: &serde_json::Value) -> Vec<(String, u64, Vec<u64>)> {
 
 /// The plant began every step on its tick: no step of its own ran past its period.
 fn assert_plant_kept_its_clock(summary: &serde_json::Value) {
-    let mission = &summary["mission"];
-    assert_eq!(mission["clock_misses"].as_u64(), Some(0), "the plant overran steps {}", mission["clock_missed_steps"]);
+    assert_eq!(summary["clock_misses"].as_u64(), Some(0), "the plant overran steps {}", summary["clock_missed_steps"]);
 }
 
 #[test]
 fn realtime_at_fifteen_hz_for_150_steps_misses_no_deadline() {
-    let _one = exclusive();
+    let _guard = exclusive();
     let before = iceoryx2_files();
     let out = out_dir("realtime");
     let summary = herd_summary(&["--mode", "realtime", "--rate", "15", "--steps", "150"], &out, 0);
@@ -46,7 +43,7 @@ fn realtime_at_fifteen_hz_for_150_steps_misses_no_deadline() {
 
 #[test]
 fn a_100_ms_stall_of_the_controller_costs_exactly_one_held_command() {
-    let _one = exclusive();
+    let _guard = exclusive();
     let before = iceoryx2_files();
     let out = out_dir("stall");
     let file = constellation_with(&out, "[[fault]]\ndelay = { process = \"controller\", step = 40, delay_ms = 100 }\n");

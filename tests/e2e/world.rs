@@ -1,5 +1,6 @@
 //! Behaviour of the whole world: determinism, outcomes, and the scripted strategy.
 
+use crate::support::shared;
 use herding::InitKind;
 use herding::formation::FormationRate;
 use herding::scenario::{HiddenSource, Scenario};
@@ -36,6 +37,7 @@ impl DefenderStrategy for StandStill {
 
 #[test]
 fn same_seed_gives_identical_trajectory_and_different_seeds_differ() {
+    let _guard = shared();
     let scenario = Scenario::builtin("train").unwrap();
     let trace = |seed: u64| {
         let mut world = start_world(&scenario, seed, InitKind::Mixed);
@@ -57,6 +59,7 @@ fn same_seed_gives_identical_trajectory_and_different_seeds_differ() {
 
 #[test]
 fn without_defenders_the_swarm_breaches() {
+    let _guard = shared();
     let scenario = Scenario::builtin("train").unwrap();
     let mut start = scenario.sample_start(&mut mission_rng(3, START_STREAM), Some(InitKind::Front), None);
     start.defenders.clear();
@@ -66,6 +69,7 @@ fn without_defenders_the_swarm_breaches() {
 
 #[test]
 fn a_formation_that_stands_still_in_front_of_the_swarm_is_not_crossed() {
+    let _guard = shared();
     let scenario = noise_free_train();
     for seed in 0..5 {
         let mut world = start_world(&scenario, seed, InitKind::Front);
@@ -79,6 +83,7 @@ fn a_formation_that_stands_still_in_front_of_the_swarm_is_not_crossed() {
 /// here 40 trials each, at least 36).
 #[test]
 fn scripted_strategy_surrounds_noise_free_train_starts() {
+    let _guard = shared();
     let scenario = noise_free_train();
     for init in [InitKind::Front, InitKind::Behind] {
         let mut surrounded = 0;

@@ -1,12 +1,10 @@
 //! Bad input gets a clear error and exit code 2.
 
-mod support;
-
-use support::*;
+use crate::support::*;
 
 #[test]
 fn a_bad_constellation_file_is_a_clear_error_with_exit_2() {
-    let _one = exclusive();
+    let _guard = exclusive();
     let out = out_dir("bad");
     let path = out.join("bad.toml");
     std::fs::write(&path, "scenario = \"train\"\nspeed_of_light = 3\n").unwrap();
@@ -22,7 +20,7 @@ fn a_bad_constellation_file_is_a_clear_error_with_exit_2() {
 
 #[test]
 fn a_missing_stage_program_is_named_in_the_error() {
-    let _one = exclusive();
+    let _guard = exclusive();
     let dir = out_dir("lonely-herd");
     std::fs::copy(programs().join("herd"), dir.join("herd")).unwrap();
     let output = std::process::Command::new(dir.join("herd"))

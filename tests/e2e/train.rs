@@ -1,17 +1,18 @@
 //! `herd train` end to end on a tiny budget: the files it writes, the checkpoint it
 //! leaves being usable by `herd eval --strategy policy --model`, and `--resume`.
 
+use herding_policy::herding_training::read_train_csv;
+
+use crate::support::{herd_cli, out_dir, shared};
 use std::path::PathBuf;
-use std::process::{Command, Output};
+use std::process::Output;
 
 fn herd(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_herd")).args(args).output().expect("the herd binary runs")
+    herd_cli(args)
 }
 
 fn temp_dir(test: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("herd-train-{}-{test}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    dir
+    out_dir(&format!("train-{test}"))
 }
 
 /// A few-second run: 3 demonstration episodes, 50 cloning steps, 3 RL episodes of at
@@ -44,6 +45,7 @@ fn tiny_train(out: &str, extra: &[&str]) -> Output {
 
 #[test]
 fn a_tiny_td3bc_run_writes_log_checkpoints_figure_and_evaluation() {
+    let _guard = shared();
     let dir = temp_dir("td3bc");
     let out = dir.to_str().unwrap();
     let output = tiny_train(out, &[]);
@@ -51,15 +53,22 @@ fn a_tiny_td3bc_run_writes_log_checkpoints_figure_and_evaluation() {
     assert_eq!(output.status.code(), Some(0), "{stderr}");
 
     let csv = std::fs::read_to_string(dir.join("train.csv")).unwrap();
-    let lines: Vec<&str> = csv.lines().collect();
-    assert!(lines[0].starts_with("episode,steps,return,outcome,success,critic_loss,bc_loss"));
-    assert_eq!(lines.len(), 4, "a header and one row per episode:\n{csv}");
-    for (k, row) in lines[1..].iter().enumerate() {
-        let fields: Vec<&str> = row.split(',').collect();
-        assert_eq!(fields[0], k.to_string());
-        let steps: u32 = fields[1].parse().unwrap();
-        assert!((1..=40).contains(&steps), "{row}");
+    let header = csv.lines().next().unwrap();
+    assert_eq!(
+        header,
+        "episode,steps,return,outcome,success,critic_loss,mean_q,actor_loss,bc_loss,start,hidden_drawn,actor_frozen,time_s"
+    );
+    let rows = read_train_csv(&dir.join("train.csv")).unwrap();
+    assert_eq!(rows.len(), 3, "one row per episode:\n{csv}");
+    for (k, row) in rows.iter().enumerate() {
+        assert_eq!(row.episode, k);
+        assert!((1..=40).contains(&row.steps), "{row:?}");
+        assert!(row.critic_loss.is_some() && row.mean_q.is_some(), "the critic learns from the first step: {row:?}");
+        if row.actor_frozen == 1 {
+            assert!(row.actor_loss.is_none(), "no actor update while frozen: {row:?}");
+        }
     }
+    assert!(rows[0].actor_frozen == 1 || rows[0].steps >= 30, "30 frozen steps come first: {:?}", rows[0]);
     for file in [
         "model/metadata.json",
         "model/actor.bpk",
@@ -78,7 +87,7 @@ fn a_tiny_td3bc_run_writes_log_checkpoints_figure_and_evaluation() {
     assert!(meta["command_line"].as_str().unwrap().contains("--episodes 3"));
     let eval: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(dir.join("eval.json")).unwrap()).unwrap();
-    assert_eq!(eval["eval_front"]["episodes"], 2);
+    assert_eq!(eval["eval_front"]["trials"], 2);
     assert_eq!(eval["reward_scale"], 0.01);
 
     // The model drives `herd eval`.
@@ -111,6 +120,7 @@ fn a_tiny_td3bc_run_writes_log_checkpoints_figure_and_evaluation() {
 
 #[test]
 fn a_missing_model_is_a_one_line_error() {
+    let _guard = shared();
     let dir = temp_dir("missing-model");
     let output = herd(&["eval", "--trials", "1", "--strategy", "policy", "--model", dir.to_str().unwrap()]);
     assert_eq!(output.status.code(), Some(2));

@@ -1,11 +1,12 @@
 //! The `herd` binary end to end: exit codes, error messages, the files `sim` writes and
 //! the reproducibility of `eval --json`.
 
+use crate::support::{herd_cli, out_dir, shared};
 use std::path::PathBuf;
-use std::process::{Command, Output};
+use std::process::Output;
 
 fn herd(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_herd")).args(args).output().expect("the herd binary runs")
+    herd_cli(args)
 }
 
 fn stderr(output: &Output) -> String {
@@ -14,10 +15,7 @@ fn stderr(output: &Output) -> String {
 
 /// A fresh, empty folder for one test.
 fn temp_dir(test: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("herd-cli-{}-{test}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
+    out_dir(&format!("cli-{test}"))
 }
 
 /// Asserts exit code 2 and a single `error: ...` line on stderr; returns that line.
@@ -33,6 +31,7 @@ fn assert_bad_input(output: &Output) -> String {
 
 #[test]
 fn unknown_scenario_exits_2_with_a_one_line_error() {
+    let _guard = shared();
     let dir = temp_dir("unknown");
     let output = herd(&["sim", "--scenario", "no-such-name", "--out", dir.to_str().unwrap()]);
     let line = assert_bad_input(&output);
@@ -42,6 +41,7 @@ fn unknown_scenario_exits_2_with_a_one_line_error() {
 
 #[test]
 fn scenario_file_with_an_unknown_key_exits_2_naming_the_key() {
+    let _guard = shared();
     let shown = herd(&["scenario", "show", "train"]);
     assert_eq!(shown.status.code(), Some(0), "{}", stderr(&shown));
     let dir = temp_dir("unknown-key");
@@ -59,6 +59,7 @@ fn scenario_file_with_an_unknown_key_exits_2_naming_the_key() {
 
 #[test]
 fn too_many_defenders_exits_2_naming_the_limit() {
+    let _guard = shared();
     let dir = temp_dir("too-many");
     let output = herd(&["sim", "--set", "defenders.count=100", "--out", dir.to_str().unwrap()]);
     let line = assert_bad_input(&output);
@@ -68,12 +69,14 @@ fn too_many_defenders_exits_2_naming_the_limit() {
 
 #[test]
 fn a_malformed_override_exits_2() {
+    let _guard = shared();
     let output = herd(&["eval", "--trials", "1", "--set", "model.dt", "--json"]);
     assert_bad_input(&output);
 }
 
 #[test]
 fn a_missing_or_corrupt_policy_checkpoint_is_a_clear_error() {
+    let _guard = shared();
     let dir = temp_dir("policy");
     let missing = dir.join("no-model");
     let output =
@@ -92,6 +95,7 @@ fn a_missing_or_corrupt_policy_checkpoint_is_a_clear_error() {
 
 #[test]
 fn the_shipped_policy_is_the_default_and_delivers_seed_zero() {
+    let _guard = shared();
     let dir = temp_dir("shipped");
     let output = herd(&["sim", "--out", dir.to_str().unwrap()]);
     assert_eq!(output.status.code(), Some(0), "{}", stderr(&output));
@@ -103,6 +107,7 @@ fn the_shipped_policy_is_the_default_and_delivers_seed_zero() {
 
 #[test]
 fn scenario_list_names_train_and_show_prints_valid_toml() {
+    let _guard = shared();
     let list = herd(&["scenario", "list"]);
     assert_eq!(list.status.code(), Some(0));
     let names = String::from_utf8(list.stdout).unwrap();
@@ -118,6 +123,7 @@ fn scenario_list_names_train_and_show_prints_valid_toml() {
 
 #[test]
 fn sim_writes_summary_trajectory_and_figures() {
+    let _guard = shared();
     let dir = temp_dir("sim");
     let output = herd(&["sim", "--scenario", "train", "--seed", "1", "--out", dir.to_str().unwrap()]);
     let code = output.status.code();
@@ -164,6 +170,7 @@ fn eval_json(seed: &str) -> serde_json::Value {
 
 #[test]
 fn eval_json_has_the_fields_and_the_same_seed_gives_the_same_numbers() {
+    let _guard = shared();
     let mut first = eval_json("11");
     for field in [
         "trials",
@@ -199,6 +206,7 @@ fn eval_json_has_the_fields_and_the_same_seed_gives_the_same_numbers() {
 
 #[test]
 fn eval_with_mixed_starts_breaks_results_down_by_start() {
+    let _guard = shared();
     let output = herd(&["eval", "--trials", "4", "--init", "mixed", "--json"]);
     assert_eq!(output.status.code(), Some(0), "stderr: {}", stderr(&output));
     let report: serde_json::Value = serde_json::from_slice(&output.stdout).unwrap();

@@ -2,11 +2,10 @@
 //! (Alone in its test binary: it counts the process's mappings, which other tests in
 //! the same process would change meanwhile.)
 
-mod common;
-
+use crate::support::exclusive;
 use std::time::Duration;
 
-use common::{Probe, assert_no_files_left};
+use super::common::{Probe, assert_no_files_left};
 use herding_runtime::clock::MonotonicTime;
 use herding_runtime::node::{RunPrefix, RuntimeNode};
 use herding_runtime::supervisor::RunFootprint;
@@ -19,6 +18,7 @@ fn shared_memory_mappings() -> usize {
 
 #[test]
 fn connect_maps_a_new_publishers_segment_before_the_first_receive() {
+    let _guard = exclusive();
     let prefix = RunPrefix::unique("connect");
     let footprint;
     {

@@ -2,15 +2,13 @@
 //! `iox2 service list` reads: every topic of the run under its prefix while it runs,
 //! nothing after.
 
-mod support;
-
 use std::process::Command;
 use std::time::{Duration, Instant};
 
+use crate::support::*;
 use herding_runtime::RunPrefix;
 use herding_runtime::supervisor::{HEARTBEAT_TOPIC, START_TOPIC};
 use herding_services::ports::names;
-use support::*;
 
 /// The topics of a constellation with direct estimates (ARCHITECTURE.md) and the
 /// supervisor's two.
@@ -27,7 +25,7 @@ const TOPICS: [&str; 8] = [
 
 #[test]
 fn the_runs_services_are_listed_while_it_runs_and_gone_after() {
-    let _one = exclusive();
+    let _guard = exclusive();
     let before = iceoryx2_files();
     let out = out_dir("discovery");
     let out_text = out.display().to_string();

@@ -3,20 +3,20 @@
 //! Alone in its own test binary: any node created on the host cleans dead
 //! nodes, so a parallel test could hide the leak this test first asserts.
 
-mod common;
-
+use crate::support::exclusive;
 use std::io::BufRead;
 use std::process::{Command, Stdio};
 use std::time::Duration;
 
-use common::{TESTNODE, eventually};
+use super::common::{eventually, testnode};
 use herding_runtime::node::RunPrefix;
 use herding_runtime::supervisor::{RunFootprint, Supervisor, SupervisorConfig, dead_node_pids};
 
 #[test]
 fn a_sigkilled_runs_leftovers_are_removed_by_the_next_run() {
+    let _guard = exclusive();
     let crashed = RunPrefix::unique("crashed");
-    let mut echo = Command::new(TESTNODE)
+    let mut echo = Command::new(testnode())
         .args(["echo", crashed.run_id(), "in", "out", "1"])
         .stdout(Stdio::piped())
         .spawn()

@@ -1,12 +1,10 @@
 //! The lockstep constellation without faults reproduces the in-process World bit for bit.
 
-mod support;
-
-use support::*;
+use crate::support::*;
 
 #[test]
 fn lockstep_constellation_reproduces_the_in_process_trajectory_exactly() {
-    let _one = exclusive();
+    let _guard = exclusive();
     let steps = 150;
     // The last run waits the low-latency way (polling, SCHED_FIFO where allowed): how a
     // stage waits must not change what it computes.

@@ -1,11 +1,10 @@
 //! Topics between processes and within one: round trip, lockstep order, cleanup.
 
-mod common;
-
+use crate::support::exclusive;
 use std::process::Command;
 use std::time::Duration;
 
-use common::{Probe, TESTNODE, assert_no_files_left, eventually};
+use super::common::{Probe, assert_no_files_left, eventually, testnode};
 use herding_runtime::clock::{Clock, LockstepClock, MonotonicTime};
 use herding_runtime::node::{RunPrefix, RuntimeNode};
 use herding_runtime::supervisor::RunFootprint;
@@ -24,7 +23,7 @@ fn round_trip(mode: WaitMode) {
         let publisher = ping.publisher(0).unwrap();
         let mut replies = pong.subscriber().unwrap();
         replies.set_wait_mode(mode);
-        let mut echo = Command::new(TESTNODE)
+        let mut echo = Command::new(testnode())
             .args(["echo", prefix.run_id(), "ping", "pong", &STEPS.to_string()])
             .stdout(std::process::Stdio::null())
             .spawn()
@@ -54,16 +53,19 @@ fn round_trip(mode: WaitMode) {
 
 #[test]
 fn messages_round_trip_between_two_processes_blocking() {
+    let _guard = exclusive();
     round_trip(WaitMode::Block);
 }
 
 #[test]
 fn messages_round_trip_between_two_processes_spin_then_block() {
+    let _guard = exclusive();
     round_trip(WaitMode::SpinThenBlock(Duration::from_micros(50)));
 }
 
 #[test]
 fn steps_are_delivered_in_step_order_and_stale_ones_dropped() {
+    let _guard = exclusive();
     let prefix = RunPrefix::unique("order");
     let footprint;
     {
@@ -96,6 +98,7 @@ fn steps_are_delivered_in_step_order_and_stale_ones_dropped() {
 
 #[test]
 fn collect_step_gathers_one_message_per_source_until_the_deadline() {
+    let _guard = exclusive();
     let prefix = RunPrefix::unique("collect");
     let footprint;
     {
@@ -125,6 +128,7 @@ fn collect_step_gathers_one_message_per_source_until_the_deadline() {
 
 #[test]
 fn too_many_publishers_is_an_error_not_a_panic() {
+    let _guard = exclusive();
     let prefix = RunPrefix::unique("limits");
     let node = RuntimeNode::create(&prefix, "test").unwrap();
     let topic = Topic::<Probe>::open_or_create(&node, "t", &TopicQos::for_counts(1, 1, 2)).unwrap();
@@ -134,6 +138,7 @@ fn too_many_publishers_is_an_error_not_a_panic() {
 
 #[test]
 fn a_runs_services_are_listed_under_its_prefix_while_they_exist() {
+    let _guard = exclusive();
     let prefix = RunPrefix::unique("listed");
     let other = RunPrefix::unique("listed");
     {

@@ -1,0 +1,197 @@
+//! One mission in process, the one way every command runs one (`herd sim`, `herd eval`,
+//! the experiments and the training's evaluations): a scenario, a strategy, the start's
+//! choices, the world options and the links, then [`MissionPlan::run`] with a seed.
+//!
+//! ```text
+//! start  = scenario.sample_start(mission_rng(seed, START), init, hidden)
+//! world  = World::new(scenario, start, seed, options)      (seed also seeds the sensing)
+//! links  = the plan's link model for this seed              (perfect by default)
+//! step until the outcome, each step's record to the caller; only World::step is timed
+//! ```
+
+use std::panic::{AssertUnwindSafe, catch_unwind};
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+use herding::Outcome;
+use herding::scenario::{HiddenSource, InitKind, InitialState, Scenario};
+use herding::world::{LinkDelivery, PerfectLinks, START_STREAM, StepRecord, World, WorldOptions, mission_rng};
+use thiserror::Error;
+
+use crate::choice::Strategy;
+
+/// The links of the mission with a given seed (e.g. the runtime's seeded packet loss).
+pub type LinkModel = Arc<dyn Fn(u64) -> Box<dyn LinkDelivery + Send> + Send + Sync>;
+
+/// Why a mission could not be run to its end.
+#[derive(Debug, Error)]
+pub enum MissionError {
+    /// The model panicked; the seed reproduces it.
+    #[error("the model panicked in the mission with seed {seed}: {message}")]
+    Panicked {
+        /// The mission's seed.
+        seed: u64,
+        /// The panic's message.
+        message: String,
+    },
+    /// The worker threads of an evaluation could not be started.
+    #[error("cannot start {threads} worker threads: {reason}")]
+    Threads {
+        /// How many were asked for.
+        threads: usize,
+        /// What went wrong.
+        reason: String,
+    },
+}
+
+/// Everything that fixes a mission except its seed.
+#[derive(Clone)]
+pub struct MissionPlan {
+    /// The scenario (with any overrides applied).
+    pub scenario: Scenario,
+    /// Who decides the formation in the defending phase.
+    pub strategy: Strategy,
+    /// Where the formation starts (`None`: the scenario's default).
+    pub init: Option<InitKind>,
+    /// Fixed or drawn hidden attacker parameters (`None`: the scenario's default).
+    pub hidden: Option<HiddenSource>,
+    /// Options of the World (end on surround, perturbed start estimates, sensor dropout).
+    pub options: WorldOptions,
+    /// The defender-to-defender links (`None`: every message arrives).
+    pub links: Option<LinkModel>,
+}
+
+impl std::fmt::Debug for MissionPlan {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("MissionPlan")
+            .field("scenario", &self.scenario.name)
+            .field("strategy", &self.strategy.kind())
+            .field("init", &self.init)
+            .field("hidden", &self.hidden)
+            .field("options", &self.options)
+            .field("lossy_links", &self.links.is_some())
+            .finish()
+    }
+}
+
+/// A finished mission.
+pub struct MissionRun {
+    /// The world at the end.
+    pub world: World,
+    /// The start it ran from (its `init` is front or behind, as drawn).
+    pub start: InitialState,
+    /// How it ended.
+    pub outcome: Outcome,
+    /// Time spent inside `World::step`, summed over the mission.
+    pub stepping: Duration,
+}
+
+impl MissionRun {
+    /// Mean compute time of one world step, µs.
+    pub fn step_time_us(&self) -> f64 {
+        if self.world.step == 0 { 0.0 } else { self.stepping.as_secs_f64() * 1e6 / f64::from(self.world.step) }
+    }
+}
+
+impl MissionPlan {
+    /// A plan on `scenario` with `strategy`, the scenario's starts, default options and
+    /// perfect links.
+    pub fn new(scenario: Scenario, strategy: Strategy) -> Self {
+        Self { scenario, strategy, init: None, hidden: None, options: WorldOptions::default(), links: None }
+    }
+
+    /// The start of the mission with `seed` (drawn from the START stream of `seed`).
+    pub fn start(&self, seed: u64) -> InitialState {
+        self.scenario.sample_start(&mut mission_rng(seed, START_STREAM), self.init, self.hidden)
+    }
+
+    /// Runs the mission with `seed` to its end, handing every step's record to `on_step`;
+    /// only the `World::step` calls are timed. A panic inside the model becomes an error
+    /// that names the seed, so that it can be reproduced.
+    pub fn run(&self, seed: u64, on_step: impl FnMut(&StepRecord)) -> Result<MissionRun, MissionError> {
+        catch_unwind(AssertUnwindSafe(|| self.run_unguarded(seed, on_step))).map_err(|payload| {
+            let message = payload
+                .downcast_ref::<&str>()
+                .map(|s| s.to_string())
+                .or_else(|| payload.downcast_ref::<String>().cloned())
+                .unwrap_or_else(|| "unknown panic".into());
+            MissionError::Panicked { seed, message }
+        })
+    }
+
+    fn run_unguarded(&self, seed: u64, mut on_step: impl FnMut(&StepRecord)) -> MissionRun {
+        let start = self.start(seed);
+        let mut world = World::new(&self.scenario, start.clone(), seed, self.options);
+        let mut strategy = self.strategy.instance();
+        let mut links: Box<dyn LinkDelivery + Send> = match &self.links {
+            Some(model) => model(seed),
+            None => Box::new(PerfectLinks),
+        };
+        strategy.reset(&world.context);
+        let mut stepping = Duration::ZERO;
+        let outcome = loop {
+            if let Some(outcome) = world.outcome {
+                break outcome;
+            }
+            let clock = Instant::now();
+            let record = world.step(strategy.as_mut(), links.as_mut());
+            stepping += clock.elapsed();
+            on_step(record);
+        };
+        MissionRun { world, start, outcome, stepping }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Every message is lost.
+    struct Deaf;
+
+    impl LinkDelivery for Deaf {
+        fn delivered(&mut self, _step: u32, _from: usize, _to: usize) -> bool {
+            false
+        }
+    }
+
+    fn plan() -> MissionPlan {
+        MissionPlan::new(Scenario::builtin("train").unwrap(), Strategy::Scripted)
+    }
+
+    #[test]
+    fn the_same_seed_runs_the_same_mission_and_every_step_is_reported() {
+        let (mut a, mut b) = (Vec::new(), Vec::new());
+        let first = plan().run(4, |r| a.push(r.defenders.clone())).unwrap();
+        let second = plan().run(4, |r| b.push(r.defenders.clone())).unwrap();
+        assert_eq!(a, b);
+        assert_eq!(a.len() as u32, first.world.step);
+        assert_eq!((first.outcome, first.world.step), (second.outcome, second.world.step));
+        assert_eq!(first.start.attacker_params, first.world.attacker_params);
+    }
+
+    #[test]
+    fn the_plan_s_links_decide_which_estimates_arrive() {
+        use std::sync::atomic::{AtomicU64, Ordering};
+        // A perturbed start, so that the defenders must negotiate to agree.
+        let options = WorldOptions { perturb_estimates: Some(0.1), ..WorldOptions::default() };
+        let seen_seed = Arc::new(AtomicU64::new(0));
+        let deaf: LinkModel = {
+            let seen_seed = seen_seed.clone();
+            Arc::new(move |seed| {
+                seen_seed.store(seed, Ordering::Relaxed);
+                Box::new(Deaf)
+            })
+        };
+        let trajectory = |links: Option<LinkModel>| {
+            let plan = MissionPlan { options, links, ..plan() };
+            let mut estimates = Vec::new();
+            plan.run(7, |r| estimates.push(r.estimates.clone())).unwrap();
+            estimates
+        };
+        let (deaf, perfect) = (trajectory(Some(deaf)), trajectory(None));
+        assert_eq!(seen_seed.load(Ordering::Relaxed), 7, "the links of the mission's seed");
+        assert_eq!(deaf[0].len(), 8);
+        assert_ne!(deaf[..20], perfect[..20], "without messages the estimates evolve apart");
+    }
+}
