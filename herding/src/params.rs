@@ -36,12 +36,19 @@ pub struct ModelParams {
     pub trained_team_size: usize,
     /// r_att_ref: reference swarm radius of the transfer, m (3.5).
     pub reference_swarm_radius: Real,
+    /// Bounds of θ at policy scale (SPEC.md §5), for a policy trained on N_π = 8 defenders.
     pub formation_bounds: FormationBounds,
+    /// Bounds of the action a = dθ/dt (SPEC.md §5).
     pub action_bounds: ActionBounds,
+    /// Scale-adaptive transfer of θ to the deployed team and barrier correction (SPEC.md §9).
     pub transfer: TransferConfig,
+    /// Measurement noise and Kalman filter of the navigation system (SPEC.md §4).
     pub sensing: SensingConfig,
+    /// Gains and thresholds of the defenders' control law (SPEC.md §9).
     pub control: ControlGains,
+    /// Consensus on θ among neighbours: the gain c_θ (1.0; 0 switches negotiation off).
     pub negotiation: NegotiationConfig,
+    /// Guiding-phase settings: guiding speed, look-ahead, loop margin, reopen steps (SPEC.md §9).
     pub guiding: GuidingConfig,
     /// Attackers are repelled by obstacles (SPEC.md §3 choice; true).
     pub attackers_avoid_obstacles: bool,

@@ -41,8 +41,9 @@ pub struct ScriptedConfig {
     pub close_chord: Real,
     /// The ring's far side passes this far beyond the rearmost attacker, m (1.0).
     pub cover_margin: Real,
-    /// Pocket test margins: radial (m, 0.5) and angular (rad, 0.15).
+    /// Pocket test: how far inside the arc's radius every attacker must be, m (0.5).
     pub pocket_radial_margin: Real,
+    /// Pocket test: how far inside the opening's half-angle every attacker must be, rad (0.15).
     pub pocket_angular_margin: Real,
     /// The swarm counts as settled when its mean velocity |v_att| is below this, m/s (0.6).
     /// (Individual attackers keep circulating inside the pocket: Eq. 1 has no damping, so
@@ -50,10 +51,13 @@ pub struct ScriptedConfig {
     pub settled_speed: Real,
     /// Steps with the loop closed and an attacker outside before re-opening (10).
     pub retry_after_steps: u32,
-    /// Gains of the proportional laws: φ (2), ζ (2), β (3), p_c (1).
+    /// Gain of the heading law φ̇ = k wrap(θ_u − φ), 1/s (2).
     pub heading_gain: Real,
+    /// Gain of the chord law ζ̇ = k (ζ_t − ζ), 1/s (2).
     pub chord_gain: Real,
+    /// Gain of the opening law β̇ = k (β_t − β), 1/s (3).
     pub opening_gain: Real,
+    /// Gain of the centroid law ṗ_c = k (p_c,t − p_c), 1/s (1).
     pub centroid_gain: Real,
 }
 
@@ -80,13 +84,16 @@ impl Default for ScriptedConfig {
 /// The script's mode for one defender.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum ScriptMode {
+    /// Hold the deep concave arc in front of p_p and let the swarm settle into its pocket.
     Hold,
+    /// Close the ring around the settled swarm.
     Close,
 }
 
 /// The scripted strategy (one mode and retry counter per defender).
 #[derive(Clone, Debug)]
 pub struct ScriptedStrategy {
+    /// The script's constants.
     pub config: ScriptedConfig,
     context: Option<MissionContext>,
     modes: Vec<ScriptMode>,
@@ -99,6 +106,8 @@ pub struct ScriptedStrategy {
 }
 
 impl ScriptedStrategy {
+    /// A script with the constants `config`; every defender starts in [`ScriptMode::Hold`]
+    /// at [`DefenderStrategy::reset`].
     pub fn new(config: ScriptedConfig) -> Self {
         Self { config, context: None, modes: Vec::new(), missed_closures: Vec::new(), retries: 0, closure_check: None }
     }
@@ -227,4 +236,103 @@ fn swarm_in_pocket(attackers: &[Vec2], arc: &ArcGeometry, facing: Vec2, opening:
 
 fn min_max(values: impl Iterator<Item = Real>) -> (Real, Real) {
     values.fold((Real::INFINITY, Real::NEG_INFINITY), |(lo, hi), v| (lo.min(v), hi.max(v)))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::dynamics::Robot;
+    use crate::math::vec2;
+    use crate::scenario::{HiddenSource, InitKind, Scenario};
+    use crate::sensing::SwarmEstimate;
+    use crate::world::{PerfectLinks, Phase, START_STREAM, World, WorldOptions, mission_rng};
+
+    fn context() -> MissionContext {
+        let scenario = Scenario::builtin("train").unwrap();
+        let start = scenario.sample_start(&mut mission_rng(1, START_STREAM), None, None);
+        MissionContext::of(&scenario, &start)
+    }
+
+    /// N defenders on a circle of `radius` about `centre`, and one attacker at `attacker`.
+    fn ring(n: usize, centre: Vec2, radius: Real, attacker: Vec2, step: u32) -> Observation {
+        let defenders = (0..n)
+            .map(|i| {
+                let a = 2.0 * PI * i as Real / n as Real;
+                Robot { position: centre + radius * vec2(a.cos(), a.sin()), velocity: Vec2::zeros() }
+            })
+            .collect();
+        let estimate = Robot { position: attacker, velocity: Vec2::zeros() };
+        Observation {
+            step,
+            defenders,
+            swarm: SwarmEstimate { attackers: vec![estimate], centre: attacker, velocity: Vec2::zeros(), radius: 0.0 },
+            surrounded: false,
+            phase: Phase::Defending,
+        }
+    }
+
+    #[test]
+    fn holding_steers_each_parameter_by_its_proportional_law() {
+        let ctx = context();
+        let mut script = ScriptedStrategy::default();
+        script.reset(&ctx);
+        assert_eq!(
+            (script.mode(0), script.mode(7), script.mode(8)),
+            (Some(ScriptMode::Hold), Some(ScriptMode::Hold), None)
+        );
+        // The swarm due east of p_p, far outside any pocket.
+        let observed = ring(8, vec2(30.0, 0.0), 2.0, vec2(30.0, 0.0), 0);
+        let own = Formation { centroid: vec2(5.0, 1.0), heading: 0.3, chord: 2.0, opening: 2.0 };
+        let rate = script.decide(0, &observed, &own);
+        let cfg = ScriptedConfig::default();
+        assert!((rate.heading_rate - cfg.heading_gain * -0.3).abs() < 1e-12, "{rate:?}");
+        assert!((rate.chord_rate - cfg.chord_gain * (cfg.hold_chord - 2.0)).abs() < 1e-12, "{rate:?}");
+        assert!((rate.opening_rate - cfg.opening_gain * (cfg.hold_opening - 2.0)).abs() < 1e-12, "{rate:?}");
+        assert!(rate.centroid_velocity.norm() <= ctx.model.action_bounds.centroid_speed + 1e-12);
+        assert_eq!(script.mode(0), Some(ScriptMode::Hold));
+    }
+
+    #[test]
+    fn a_closed_loop_with_an_attacker_outside_reopens_after_ten_steps() {
+        let ctx = context();
+        let mut script = ScriptedStrategy::default();
+        script.reset(&ctx);
+        script.modes = vec![ScriptMode::Close; 8];
+        let own = Formation { centroid: vec2(10.0, 0.0), heading: 0.0, chord: 2.7, opening: 5.0 };
+        // A ring of 8 with 2.3 m sides (strings exist) and the attacker 10 m outside it.
+        for step in 0..9 {
+            script.decide(0, &ring(8, vec2(10.0, 0.0), 3.0, vec2(25.0, 0.0), step), &own);
+            assert_eq!(script.mode(0), Some(ScriptMode::Close), "step {step}");
+        }
+        script.decide(0, &ring(8, vec2(10.0, 0.0), 3.0, vec2(25.0, 0.0), 9), &own);
+        assert_eq!((script.mode(0), script.retries), (Some(ScriptMode::Hold), 1));
+        // With the attacker inside, a closed loop is what closing is for: no reopening.
+        let mut script = ScriptedStrategy::default();
+        script.reset(&ctx);
+        script.modes = vec![ScriptMode::Close; 8];
+        for step in 0..20 {
+            script.decide(0, &ring(8, vec2(10.0, 0.0), 3.0, vec2(10.5, 0.0), step), &own);
+        }
+        assert_eq!((script.mode(0), script.retries), (Some(ScriptMode::Close), 0));
+    }
+
+    #[test]
+    fn in_a_mission_the_script_holds_then_closes_before_the_loop_is_surrounded() {
+        let scenario = Scenario::builtin_with("train", &["model.sensing.profile=\"off\"".to_string()]).unwrap();
+        let start =
+            scenario.sample_start(&mut mission_rng(2, START_STREAM), Some(InitKind::Front), Some(HiddenSource::Fixed));
+        let mut world =
+            World::new(&scenario, start, 2, WorldOptions { end_on_surround: true, ..WorldOptions::default() });
+        let mut script = ScriptedStrategy::default();
+        script.reset(&world.context);
+        let mut modes = Vec::new();
+        while world.outcome.is_none() {
+            world.step(&mut script, &mut PerfectLinks);
+            modes.push(script.mode(0).unwrap());
+        }
+        assert_eq!(world.outcome, Some(crate::world::Outcome::Surrounded));
+        let first_close = modes.iter().position(|&m| m == ScriptMode::Close).expect("the script closed");
+        assert!(first_close > 0 && modes[..first_close].iter().all(|&m| m == ScriptMode::Hold), "held first");
+        assert!(first_close < modes.len(), "closed before the surround at step {}", modes.len());
+    }
 }

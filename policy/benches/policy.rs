@@ -2,6 +2,8 @@
 //! defender process) and for the 8 and 50 states of a team in one batch (the in-process
 //! World), and one training update at batch 64 for DDPG and TD3 on both backends.
 //! For p50/p99 of inference run `cargo run --release -p herding-policy --example latency`.
+// criterion's macros generate the undocumented `benches` and `main`.
+#![allow(missing_docs)]
 
 use std::hint::black_box;
 

@@ -43,7 +43,7 @@ pub enum Strategy {
     /// The hand-written script.
     Scripted,
     /// A trained actor with its encoding.
-    Policy(PolicyStrategy),
+    Policy(Box<PolicyStrategy>),
 }
 
 impl Strategy {
@@ -54,7 +54,7 @@ impl Strategy {
             StrategyKind::Scripted => Strategy::Scripted,
             StrategyKind::Policy => {
                 let checkpoint = load_model(model, ComputeBackend::default())?;
-                Strategy::Policy(PolicyStrategy::from_checkpoint(&checkpoint)?)
+                Strategy::Policy(Box::new(PolicyStrategy::from_checkpoint(&checkpoint)?))
             }
         })
     }
@@ -71,7 +71,7 @@ impl Strategy {
     pub fn instance(&self) -> Box<dyn DefenderStrategy + Send> {
         match self {
             Strategy::Scripted => Box::new(ScriptedStrategy::default()),
-            Strategy::Policy(policy) => Box::new(policy.clone()),
+            Strategy::Policy(policy) => Box::new(policy.as_ref().clone()),
         }
     }
 }

@@ -366,7 +366,7 @@ impl Trainer<'_> {
 
     /// `actor` as the strategy of the task's evaluation missions.
     fn strategy(&self, actor: ActorInference) -> Strategy {
-        Strategy::Policy(PolicyStrategy::new(actor, *self.run.env().encoder()))
+        Strategy::Policy(Box::new(PolicyStrategy::new(actor, *self.run.env().encoder())))
     }
 
     /// `episodes` missions per start of `strategy` from `first_seed`, ended at the first

@@ -420,10 +420,12 @@ mod tests {
         let first = learner.behaviour_cloning_step(&demos, 1e-2);
         let last = (0..100).map(|_| learner.behaviour_cloning_step(&demos, 1e-2)).last().unwrap();
         assert!(last < 0.1 * first, "first {first} last {last}");
+        // The critics came from the plain device too: they regress onto the terminal reward.
         let batch = one_state_batch(3.0, 1.0);
         let q0 = learner.update(&batch, None).mean_q;
-        let q1 = (0..50).map(|_| learner.update(&batch, None).mean_q).last().unwrap();
-        assert!((q1 - 3.0).abs() < (q0 - 3.0).abs());
+        let q1 = (0..300).map(|_| learner.update(&batch, None).mean_q).last().unwrap();
+        assert!((q0 - 3.0).abs() > 0.5, "the fresh critic does not know the reward yet: {q0}");
+        assert!((q1 - 3.0).abs() < 0.05, "Q(s, a) -> r = 3 on a terminal transition: {q0} -> {q1}");
     }
 
     #[test]

@@ -45,7 +45,7 @@ fn run(args: &[String]) -> Result<(), String> {
         lateness.saturating_record(late_us.max(1));
         let wall = SystemTime::now().duration_since(UNIX_EPOCH).map_or(0.0, |d| d.as_secs_f64());
         latest.push((late_us, k, wall));
-        latest.sort_by(|a, b| b.0.cmp(&a.0));
+        latest.sort_by_key(|a| std::cmp::Reverse(a.0));
         latest.truncate(10);
     }
     let period_us = 1e6 / rate;

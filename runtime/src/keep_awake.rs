@@ -335,9 +335,18 @@ mod tests {
         }
     }
 
+    /// Whether this process may hold a wake-up latency request: the device opens for
+    /// writing (root, or a granted device), decided before the method under test runs.
+    fn may_request_latency() -> bool {
+        std::fs::OpenOptions::new().write(true).open(CPU_LATENCY_DEVICE).is_ok()
+    }
+
     #[test]
-    fn idle_poll_holds_a_zero_latency_request_or_says_why_not() {
+    fn idle_poll_holds_a_zero_latency_request_where_allowed_and_says_why_not_elsewhere() {
+        let allowed = may_request_latency();
         match AwakeCores::hold(KeepAwake::IdlePoll) {
+            Ok(_) if !allowed => panic!("idle-poll held a request although {CPU_LATENCY_DEVICE} is not writable"),
+            Err(e) if allowed => panic!("{CPU_LATENCY_DEVICE} is writable, yet idle-poll was refused: {e}"),
             Ok(awake) => {
                 assert_eq!(current_latency_request().unwrap(), 0);
                 assert!(!awake.cores().is_empty());

@@ -72,6 +72,7 @@ pub enum EstimateExchange {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Timing {
+    /// Lockstep or realtime pacing of the stages (default lockstep).
     #[serde(default)]
     pub mode: TimingMode,
     /// Step rate in realtime mode, Hz (default 15).
@@ -215,6 +216,7 @@ pub struct Constellation {
     /// parameter's range (p_c equal), as `herd experiment` does (default: all equal).
     #[serde(default)]
     pub perturb_estimates: Option<f64>,
+    /// `[timing]`: pacing, rate, step limit, waits and scheduling of the stages.
     #[serde(default)]
     pub timing: Timing,
     /// Restart policy of every process.
@@ -234,25 +236,59 @@ fn default_name() -> String {
 pub enum ConstellationError {
     // The causes are in the messages, and not also `source`s, so that a printed
     // error chain says each once.
+    /// The constellation file could not be read.
     #[error("cannot read constellation file {path}: {cause}")]
-    Read { path: String, cause: std::io::Error },
+    Read {
+        /// The file's path, as displayed.
+        path: String,
+        /// The I/O error.
+        cause: std::io::Error,
+    },
+    /// The TOML is malformed, or has an unknown key or a wrongly typed value.
     #[error("invalid constellation {origin}: {message}")]
-    Parse { origin: String, message: String },
+    Parse {
+        /// The constellation's file path, or its name.
+        origin: String,
+        /// What the TOML deserialiser reported.
+        message: String,
+    },
+    /// The scenario could not be found, read or validated (with its overrides).
     #[error("constellation {origin}: scenario: {cause}")]
-    Scenario { origin: String, cause: ScenarioError },
+    Scenario {
+        /// The constellation's file path, or its name.
+        origin: String,
+        /// The scenario's error.
+        cause: ScenarioError,
+    },
+    /// The `[[fault]]` entries do not make a valid fault plan.
     #[error("constellation {origin}: faults: {cause}")]
-    Faults { origin: String, cause: FaultSpecError },
+    Faults {
+        /// The constellation's file path, or its name.
+        origin: String,
+        /// Why the fault plan was rejected.
+        cause: FaultSpecError,
+    },
+    /// A timing value, the team size or `perturb_estimates` is out of its domain.
     #[error("constellation {origin}: {message}")]
-    Invalid { origin: String, message: String },
+    Invalid {
+        /// The constellation's file path, or its name.
+        origin: String,
+        /// What is wrong, naming the key and its value.
+        message: String,
+    },
 }
 
 /// Everything a process derives from the constellation: the scenario, the start, the
 /// mission facts and the fault plan (every process computes the same values).
 #[derive(Clone, Debug)]
 pub struct Mission {
+    /// The scenario, resolved and validated with the constellation's overrides.
     pub scenario: Scenario,
+    /// The start sampled from the scenario with the mission seed (the start stream).
     pub start: InitialState,
+    /// The fixed facts of the mission: team size, areas, obstacles, model and limits.
     pub context: MissionContext,
+    /// The faults to inject, from the `[[fault]]` entries.
     pub faults: FaultPlan,
     /// The World options the in-process twin of this mission runs with.
     pub options: WorldOptions,

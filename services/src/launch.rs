@@ -28,16 +28,36 @@ const WIND_DOWN: Duration = Duration::from_secs(10);
 /// Why a constellation could not be run.
 #[derive(Debug, thiserror::Error)]
 pub enum LaunchError {
+    /// The constellation's mission could not be built (scenario, faults, counts).
     #[error(transparent)]
     Constellation(#[from] ConstellationError),
+    /// A stage program is not in the programs folder.
     #[error("the stage program `{program}` is missing at {path} (build it with `cargo build -p herding-services`)")]
-    MissingProgram { program: &'static str, path: String },
+    MissingProgram {
+        /// The program's name, one of [`PROGRAMS`].
+        program: &'static str,
+        /// Where it was looked for.
+        path: String,
+    },
+    /// The policy strategy's model could not be loaded.
     #[error(
         "the policy strategy needs a trained model at {model}: {reason} (train one with `herd train`, or set strategy = \"scripted\")"
     )]
-    MissingModel { model: String, reason: String },
+    MissingModel {
+        /// The model's checkpoint folder, or the shipped model's name when none is given.
+        model: String,
+        /// Why loading it failed.
+        reason: String,
+    },
+    /// The output folder or a file in it could not be created or written.
     #[error("cannot prepare the output folder {path}: {source}")]
-    Output { path: String, source: std::io::Error },
+    Output {
+        /// The folder or file that failed.
+        path: String,
+        /// The I/O error.
+        source: std::io::Error,
+    },
+    /// The supervisor could not be set up or could not start the processes.
     #[error("supervisor: {0}")]
     Supervisor(#[from] herding_runtime::supervisor::SupervisorError),
 }
@@ -45,11 +65,13 @@ pub enum LaunchError {
 /// What a finished run left behind.
 #[derive(Debug)]
 pub struct RunResult {
+    /// The run's unique id: its shared-memory names are `herd/<run-id>/...`.
     pub run_id: String,
     /// `plant.json` (None if the plant never finished).
     pub plant: Option<PlantSummary>,
     /// `latency.json` (None if the monitor never finished).
     pub latency: Option<LatencySummary>,
+    /// What the supervisor did: final status, restarts, every child, the fault log.
     pub supervisor: SupervisorReport,
     /// How the cores were kept awake during the run (`timing.keep_cores_awake`).
     pub awake: AwakeReport,

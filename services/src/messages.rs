@@ -15,10 +15,28 @@ use herding_runtime::ZeroCopySend;
 /// A message that could not be turned back into model values.
 #[derive(Debug, thiserror::Error, PartialEq)]
 pub enum MessageError {
+    /// A number in the message is NaN or infinite.
     #[error("{message}: `{field}` is not finite ({value})")]
-    NotFinite { message: &'static str, field: &'static str, value: f64 },
+    NotFinite {
+        /// The message type, e.g. "WorldState".
+        message: &'static str,
+        /// The field that holds the number.
+        field: &'static str,
+        /// The first non-finite number found.
+        value: f64,
+    },
+    /// A count or index in the message is larger than the fixed capacity allows.
     #[error("{message}: `{field}` = {value} exceeds the capacity {capacity}")]
-    OverCapacity { message: &'static str, field: &'static str, value: usize, capacity: usize },
+    OverCapacity {
+        /// The message type, e.g. "Command".
+        message: &'static str,
+        /// The count or index field.
+        field: &'static str,
+        /// Its value.
+        value: usize,
+        /// The largest value allowed.
+        capacity: usize,
+    },
 }
 
 fn finite(message: &'static str, field: &'static str, values: &[f64]) -> Result<(), MessageError> {
@@ -38,15 +56,19 @@ fn within(message: &'static str, field: &'static str, value: u32, capacity: usiz
 #[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend)]
 #[type_name("herd::RobotState")]
 pub struct RobotState {
+    /// (x, y), m.
     pub position: [f64; 2],
+    /// (vx, vy), m/s.
     pub velocity: [f64; 2],
 }
 
 impl RobotState {
+    /// The state of `r`.
     pub fn from_robot(r: &Robot) -> Self {
         Self { position: [r.position.x, r.position.y], velocity: [r.velocity.x, r.velocity.y] }
     }
 
+    /// The robot back, unchecked (the message conversions check finiteness).
     pub fn to_robot(&self) -> Robot {
         Robot { position: vec2(self.position[0], self.position[1]), velocity: vec2(self.velocity[0], self.velocity[1]) }
     }
@@ -70,9 +92,13 @@ fn unpack(message: &'static str, field: &'static str, states: &[RobotState]) -> 
 
 /// Mission status carried by the world state.
 pub mod status {
+    /// The mission goes on.
     pub const RUNNING: u32 = 0;
+    /// Surrounded and the swarm centre inside the safe area (success).
     pub const DELIVERED: u32 = 1;
+    /// An attacker reached the protected area (failure).
     pub const BREACH: u32 = 2;
+    /// The defending-phase limit T_def or the mission limit T_max passed.
     pub const TIMEOUT: u32 = 3;
     /// The run stopped at its `--steps` limit before the mission ended.
     pub const STEP_LIMIT: u32 = 4;
@@ -113,16 +139,22 @@ pub mod status {
 #[derive(Debug, Clone, Copy, ZeroCopySend)]
 #[type_name("herd::WorldState")]
 pub struct WorldStateMsg {
+    /// N: how many entries of `defenders` are valid.
     pub defender_count: u32,
+    /// M: how many entries of `attackers` are valid.
     pub attacker_count: u32,
     /// One of [`status`].
     pub status: u32,
+    /// Padding to 8-byte alignment (0).
     pub _pad: u32,
+    /// True defender states, the first `defender_count` valid.
     pub defenders: [RobotState; MAX_DEFENDERS],
+    /// True attacker states, the first `attacker_count` valid.
     pub attackers: [RobotState; MAX_ATTACKERS],
 }
 
 impl WorldStateMsg {
+    /// The world state of `defenders` and `attackers` with `status`.
     pub fn new(defenders: &[Robot], attackers: &[Robot], status: u32) -> Self {
         Self {
             defender_count: defenders.len() as u32,
@@ -150,9 +182,13 @@ impl WorldStateMsg {
 #[derive(Debug, Clone, Copy, ZeroCopySend)]
 #[type_name("herd::Observation")]
 pub struct ObservationMsg {
+    /// k, the step observed.
     pub step: u32,
+    /// N: how many entries of `defenders` are valid.
     pub defender_count: u32,
+    /// M: how many entries of `estimates` are valid.
     pub attacker_count: u32,
+    /// 1 when the "surrounded" flag (from the estimates) is raised, else 0.
     pub surrounded: u32,
     /// [`Phase::code`].
     pub phase: u32,
@@ -162,14 +198,20 @@ pub struct ObservationMsg {
     pub reopen_count: u32,
     /// One of [`status`]: a terminal status tells the defenders to wind down.
     pub status: u32,
+    /// Exact defender states, the first `defender_count` valid.
     pub defenders: [RobotState; MAX_DEFENDERS],
+    /// Estimated attacker states, the first `attacker_count` valid.
     pub estimates: [RobotState; MAX_ATTACKERS],
+    /// c_att: mean estimated attacker position, m.
     pub swarm_centre: [f64; 2],
+    /// v_att: mean estimated attacker velocity, m/s.
     pub swarm_velocity: [f64; 2],
+    /// r_att: estimated swarm radius, m.
     pub swarm_radius: f64,
 }
 
 impl ObservationMsg {
+    /// The message of `o`, status running and the tracker's counters 0 (see [`Self::with_tracker`]).
     pub fn from_observation(o: &Observation) -> Self {
         Self {
             step: o.step,
@@ -208,6 +250,7 @@ impl ObservationMsg {
         m
     }
 
+    /// The observation back, checked (counts within the capacities, every number finite).
     pub fn to_observation(&self) -> Result<Observation, MessageError> {
         let n = within("Observation", "defender_count", self.defender_count, MAX_DEFENDERS)?;
         let m = within("Observation", "attacker_count", self.attacker_count, MAX_ATTACKERS)?;
@@ -254,16 +297,21 @@ pub struct StepReportMsg {
 #[derive(Debug, Clone, Copy, Default, ZeroCopySend)]
 #[type_name("herd::Estimate")]
 pub struct EstimateMsg {
+    /// i, the sending defender.
     pub sender: u32,
+    /// d_i: how many neighbours the sender has this step.
     pub neighbour_count: u32,
+    /// θ_i(k) as (x, y, φ, ζ, β): centroid in m, heading in rad, chord in m, opening in rad.
     pub theta: [f64; 5],
 }
 
 impl EstimateMsg {
+    /// The message of a model estimate.
     pub fn from_message(m: &EstimateMessage) -> Self {
         Self { sender: m.sender as u32, neighbour_count: m.neighbour_count as u32, theta: m.theta.to_array() }
     }
 
+    /// The estimate back, checked (sender below the capacity, θ finite).
     pub fn to_message(&self) -> Result<EstimateMessage, MessageError> {
         within("Estimate", "sender", self.sender, MAX_DEFENDERS - 1)?;
         finite("Estimate", "theta", &self.theta)?;
@@ -282,8 +330,11 @@ impl EstimateMsg {
 #[derive(Debug, Clone, Copy, ZeroCopySend)]
 #[type_name("herd::EstimateBatch")]
 pub struct EstimateBatchMsg {
+    /// How many entries of `estimates` are valid.
     pub count: u32,
+    /// Padding to 8-byte alignment (0).
     pub _pad: u32,
+    /// The estimates in sender order, the first `count` valid.
     pub estimates: [EstimateMsg; MAX_DEFENDERS],
 }
 
@@ -312,21 +363,32 @@ impl EstimateBatchMsg {
 #[derive(Debug, Clone, Copy, Default, ZeroCopySend)]
 #[type_name("herd::Decision")]
 pub struct DecisionMsg {
+    /// i, the deciding defender.
     pub defender: u32,
+    /// Padding to 8-byte alignment (0).
     pub _pad: u32,
+    /// p_i*(k+1): the defender's slot, m.
     pub slot: [f64; 2],
+    /// v_i*: the slot's velocity, norm-clipped to v_d, m/s.
     pub slot_velocity: [f64; 2],
+    /// a_i as executed (clipped): (vx, vy) m/s, φ̇ rad/s, ζ̇ m/s, β̇ rad/s.
     pub rate: [f64; 5],
+    /// θ_i(k+1) as (x, y, φ, ζ, β).
     pub theta_next: [f64; 5],
 }
 
 /// A decision back in model types.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Decision {
+    /// i, the deciding defender.
     pub defender: usize,
+    /// p_i*(k+1): the defender's slot, m.
     pub slot: Vec2,
+    /// v_i*: the slot's velocity, norm-clipped to v_d, m/s.
     pub slot_velocity: Vec2,
+    /// a_i as executed (clipped).
     pub rate: FormationRate,
+    /// θ_i(k+1).
     pub theta_next: Formation,
 }
 
@@ -343,6 +405,7 @@ impl From<&herding::world::DefenderDecision> for Decision {
 }
 
 impl DecisionMsg {
+    /// The message of a decision.
     pub fn from_decision(d: &Decision) -> Self {
         Self {
             defender: d.defender as u32,
@@ -354,6 +417,7 @@ impl DecisionMsg {
         }
     }
 
+    /// The decision back, checked (defender below the capacity, every number finite).
     pub fn to_decision(&self) -> Result<Decision, MessageError> {
         within("Decision", "defender", self.defender, MAX_DEFENDERS - 1)?;
         finite("Decision", "slot", &[self.slot[0], self.slot[1], self.slot_velocity[0], self.slot_velocity[1]])?;
@@ -374,12 +438,16 @@ impl DecisionMsg {
 #[derive(Debug, Clone, Copy, ZeroCopySend)]
 #[type_name("herd::Command")]
 pub struct CommandMsg {
+    /// N: how many entries of `commands` are valid.
     pub count: u32,
+    /// Padding to 8-byte alignment (0).
     pub _pad: u32,
+    /// u_i per defender in index order, m/s², the first `count` valid.
     pub commands: [[f64; 2]; MAX_DEFENDERS],
 }
 
 impl CommandMsg {
+    /// The message of one acceleration command per defender, in index order.
     pub fn new(commands: &[Vec2]) -> Self {
         let mut out = [[0.0; 2]; MAX_DEFENDERS];
         for (slot, u) in out.iter_mut().zip(commands) {
@@ -388,6 +456,7 @@ impl CommandMsg {
         Self { count: commands.len() as u32, _pad: 0, commands: out }
     }
 
+    /// The accelerations back, checked (count within the capacity, every number finite).
     pub fn to_commands(&self) -> Result<Vec<Vec2>, MessageError> {
         let n = within("Command", "count", self.count, MAX_DEFENDERS)?;
         self.commands[..n].iter().map(|c| finite("Command", "commands", c).map(|_| vec2(c[0], c[1]))).collect()

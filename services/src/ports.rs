@@ -12,12 +12,19 @@ use crate::messages::{
 
 /// Topic names under the run prefix.
 pub mod names {
+    /// WorldState(k), the plant's true state.
     pub const WORLD_STATE: &str = "world_state";
+    /// Observation(k), the navigation system's broadcast.
     pub const OBSERVATION: &str = "observation";
+    /// Estimate_i(k), each defender's θ_i(k).
     pub const ESTIMATE: &str = "estimate";
+    /// EstimateBatch(k), the exchange's relayed estimates (relay only).
     pub const ESTIMATE_BATCH: &str = "estimate_batch";
+    /// Decision_i(k), each defender's slot and θ_i(k+1).
     pub const DECISION: &str = "decision";
+    /// Command(k), the controller's accelerations.
     pub const COMMAND: &str = "command";
+    /// StepReport(k), the plant's report for the monitor.
     pub const STEP_REPORT: &str = "step_report";
 }
 
@@ -86,7 +93,7 @@ impl Ports {
         let (estimate_readers, exchange_reader, relayed) = match &self.estimate_batch {
             // The exchange and the monitor read the estimates; the defenders and the
             // monitor read the batches.
-            Some(batch) => (2, 1, batch.publisher_count() >= 1 && batch.subscriber_count() >= n + 1),
+            Some(batch) => (2, 1, batch.publisher_count() >= 1 && batch.subscriber_count() > n),
             // The defenders and the monitor.
             None => (n + 1, 0, true),
         };

@@ -35,13 +35,21 @@ pub struct StageArgs {
 
 /// One running stage process.
 pub struct StageProcess {
+    /// The resolved constellation, read from `--constellation`.
     pub constellation: Constellation,
+    /// The mission derived from it (the same in every process).
     pub mission: Mission,
+    /// Who this process is (`HERD_*` from the supervisor): run prefix, name, restarts.
     pub child: ChildContext,
+    /// The run's output folder (`--out`).
     pub out: PathBuf,
+    /// This incarnation's statistics, written by [`Self::finish`].
     pub stats: ProcessStats,
+    /// The constellation's topics, opened by this process.
     pub ports: Ports,
+    /// Ready, step and done reports to the supervisor.
     pub heartbeat: HeartbeatPublisher,
+    /// This process's iceoryx2 node, named after the process under the run prefix.
     pub node: RuntimeNode,
 }
 

@@ -9,7 +9,9 @@ use serde::{Deserialize, Serialize};
 /// Delivered and lost estimates on one link `from -> to`, as decided at the receiver.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct LinkTally {
+    /// The sending defender's index.
     pub from: usize,
+    /// The receiving defender's index.
     pub to: usize,
     /// In range and delivered.
     pub delivered: u64,
@@ -22,6 +24,7 @@ pub struct LinkTally {
 /// The statistics of one incarnation of one process.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct ProcessStats {
+    /// The process name, e.g. "plant" or "defender-3".
     pub name: String,
     /// Restarts before this incarnation.
     pub restarts: u32,

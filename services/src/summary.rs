@@ -23,7 +23,9 @@ use crate::stats::LinkTally;
 /// The estimates on all defender-to-defender links, as the receivers decided.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct LinkSummary {
+    /// Estimates in range and delivered.
     pub delivered: u64,
+    /// Estimates in range and dropped by the loss model.
     pub lost: u64,
     /// Not arrived within the negotiation window (counted apart from `lost`).
     pub late: u64,
@@ -56,17 +58,22 @@ impl LinkSummary {
 /// Deadline misses of one process (all incarnations).
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct Misses {
+    /// How many steps missed their input deadline (the plant: its command).
     pub count: u64,
+    /// Those steps, in incarnation order.
     pub steps: Vec<u64>,
 }
 
 /// What the supervisor reports about shared memory and stragglers.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Cleanup {
+    /// The supervisor's status at shutdown.
     pub status: SupervisorStatus,
+    /// How many files of the run were still there at the end and were removed.
     pub files_removed: usize,
     /// Files of the run that remained (should be none).
     pub files_left: Vec<PathBuf>,
+    /// Processes that ignored SIGTERM and were SIGKILLed at shutdown.
     pub stragglers_killed: Vec<String>,
 }
 

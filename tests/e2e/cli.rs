@@ -126,16 +126,17 @@ fn sim_writes_summary_trajectory_and_figures() {
     let _guard = shared();
     let dir = temp_dir("sim");
     let output = herd(&["sim", "--scenario", "train", "--seed", "1", "--out", dir.to_str().unwrap()]);
-    let code = output.status.code();
-    assert!(matches!(code, Some(0) | Some(1)), "stderr: {}", stderr(&output));
+    assert_eq!(output.status.code(), Some(0), "seed 1 is delivered; stderr: {}", stderr(&output));
 
     let summary: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
-    let outcome = summary["outcome"].as_str().unwrap();
-    assert!(["delivered", "breach", "timeout"].contains(&outcome), "{outcome}");
-    assert_eq!(code == Some(0), outcome == "delivered", "exit code follows the outcome");
+    assert_eq!(summary["outcome"], "delivered");
     for field in ["steps", "defending_steps", "seed", "scenario", "min_defender_distance", "barrier_crossings"] {
         assert!(summary.get(field).is_some(), "summary.json lacks {field}");
+    }
+    let hidden = &summary["attacker_params"];
+    for field in ["k_ad", "k_ap", "k_aa", "r_aa_safe", "r_aa_avo", "r_ad_safe", "r_ad_avo"] {
+        assert!(hidden[field].is_f64(), "summary.json lacks the hidden {field}: {hidden}");
     }
     assert!(summary.get("time_to_surround_s").is_some());
     assert_eq!(summary["seed"], 1);
@@ -158,6 +159,52 @@ fn sim_writes_summary_trajectory_and_figures() {
         let size = std::fs::metadata(dir.join(file)).map(|m| m.len()).unwrap_or(0);
         assert!(size > 1000, "{file}: {size} bytes");
     }
+}
+
+#[test]
+fn a_failed_mission_exits_1_and_says_how_it_ended() {
+    let _guard = shared();
+    let dir = temp_dir("sim-timeout");
+    // 20 steps are too few to surround anything: the mission times out.
+    let limits = ["--set", "model.defending_limit=20", "--set", "model.mission_limit=20"];
+    let mut args = vec!["sim", "--seed", "1", "--out", dir.to_str().unwrap()];
+    args.extend(limits);
+    let output = herd(&args);
+    assert_eq!(output.status.code(), Some(1), "stderr: {}", stderr(&output));
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+    assert_eq!((summary["outcome"].as_str(), summary["steps"].as_u64()), (Some("timeout"), Some(20)));
+}
+
+#[test]
+fn eval_writes_one_csv_row_per_trial_with_the_hidden_parameters() {
+    let _guard = shared();
+    let dir = temp_dir("trials-csv");
+    let path = dir.join("trials.csv");
+    let output = herd(&[
+        "eval",
+        "--trials",
+        "3",
+        "--seed",
+        "5",
+        "--hidden",
+        "drawn",
+        "--json",
+        "--trials-csv",
+        path.to_str().unwrap(),
+    ]);
+    assert_eq!(output.status.code(), Some(0), "stderr: {}", stderr(&output));
+    let text = std::fs::read_to_string(&path).unwrap();
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    assert_eq!(header[..3], ["seed", "start", "outcome"]);
+    assert!(header.contains(&"k_ad") && header.contains(&"r_ad_avo"), "{header:?}");
+    let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
+    assert_eq!(rows.iter().map(|r| r[0]).collect::<Vec<_>>(), ["5", "6", "7"]);
+    let k_ad = header.iter().position(|h| *h == "k_ad").unwrap();
+    let drawn: Vec<f64> = rows.iter().map(|r| r[k_ad].parse().unwrap()).collect();
+    assert!(drawn.iter().all(|k| (8.0..=12.0).contains(k)), "k_ad drawn from Table II's [8, 12]: {drawn:?}");
+    assert!(drawn[0] != drawn[1] && drawn[1] != drawn[2], "each trial draws its own: {drawn:?}");
 }
 
 fn eval_json(seed: &str) -> serde_json::Value {

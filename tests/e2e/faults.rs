@@ -8,12 +8,15 @@ fn forty_percent_packet_loss_drops_forty_percent_of_the_link_packets() {
     let before = iceoryx2_files();
     let out = out_dir("loss");
     let summary = herd_summary(&["--loss", "0.4"], &out, 0);
-    assert!(["delivered", "breach", "timeout"].contains(&summary["outcome"].as_str().unwrap()), "{summary:#}");
+    // Exit 0: the mission of seed 0 is delivered through the lossy links.
+    assert_eq!(summary["outcome"], "delivered", "{summary:#}");
     let links = &summary["links"];
     let (delivered, lost) = (links["delivered"].as_u64().unwrap(), links["lost"].as_u64().unwrap());
-    assert!(delivered + lost > 3_000, "only {} link decisions", delivered + lost);
+    let n = (delivered + lost) as f64;
+    assert!(n > 3_000.0, "only {n} link decisions");
     let rate = links["drop_rate"].as_f64().unwrap();
-    assert!((rate - 0.4).abs() <= 0.03, "measured drop rate {rate}");
+    let four_sigma = 4.0 * (0.4 * 0.6 / n).sqrt();
+    assert!((rate - 0.4).abs() <= four_sigma, "measured drop rate {rate}, 4σ = {four_sigma}");
     assert!((lost as f64 / (delivered + lost) as f64 - rate).abs() < 1e-12);
     // Every link with enough traffic drops near 40 % too (binomial, n >= 200: 5 sigma < 0.18).
     for l in links["per_link"].as_array().unwrap() {
@@ -80,4 +83,52 @@ fn assert_restarted_and_rejoined(summary: &serde_json::Value, out: &std::path::P
     let joined = stats["joined_at"].as_u64().expect("the restarted defender records where it joined");
     assert!((50..150).contains(&joined), "joined at {joined}");
     assert!(stats["steps"].as_u64().unwrap() >= 140, "{stats}");
+}
+
+/// A sensor dropout from step 20 to 40: the navigation system measures no attacker and
+/// predicts them (constant velocity), while the defenders' own states, the flag and the
+/// phase go on; the lockstep run equals the in-process World with the same dropout, and
+/// every dropped step is logged.
+#[test]
+fn a_sensor_dropout_predicts_the_attackers_and_keeps_the_defenders_moving() {
+    let _guard = exclusive();
+    let before = iceoryx2_files();
+    let out = out_dir("dropout");
+    let dropout = "[[fault]]\nsensor_dropout = { start_step = 20, end_step = 40 }\n";
+    let file = constellation_with(&out, dropout);
+    let summary = herd_summary(&[&file, "--steps", "60"], &out, 0);
+    assert_eq!(summary["steps"].as_u64(), Some(60));
+    let dropped: Vec<u64> = summary["faults"]["records"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|r| r["kind"] == "sensor_dropout")
+        .map(|r| r["step"].as_u64().unwrap())
+        .collect();
+    assert_eq!(dropped, (20..40).collect::<Vec<u64>>(), "{:#}", summary["faults"]);
+
+    let constellation = std::fs::read_to_string(out.join("trajectory.csv")).unwrap();
+    let c = herding_services::constellation::Constellation::parse(
+        &format!("{}\n{dropout}", herding_services::constellation::DEFAULT_CONSTELLATION),
+        "the dropout test",
+    )
+    .unwrap();
+    let reference = in_process_trajectory_of(&c, 60);
+    assert_eq!(constellation, reference, "the run and the in-process World with the same dropout");
+
+    // Row k is step k - 1's record: rows 21..=40 decided from predicted estimates.
+    let rows: Vec<Vec<f64>> =
+        constellation.lines().skip(1).map(|l| l.split(',').map(|v| v.parse().unwrap()).collect()).collect();
+    let header: Vec<&str> = constellation.lines().next().unwrap().split(',').collect();
+    let column = |name: &str| header.iter().position(|h| *h == name).unwrap();
+    let (est, defender) = (column("est0_x"), column("d0_x"));
+    for k in 21..39 {
+        let second_difference = rows[k + 1][est] - 2.0 * rows[k][est] + rows[k - 1][est];
+        assert!(second_difference.abs() < 1e-9, "step {k}: a predicted estimate moves at constant velocity");
+    }
+    let moved = (rows[38][defender] - rows[21][defender]).abs();
+    assert!(moved > 0.1, "the defenders kept moving during the dropout (d0 moved {moved} m)");
+    let measured = rows[45][est] - 2.0 * rows[44][est] + rows[43][est];
+    assert!(measured.abs() > 1e-9, "after the dropout the estimates follow the measurements again");
+    assert_no_new_iceoryx2_files(&before);
 }

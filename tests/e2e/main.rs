@@ -9,7 +9,8 @@
 
 mod support;
 
-// The world model, whole missions in process.
+// The world model, whole missions in process; the contracts of every clock and strategy.
+mod contracts;
 mod world;
 
 // The runtime with real processes: clocks, topics, the supervisor, shared memory.

@@ -67,36 +67,94 @@ fn without_defenders_the_swarm_breaches() {
     assert_eq!(world.run(&mut StandStill, &mut PerfectLinks), Outcome::Breach);
 }
 
+/// The smallest distance over a mission from an attacker to the inside of a string (a
+/// segment between two joined defenders, its end points excluded by 0.2 m): how close the
+/// swarm came to the barriers themselves, not to the robots.
+fn closest_approach_to_a_string(world: &mut World) -> f64 {
+    let mut closest = f64::INFINITY;
+    let barrier = world.context.model.effective_barrier();
+    while world.outcome.is_none() {
+        let record = world.step(&mut StandStill, &mut PerfectLinks).clone();
+        let strings = herding::strings::Strings::of(&record.defenders, barrier);
+        for (a, b) in strings.segments(&record.defenders) {
+            for &p in &record.attackers {
+                let (d, nearest) = herding::geometry::distance_point_segment(p, a, b);
+                if (nearest - a).norm() > 0.2 && (nearest - b).norm() > 0.2 {
+                    closest = closest.min(d);
+                }
+            }
+        }
+    }
+    closest
+}
+
 #[test]
 fn a_formation_that_stands_still_in_front_of_the_swarm_is_not_crossed() {
     let _guard = shared();
     let scenario = noise_free_train();
     for seed in 0..5 {
         let mut world = start_world(&scenario, seed, InitKind::Front);
-        world.run(&mut StandStill, &mut PerfectLinks);
+        let closest = closest_approach_to_a_string(&mut world);
         assert_eq!(world.totals.barrier_crossings, 0, "seed {seed}");
+        // The swarm pressed on a string: there its repulsion k_ad g(d) outweighed the pull
+        // toward p_p (k_ap), so it was the string that held the attackers back.
+        let p = world.attacker_params;
+        let repulsion = p.k_ad * herding::attackers::kernel(closest, p.r_ad_safe, p.r_ad_avo);
+        assert!(
+            repulsion > p.k_ap,
+            "seed {seed}: the swarm came only {closest:.2} m near a string ({repulsion:.1} <= {:.1})",
+            p.k_ap
+        );
     }
 }
 
-/// The scripted strategy with sensing noise off surrounds and delivers nearly every
-/// train start from the front and from behind (issue 2: at least 95 % on 200 trials;
-/// here 40 trials each, at least 36).
+/// The scripted strategy's surround rate on noise-free train starts, measured on 200
+/// missions per start (seeds 1000-1199, `surround_rate_of_the_script` below): 400/400 on
+/// 2026-12-18, whose 95 % Wilson interval starts at 400/(400 + 1.96²) = 0.9905.
+const SCRIPT_SURROUND_RATE: f64 = 400.0 / (400.0 + 1.959963984540054 * 1.959963984540054);
+
+/// The least number of surrounds in `n` trials at `rate` that is not a regression: three
+/// binomial standard deviations below the mean.
+fn binomial_floor(n: u64, rate: f64) -> u64 {
+    let n_f = n as f64;
+    (n_f * rate - 3.0 * (n_f * rate * (1.0 - rate)).sqrt()).floor() as u64
+}
+
+fn scripted_surrounds(scenario: &Scenario, init: InitKind, seeds: std::ops::Range<u64>) -> u64 {
+    seeds
+        .filter(|&seed| {
+            let start =
+                scenario.sample_start(&mut mission_rng(seed, START_STREAM), Some(init), Some(HiddenSource::Drawn));
+            let mut world =
+                World::new(scenario, start, seed, WorldOptions { end_on_surround: true, ..Default::default() });
+            world.run(&mut ScriptedStrategy::default(), &mut PerfectLinks) == Outcome::Surrounded
+        })
+        .count() as u64
+}
+
+/// The scripted strategy with sensing noise off surrounds nearly every train start from
+/// the front and from behind: 200 trials each (other seeds than the measurement's), at
+/// least the binomial floor of the measured rate (193 of 200).
 #[test]
 fn scripted_strategy_surrounds_noise_free_train_starts() {
     let _guard = shared();
     let scenario = noise_free_train();
+    let trials = 200;
+    let floor = binomial_floor(trials, SCRIPT_SURROUND_RATE);
+    assert_eq!(floor, 193);
     for init in [InitKind::Front, InitKind::Behind] {
-        let mut surrounded = 0;
-        let trials = 40;
-        for seed in 0..trials {
-            let start =
-                scenario.sample_start(&mut mission_rng(seed, START_STREAM), Some(init), Some(HiddenSource::Drawn));
-            let mut world =
-                World::new(&scenario, start, seed, WorldOptions { end_on_surround: true, ..Default::default() });
-            if world.run(&mut ScriptedStrategy::default(), &mut PerfectLinks) == Outcome::Surrounded {
-                surrounded += 1;
-            }
-        }
-        assert!(surrounded >= 36, "{init:?}: {surrounded}/{trials} surrounded");
+        let surrounded = scripted_surrounds(&scenario, init, 0..trials);
+        assert!(surrounded >= floor, "{init:?}: {surrounded}/{trials} surrounded, at least {floor} expected");
     }
+}
+
+/// How SCRIPT_SURROUND_RATE was measured (400 missions; `cargo test -- --ignored` to rerun).
+#[test]
+#[ignore = "a measurement, not a check: it reruns the 400 missions behind SCRIPT_SURROUND_RATE"]
+fn surround_rate_of_the_script() {
+    let _guard = shared();
+    let scenario = noise_free_train();
+    let surrounded: u64 =
+        [InitKind::Front, InitKind::Behind].map(|init| scripted_surrounds(&scenario, init, 1000..1200)).iter().sum();
+    println!("scripted surround rate: {surrounded}/400 = {}", surrounded as f64 / 400.0);
 }

@@ -300,7 +300,7 @@ pub struct ExperimentCommon {
     /// Worker threads (default: all cores).
     #[arg(long, value_parser = clap::value_parser!(u64).range(1..))]
     pub threads: Option<u64>,
-    /// Results folder (default out/experiment/<name>).
+    /// Results folder (default out/experiment/NAME, NAME the experiment).
     #[arg(long, value_name = "DIR")]
     pub out: Option<std::path::PathBuf>,
     /// Overrides one scenario key before validation; may be repeated.

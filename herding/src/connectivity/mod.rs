@@ -21,6 +21,7 @@ pub const MAX_GRAPH_SIZE: usize = 64;
 /// Adjacency as one u64 bitset per defender (N <= 64), kept between steps for hysteresis.
 #[derive(Clone, Debug, Default, PartialEq, Eq)]
 pub struct ProtectedGraph {
+    /// Bit j of entry i is set when the edge (i, j) is protected (symmetric, no self-loops).
     pub adjacency: Vec<u64>,
 }
 

@@ -84,19 +84,50 @@ pub enum HiddenSource {
 pub enum ScenarioError {
     /// No embedded scenario has this name (and no file has this path).
     #[error("unknown scenario `{name}` (known: {known})")]
-    Unknown { name: String, known: String },
+    Unknown {
+        /// The name or path asked for.
+        name: String,
+        /// The embedded scenario names, comma-separated.
+        known: String,
+    },
     /// The file could not be read.
     #[error("{path}: cannot read: {source}")]
-    Read { path: PathBuf, source: std::io::Error },
+    Read {
+        /// The file that could not be read.
+        path: PathBuf,
+        /// The I/O error.
+        source: std::io::Error,
+    },
     /// The TOML is malformed, or has an unknown key or a wrongly typed value.
     #[error("{origin}: {message}")]
-    Parse { origin: String, message: String },
+    Parse {
+        /// The scenario's name or path.
+        origin: String,
+        /// What the TOML parser or deserialiser reported.
+        message: String,
+    },
     /// A value is out of its domain.
     #[error("{origin}: `{field}` = {value}: {reason}")]
-    Invalid { origin: String, field: String, value: String, reason: String },
+    Invalid {
+        /// The scenario's name or path.
+        origin: String,
+        /// The dotted key of the value.
+        field: String,
+        /// The offending value, Debug-formatted.
+        value: String,
+        /// Why it is out of its domain.
+        reason: String,
+    },
     /// A `--set` assignment is malformed or names a key that does not exist.
     #[error("{origin}: --set {assignment}: {reason}")]
-    Override { origin: String, assignment: String, reason: String },
+    Override {
+        /// The scenario's name or path.
+        origin: String,
+        /// The `key.path=value` assignment as given.
+        assignment: String,
+        /// Why it was rejected.
+        reason: String,
+    },
 }
 
 /// The distributions of a sampled start (SPEC.md §11 train); angles in rad, lengths in m.
@@ -135,7 +166,14 @@ pub enum SafePlacement {
     /// A fixed disk.
     Fixed(Disk),
     /// At distance U[lo, hi] from p_p along the attack bearing ± `bearing_spread` (rad).
-    AlongBearing { distance: [Real; 2], bearing_spread: Real, radius: Real },
+    AlongBearing {
+        /// [lo, hi] of the distance of p_s from p_p, m (default [30, 40]).
+        distance: [Real; 2],
+        /// Half-width of the uniform bearing offset, rad (default 20°).
+        bearing_spread: Real,
+        /// ρ_s: radius of the safe area, m.
+        radius: Real,
+    },
 }
 
 /// Where one obstacle goes.
@@ -144,10 +182,20 @@ pub enum ObstaclePlacement {
     /// A fixed centre, m.
     World(Vec2),
     /// (along, across) in the attack frame: p_p + along e(ψ) + across e(ψ + π/2), m.
-    AttackFrame { along: Real, across: Real },
+    AttackFrame {
+        /// Distance from p_p along the attack bearing ψ, m.
+        along: Real,
+        /// Distance from p_p perpendicular to ψ (to its left), m.
+        across: Real,
+    },
     /// On the segment from the swarm's start centre to p_s at fraction U[lo, hi], at least
     /// `clearance` m clear of the swarm's square (its circumscribed circle) and the safe area.
-    BetweenSwarmAndSafe { fraction: [Real; 2], clearance: Real },
+    BetweenSwarmAndSafe {
+        /// [lo, hi] of the fraction of the way from the swarm's start centre to p_s.
+        fraction: [Real; 2],
+        /// Least gap to the swarm's square and to the safe area, m.
+        clearance: Real,
+    },
 }
 
 /// One circular obstacle of a scenario.

@@ -17,6 +17,7 @@ use super::stages::{self, DefenderStrategy, GuidingShape, MissionContext, Observ
 /// What defender i decided at step k after negotiating.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct DefenderDecision {
+    /// i, the deciding defender (0-based).
     pub defender: usize,
     /// p_i*(k+1)
     pub slot: Vec2,
@@ -31,6 +32,7 @@ pub struct DefenderDecision {
 /// The state one defender keeps between steps.
 #[derive(Clone, Debug, PartialEq)]
 pub struct DefenderStage {
+    /// i, this defender's index (0-based).
     pub index: usize,
     /// θ_i(k)
     pub theta: Formation,
@@ -128,4 +130,120 @@ pub fn received_by(
         .filter(|m| delivered(m.sender))
         .copied()
         .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::dynamics::Robot;
+    use crate::math::vec2;
+    use crate::scenario::Scenario;
+    use crate::sensing::SwarmEstimate;
+    use crate::world::{MissionContext, START_STREAM, mission_rng};
+
+    /// The context and start formation of the train scenario's mission with seed 3.
+    fn mission() -> (MissionContext, Formation, Vec<Robot>) {
+        let scenario = Scenario::builtin("train").unwrap();
+        let start = scenario.sample_start(&mut mission_rng(3, START_STREAM), None, None);
+        (MissionContext::of(&scenario, &start), start.formation, start.defenders)
+    }
+
+    fn observation(defenders: &[Robot], phase: Phase) -> Observation {
+        let attacker = Robot { position: vec2(20.0, 3.0), velocity: vec2(-1.0, 0.0) };
+        Observation {
+            step: 0,
+            defenders: defenders.to_vec(),
+            swarm: SwarmEstimate {
+                attackers: vec![attacker],
+                centre: attacker.position,
+                velocity: attacker.velocity,
+                radius: 1.5,
+            },
+            surrounded: phase == Phase::Guiding,
+            phase,
+        }
+    }
+
+    /// Always asks for the same rate, and counts how often it was asked.
+    struct Asks(FormationRate, usize);
+
+    impl DefenderStrategy for Asks {
+        fn reset(&mut self, _context: &MissionContext) {}
+        fn decide(&mut self, _defender: usize, _observation: &Observation, _own: &Formation) -> FormationRate {
+            self.1 += 1;
+            self.0
+        }
+    }
+
+    fn fast() -> FormationRate {
+        FormationRate { centroid_velocity: vec2(10.0, 0.0), heading_rate: 5.0, chord_rate: -3.0, opening_rate: 9.0 }
+    }
+
+    #[test]
+    fn while_defending_the_strategy_decides_and_its_rate_is_clipped_to_the_action_box() {
+        let (ctx, theta, defenders) = mission();
+        let mut stage = DefenderStage::new(2, theta);
+        let mut strategy = Asks(fast(), 0);
+        let message = stage.decide(&observation(&defenders, Phase::Defending), &mut strategy, &ctx);
+        assert_eq!((message.sender, message.theta, strategy.1), (2, theta, 1));
+        let decision = stage.negotiate(&[], &ctx);
+        let bounds = ctx.model.action_bounds;
+        assert_eq!(decision.rate, bounds.clip(fast()));
+        assert!((decision.rate.centroid_velocity.norm() - bounds.centroid_speed).abs() < 1e-12);
+        assert_eq!(decision.theta_next, stage.theta, "θ_i(k+1) is kept for the next step");
+        assert_ne!(decision.theta_next, theta, "the clipped rate moved θ_i");
+    }
+
+    #[test]
+    fn while_guiding_the_strategy_is_not_asked_and_the_shape_is_frozen_at_the_switch() {
+        let (ctx, theta, defenders) = mission();
+        let mut stage = DefenderStage::new(0, theta);
+        let mut strategy = Asks(fast(), 0);
+        let mut guiding = observation(&defenders, Phase::Guiding);
+        stage.decide(&guiding, &mut strategy, &ctx);
+        assert_eq!(strategy.1, 0, "a guiding step never consults the strategy");
+        assert_eq!(stage.guiding, Some(GuidingShape { swarm_radius: 1.5 }));
+        let decision = stage.negotiate(&[], &ctx);
+        assert_eq!((decision.rate.heading_rate, decision.rate.chord_rate, decision.rate.opening_rate), (0.0, 0.0, 0.0));
+        // The swarm radius the deployment uses stays the one of the switch.
+        guiding.swarm.radius = 4.0;
+        stage.decide(&guiding, &mut strategy, &ctx);
+        stage.negotiate(&[], &ctx);
+        assert_eq!(stage.guiding, Some(GuidingShape { swarm_radius: 1.5 }));
+        // Back to defending: the frozen shape is dropped and the strategy decides again.
+        stage.decide(&observation(&defenders, Phase::Defending), &mut strategy, &ctx);
+        assert_eq!((stage.guiding, strategy.1), (None, 1));
+    }
+
+    #[test]
+    fn deciding_with_a_known_rate_is_deciding_with_the_strategy() {
+        let (ctx, theta, defenders) = mission();
+        let observed = observation(&defenders, Phase::Defending);
+        let (mut a, mut b) = (DefenderStage::new(1, theta), DefenderStage::new(1, theta));
+        assert_eq!(a.decide(&observed, &mut Asks(fast(), 0), &ctx), b.decide_with(&observed, fast(), &ctx));
+        assert_eq!(a.negotiate(&[], &ctx), b.negotiate(&[], &ctx));
+    }
+
+    #[test]
+    #[should_panic(expected = "negotiate before decide")]
+    fn negotiating_before_deciding_is_a_bug() {
+        let (ctx, theta, _) = mission();
+        DefenderStage::new(0, theta).negotiate(&[], &ctx);
+    }
+
+    #[test]
+    fn a_defender_hears_only_its_delivered_neighbours_within_r_com() {
+        let (ctx, theta, _) = mission();
+        let at = |x: f64| Robot { position: vec2(x, 0.0), velocity: Vec2::zeros() };
+        let defenders = [at(0.0), at(3.0), at(4.9), at(5.1), at(30.0)];
+        let observed = observation(&defenders, Phase::Defending);
+        let messages: Vec<EstimateMessage> =
+            (0..5).map(|j| stages::estimate_message(j, &theta, &defenders, ctx.model.comm_radius)).collect();
+        assert_eq!(messages.iter().map(|m| m.neighbour_count).collect::<Vec<_>>(), vec![2, 3, 3, 2, 0]);
+        let heard: Vec<usize> = received_by(0, &messages, &observed, 5.0, |_| true).iter().map(|m| m.sender).collect();
+        assert_eq!(heard, vec![1, 2], "itself, 5.1 m and 30 m away are not heard");
+        let heard: Vec<usize> =
+            received_by(0, &messages, &observed, 5.0, |from| from != 2).iter().map(|m| m.sender).collect();
+        assert_eq!(heard, vec![1], "a lost packet removes its sender");
+    }
 }

@@ -103,7 +103,9 @@ pub fn without_negotiation(scenario: &mut Scenario, options: &mut WorldOptions) 
 
 /// Stream numbers of the ChaCha generator: the start, the sensing noise, the estimate perturbation.
 pub const START_STREAM: u64 = 0;
+/// Stream of the navigation system's measurement noise (used by [`SensingStage`]).
 pub const SENSING_STREAM: u64 = 1;
+/// Stream of the "without negotiation" start-estimate perturbation.
 pub const PERTURB_STREAM: u64 = 2;
 
 /// The seeded generator of one stream of a mission.

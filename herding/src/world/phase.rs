@@ -10,7 +10,9 @@ use serde::{Deserialize, Serialize};
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum Phase {
+    /// Until the "surrounded" flag is raised (and again after a reopen): θ comes from the strategy.
     Defending,
+    /// After the "surrounded" flag: the closed loop steers the swarm toward the safe area.
     Guiding,
 }
 
@@ -38,6 +40,7 @@ pub enum PhaseEvent {
 /// The phase state machine.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct PhaseTracker {
+    /// The current team phase (starts defending).
     pub phase: Phase,
     /// Consecutive guiding steps with the estimated loop open.
     pub open_steps: u32,

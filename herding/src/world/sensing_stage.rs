@@ -15,7 +15,9 @@ use super::{SENSING_STREAM, mission_rng};
 /// Navigation filter, its noise generator and the phase tracker.
 #[derive(Clone, Debug)]
 pub struct SensingStage {
+    /// The noisy attacker measurements and, when on, their Kalman filters: the swarm estimate.
     pub navigation: Navigation,
+    /// The team phase, fed this stage's "surrounded" flag every step.
     pub tracker: PhaseTracker,
     rng: ChaCha8Rng,
 }

@@ -34,8 +34,11 @@ use super::phase::Phase;
 /// states, the swarm estimate, and the "surrounded" flag evaluated from the estimates.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Observation {
+    /// k, the step it was made at (0 for the first).
     pub step: u32,
+    /// Every defender's true position and velocity (known exactly, SPEC.md §4).
     pub defenders: Vec<Robot>,
+    /// The attackers as the navigation system estimates them, with the swarm descriptors.
     pub swarm: SwarmEstimate,
     /// Closed loop of the actual defenders with every *estimated* attacker inside.
     pub surrounded: bool,
@@ -46,12 +49,19 @@ pub struct Observation {
 /// The fixed facts of a mission a strategy may use.
 #[derive(Clone, Debug, PartialEq)]
 pub struct MissionContext {
+    /// N, the number of defenders.
     pub team_size: usize,
+    /// The protected area (p_p, ρ_p).
     pub protected: Disk,
+    /// The safe area (p_s, ρ_s) the swarm is herded into.
     pub safe: Disk,
+    /// The circular obstacles.
     pub obstacles: Vec<Disk>,
+    /// The model's constants (SPEC.md §1-§9).
     pub model: ModelParams,
+    /// The defenders' speed and acceleration bounds (v_d, u_d).
     pub defender_limits: Limits,
+    /// The attackers' speed and acceleration bounds (v_a, u_a).
     pub attacker_limits: Limits,
 }
 
@@ -77,6 +87,7 @@ pub trait DefenderStrategy {
 
 /// Whether the estimate sent on the link `from -> to` at `step` arrives.
 pub trait LinkDelivery {
+    /// Whether defender `to` receives the estimate defender `from` sent at step `step`.
     fn delivered(&mut self, step: u32, from: usize, to: usize) -> bool;
 }
 
@@ -256,7 +267,9 @@ pub fn plant_step(
 /// The outcome check on the true state after the plant moved (SPEC.md §6).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct TrueOutcome {
+    /// An attacker is inside the protected area.
     pub breach: bool,
+    /// Closed loop with every true attacker inside.
     pub surrounded: bool,
 }
 
@@ -305,4 +318,106 @@ pub fn swarm_centre(attackers: &[Robot]) -> Vec2 {
         return Vec2::zeros();
     }
     attackers.iter().map(|a| a.position).sum::<Vec2>() / attackers.len() as Real
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::math::vec2;
+    use crate::scenario::Scenario;
+    use crate::world::{START_STREAM, mission_rng};
+
+    fn context() -> MissionContext {
+        let scenario = Scenario::builtin("train").unwrap();
+        let start = scenario.sample_start(&mut mission_rng(5, START_STREAM), None, None);
+        MissionContext::of(&scenario, &start)
+    }
+
+    fn still(x: Real, y: Real) -> Robot {
+        Robot { position: vec2(x, y), velocity: Vec2::zeros() }
+    }
+
+    #[test]
+    fn the_closed_opening_is_two_pi_times_n_minus_one_over_n() {
+        assert!((closed_opening(8) - 2.0 * PI * 7.0 / 8.0).abs() < 1e-15);
+        assert!((closed_opening(50) - 2.0 * PI * 49.0 / 50.0).abs() < 1e-15);
+    }
+
+    #[test]
+    fn a_guiding_deployment_keeps_the_frozen_radius_and_never_lowers_beta_below_closed() {
+        let ctx = context();
+        let theta = Formation { centroid: vec2(5.0, 0.0), heading: 0.0, chord: 2.0, opening: 1.0 };
+        let frozen = GuidingShape { swarm_radius: 1.0 };
+        let defending = deployment_of(&theta, 9.0, None, 8, &ctx.model);
+        let guiding = deployment_of(&theta, 9.0, Some(&frozen), 8, &ctx.model);
+        assert_eq!(guiding.opening, closed_opening(8), "β' raised to the closed value");
+        assert!(defending.opening < closed_opening(8));
+        assert_eq!(guiding.chord, deployment_of(&theta, 1.0, None, 8, &ctx.model).chord, "the frozen r_att is used");
+    }
+
+    #[test]
+    fn the_slot_velocity_is_the_slot_motion_over_dt_clipped_to_v_d() {
+        let ctx = context();
+        let theta = Formation { centroid: vec2(5.0, 0.0), heading: 0.0, chord: 2.0, opening: 2.0 };
+        let before = deployment_of(&theta, 1.0, None, 8, &ctx.model);
+        let slow = deployment_of(&Formation { centroid: vec2(5.05, 0.0), ..theta }, 1.0, None, 8, &ctx.model);
+        let (slot, velocity) = slot_target(3, &before, &slow, &ctx);
+        assert!((velocity - vec2(0.5, 0.0)).norm() < 1e-9, "0.05 m in 0.1 s: {velocity}");
+        assert!((slot - crate::formation::slots::slot(&slow, 8, 3, ctx.model.slot_spacing)).norm() < 1e-12);
+        let far = deployment_of(&Formation { centroid: vec2(9.0, 0.0), ..theta }, 1.0, None, 8, &ctx.model);
+        let (_, velocity) = slot_target(3, &before, &far, &ctx);
+        assert!((velocity.norm() - ctx.defender_limits.v_max).abs() < 1e-9, "clipped to v_d: {velocity}");
+    }
+
+    #[test]
+    fn an_estimate_message_counts_the_senders_neighbours_by_geometry() {
+        let theta = Formation::default();
+        let defenders = [still(0.0, 0.0), still(4.0, 0.0), still(0.0, 5.0), still(0.0, 5.01)];
+        let message = estimate_message(0, &theta, &defenders, 5.0);
+        assert_eq!((message.sender, message.neighbour_count), (0, 2), "4 m and 5 m count, 5.01 m does not");
+    }
+
+    #[test]
+    fn the_plant_moves_the_defenders_then_the_attackers_and_counts_what_crossed() {
+        let ctx = context();
+        let mut defenders = vec![still(10.0, -1.0), still(10.0, 1.0)];
+        let mut attackers = vec![still(30.0, 0.0)];
+        let commands = vec![vec2(1.0, 0.0), vec2(0.0, 0.0)];
+        let report = plant_step(&mut defenders, &mut attackers, &commands, &AttackerParams::fixed(), &ctx);
+        assert!((defenders[0].velocity - vec2(0.1, 0.0)).norm() < 1e-12, "u dt added to v");
+        assert_eq!(defenders[1].position, vec2(10.0, 1.0));
+        assert!(attackers[0].position.x < 30.0, "the attacker heads for p_p");
+        assert_eq!(report.strings.present.len(), 2);
+        assert_eq!((report.barrier_crossings, report.obstacle_penetrations), (0, 0));
+    }
+
+    #[test]
+    fn breach_beats_surround_and_delivery_needs_guiding_inside_the_safe_area() {
+        let ctx = context();
+        let outcome = |breach, surrounded, phase, defending, step, centre, end_on_surround| {
+            decide_outcome(&TrueOutcome { breach, surrounded }, phase, defending, step, centre, end_on_surround, &ctx)
+        };
+        let safe = ctx.safe.centre;
+        let away = safe + vec2(ctx.safe.radius + 1.0, 0.0);
+        assert_eq!(outcome(true, true, Phase::Guiding, 5, 10, safe, true), Some(super::super::Outcome::Breach));
+        assert_eq!(outcome(false, true, Phase::Defending, 5, 10, away, true), Some(super::super::Outcome::Surrounded));
+        assert_eq!(outcome(false, true, Phase::Guiding, 5, 10, safe, false), Some(super::super::Outcome::Delivered));
+        assert_eq!(outcome(false, true, Phase::Defending, 5, 10, safe, false), None, "not yet guiding");
+        assert_eq!(outcome(false, true, Phase::Guiding, 5, 10, away, false), None, "not yet in the safe area");
+        let limits = (ctx.model.defending_limit, ctx.model.mission_limit);
+        assert_eq!(
+            outcome(false, false, Phase::Defending, limits.0, 10, away, false),
+            Some(super::super::Outcome::Timeout)
+        );
+        assert_eq!(
+            outcome(false, false, Phase::Guiding, 5, limits.1, away, false),
+            Some(super::super::Outcome::Timeout)
+        );
+    }
+
+    #[test]
+    fn the_true_swarm_centre_is_the_mean_attacker_position() {
+        assert_eq!(swarm_centre(&[]), Vec2::zeros());
+        assert_eq!(swarm_centre(&[still(1.0, 2.0), still(3.0, -2.0)]), vec2(2.0, 0.0));
+    }
 }

@@ -211,11 +211,16 @@ mod tests {
     }
 
     #[test]
-    fn bernoulli_drop_rate_is_within_three_points_of_p() {
+    fn bernoulli_drop_rate_is_within_four_sigma_of_p() {
+        // 500 steps x 56 links = 28,000 independent decisions: σ = sqrt(p (1 − p) / n),
+        // at most 0.003 (p = 0.5); a 4σ band is left by chance once in about 16,000 runs.
+        let steps = 500;
+        let n = (steps * (N * (N - 1)) as u64) as f64;
         for p in [0.2, 0.4, 0.6, 0.8] {
             let mut loss = LinkLoss::new(LossModel::Bernoulli { rate: p }, 11, StepWindow::ALWAYS);
-            let rate = measured_loss(&mut loss, 500);
-            assert!((rate - p).abs() < 0.03, "p = {p}: measured {rate}");
+            let rate = measured_loss(&mut loss, steps);
+            let four_sigma = 4.0 * (p * (1.0 - p) / n).sqrt();
+            assert!((rate - p).abs() < four_sigma, "p = {p}: measured {rate}, 4σ = {four_sigma}");
         }
     }
 

@@ -6,7 +6,7 @@
 //! [`MessageHeader`]) and `herd/<run-id>/t.event` (event), which the
 //! publisher notifies after each send so that subscribers can sleep in a
 //! `WaitSet` instead of polling. Payloads are `#[repr(C)]` plain data that
-//! derive [`ZeroCopySend`](crate::ZeroCopySend).
+//! derive [`ZeroCopySend`].
 //!
 //! QoS ([`TopicQos`]) is sized from the configured counts; every process of
 //! the run must open a topic with the same QoS (the creator's values are a

@@ -375,6 +375,17 @@ fn wait_readable(fd: i32, timeout: Duration) -> std::io::Result<bool> {
     }
 }
 
+impl<T: Message> Connect for TopicSubscriber<T> {
+    /// Connects the subscriber to every publisher (maps their data segments).
+    fn connect(&self) -> Result<(), TopicError> {
+        self.subscriber.update_connections().map_err(|e| TopicError::Io {
+            topic: self.topic.clone(),
+            op: "connect",
+            reason: format!("{e:?}"),
+        })
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -434,16 +445,5 @@ mod tests {
         assert!(hung_up.to_string().contains("hung up"), "{hung_up}");
         let closed = wait_readable(i32::MAX, Duration::from_secs(5)).unwrap_err();
         assert!(closed.to_string().contains("not open"), "{closed}");
-    }
-}
-
-impl<T: Message> Connect for TopicSubscriber<T> {
-    /// Connects the subscriber to every publisher (maps their data segments).
-    fn connect(&self) -> Result<(), TopicError> {
-        self.subscriber.update_connections().map_err(|e| TopicError::Io {
-            topic: self.topic.clone(),
-            op: "connect",
-            reason: format!("{e:?}"),
-        })
     }
 }

@@ -17,6 +17,7 @@
 use std::time::Instant;
 
 use anyhow::{Context, Result, bail};
+use herding::formation::Formation;
 use herding::metrics::mean_formation;
 use herding::negotiation::{EstimateMessage, neighbours_within};
 use herding::world::stages::estimate_message;
@@ -33,6 +34,13 @@ use crate::process::{StageArgs, StageProcess};
 /// The neighbours of `i` within r_com by the observed positions (what it waits for).
 pub fn neighbours(i: usize, observation: &Observation, comm_radius: f64) -> Vec<u32> {
     neighbours_within(i, observation.defenders.iter().map(|d| d.position), comm_radius).map(|j| j as u32).collect()
+}
+
+/// The θ_i a restarted defender rejoins with: the mean of the estimates its neighbours
+/// sent at the step it rejoins, or θ_i(0) if none arrived.
+pub fn rejoin_estimate(arrived: &[EstimateMessage], initial: Formation) -> Formation {
+    let thetas: Vec<Formation> = arrived.iter().map(|m| m.theta).collect();
+    if thetas.is_empty() { initial } else { mean_formation(&thetas) }
 }
 
 /// Where a defender's neighbours' estimates come from (`timing.estimate_exchange`).
@@ -179,10 +187,8 @@ pub fn run(args: &StageArgs) -> Result<()> {
             }
             None => {
                 let arrived = inbox.collect(step, &sources, deadline)?;
-                let thetas: Vec<_> = arrived.iter().map(|m| m.theta).collect();
-                let theta = if thetas.is_empty() { initial } else { mean_formation(&thetas) };
                 p.stats.joined_at = Some(step);
-                let joined = stage.insert(DefenderStage::new(i, theta));
+                let joined = stage.insert(DefenderStage::new(i, rejoin_estimate(&arrived, initial)));
                 let own = joined.decide(&observation, strategy.as_mut(), &ctx);
                 p.injected_delay(step);
                 estimate_out.publish(step, &EstimateMsg::from_message(&own))?;
@@ -209,4 +215,54 @@ pub fn run(args: &StageArgs) -> Result<()> {
         decision_out.publish(step, &DecisionMsg::from_decision(&decision))?;
     }
     p.finish(step)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use herding::dynamics::Robot;
+    use herding::math::vec2;
+    use herding::scripted::ScriptedStrategy;
+    use herding::sensing::SwarmEstimate;
+    use herding::world::Phase;
+
+    #[test]
+    fn a_defender_waits_for_the_neighbours_within_r_com_only() {
+        let at = |x: f64| Robot { position: vec2(x, 0.0), velocity: vec2(0.0, 0.0) };
+        let observation = Observation {
+            step: 0,
+            defenders: vec![at(0.0), at(5.0), at(5.5), at(-2.0)],
+            swarm: SwarmEstimate::default(),
+            surrounded: false,
+            phase: Phase::Defending,
+        };
+        assert_eq!(neighbours(0, &observation, 5.0), vec![1, 3]);
+        assert_eq!(neighbours(2, &observation, 5.0), vec![1]);
+    }
+
+    #[test]
+    fn a_restarted_defender_rejoins_at_its_neighbours_mean_or_its_start() {
+        let theta = |x: f64, chord: f64| Formation { centroid: vec2(x, 0.0), heading: 0.0, chord, opening: 2.0 };
+        let message = |sender, t| EstimateMessage { sender, theta: t, neighbour_count: 2 };
+        let joined = rejoin_estimate(&[message(1, theta(2.0, 1.0)), message(3, theta(4.0, 2.0))], theta(0.0, 3.0));
+        assert!((joined.centroid - vec2(3.0, 0.0)).norm() < 1e-12 && (joined.chord - 1.5).abs() < 1e-12);
+        assert_eq!(rejoin_estimate(&[], theta(0.0, 3.0)), theta(0.0, 3.0));
+    }
+
+    #[test]
+    fn the_warm_up_leaves_the_strategy_as_a_fresh_mission_finds_it() {
+        let c = Constellation::default_embedded();
+        let mission = c.mission().unwrap();
+        // The scripted strategy keeps per-defender modes: after the warm-up and a reset, the
+        // first real decision equals a never-warmed copy's.
+        let mut warmed = ScriptedStrategy::default();
+        warm_up(2, &mission, &c, &mut warmed).unwrap();
+        warmed.reset(&mission.context);
+        let mut fresh = ScriptedStrategy::default();
+        fresh.reset(&mission.context);
+        let mut sensing = SensingStage::new(&mission.context, mission.attackers(), c.seed);
+        let (observation, _) = sensing.observe(0, &mission.start.defenders, &mission.start.attackers, &mission.context);
+        let own = mission.initial_estimates(c.seed)[2];
+        assert_eq!(warmed.decide(2, &observation, &own), fresh.decide(2, &observation, &own));
+    }
 }

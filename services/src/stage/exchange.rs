@@ -54,3 +54,20 @@ pub fn run(args: &StageArgs) -> Result<()> {
     }
     p.finish(step)
 }
+
+#[cfg(test)]
+mod tests {
+    use crate::messages::{EstimateBatchMsg, EstimateMsg};
+
+    #[test]
+    fn the_batch_hands_on_every_estimate_in_sender_order_and_each_defender_keeps_its_own() {
+        let estimate =
+            |sender: u32| EstimateMsg { sender, neighbour_count: 1, theta: [sender as f64, 0.0, 0.0, 1.0, 2.0] };
+        // Collected in arrival order, which is not sender order.
+        let batch = EstimateBatchMsg::new([estimate(4), estimate(0), estimate(2)]);
+        let all: Vec<usize> = batch.from_sources(&[0, 2, 4]).unwrap().iter().map(|m| m.sender).collect();
+        assert_eq!(all, vec![0, 2, 4]);
+        let mine: Vec<usize> = batch.from_sources(&[4, 3]).unwrap().iter().map(|m| m.sender).collect();
+        assert_eq!(mine, vec![4], "a neighbour missing from the batch is simply absent (late)");
+    }
+}

@@ -30,9 +30,13 @@ use crate::process::{StageArgs, StageProcess};
 
 /// File names of the monitor's outputs in the run folder.
 pub mod files {
+    /// The latency percentiles and verdict, JSON (a [`herding_runtime::LatencySummary`]).
     pub const SUMMARY: &str = "latency.json";
+    /// The HdrHistogram interval log: one histogram per segment per 1 s interval.
     pub const INTERVAL_LOG: &str = "latency.hlog";
+    /// The percentile curve of every segment, CSV (`stage,percentile,value_us`).
     pub const PERCENTILES: &str = "latency_percentiles.csv";
+    /// One row per step with each segment's latency, µs, CSV.
     pub const STEPS: &str = "latency_steps.csv";
 }
 
@@ -269,4 +273,39 @@ fn write_outputs(p: &StageProcess, monitor: &LatencyMonitor) -> Result<()> {
     let mut csv = BufWriter::new(File::create(&path).with_context(|| format!("cannot write {}", path.display()))?);
     monitor.write_percentile_csv(&mut csv)?;
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn each_stage_is_the_gap_between_its_input_and_its_output_and_the_slowest_defender_counts() {
+        let mut times = StepTimes::new(2);
+        let ms = 1_000_000;
+        times.note(Source::World, 0, 10 * ms);
+        times.note(Source::Observation, 0, 11 * ms);
+        times.note(Source::Estimate, 0, 12 * ms);
+        times.note(Source::Estimate, 1, 14 * ms);
+        times.note(Source::Decision, 0, 15 * ms);
+        times.note(Source::Decision, 1, 15 * ms);
+        times.note(Source::Command, 0, 17 * ms);
+        times.note(Source::Estimate, 7, 99 * ms); // no such defender: ignored
+        let mut monitor = LatencyMonitor::new(Duration::from_millis(66));
+        let stages = times.record(&mut monitor, 20 * ms, Some(18 * ms));
+        let millis = |d: Option<Duration>| d.map(|d| d.as_millis());
+        assert_eq!(millis(stages.sensing), Some(1));
+        assert_eq!(millis(stages.decision), Some(3), "the slower defender: 14 - 11 ms");
+        assert_eq!(millis(stages.negotiation), Some(3), "defender 0: 15 - 12 ms");
+        assert_eq!(millis(stages.control), Some(2), "after the last decision");
+        assert_eq!((millis(stages.delivery), millis(stages.plant)), (Some(1), Some(2)));
+        let summary = monitor.summary();
+        let count = |name: &str| summary.stages.iter().find(|s| s.stage == name).map_or(0, |s| s.count);
+        assert_eq!((count("sensing"), count("decision"), count("negotiation"), count("exchange")), (1, 2, 2, 0));
+        // A step without a command records no control or plant stage.
+        let mut partial = StepTimes::new(1);
+        partial.note(Source::World, 0, ms);
+        let stages = partial.record(&mut monitor, 5 * ms, None);
+        assert_eq!((stages.sensing, stages.control, stages.plant), (None, None, None));
+    }
 }

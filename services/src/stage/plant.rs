@@ -311,3 +311,47 @@ fn write_summary(out: &Path, state: &PlantState, outcome: &str, clock_misses: (u
     std::fs::write(&path, serde_json::to_string_pretty(&summary)? + "\n")
         .with_context(|| format!("cannot write {}", path.display()))
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::constellation::Constellation;
+    use herding::world::SensingStage;
+
+    #[test]
+    fn a_plant_step_moves_the_world_and_measures_it_as_the_world_does() {
+        let c = Constellation::default_embedded();
+        let mission = c.mission().unwrap();
+        let start = mission.start.clone();
+        let n = start.defenders.len();
+        let mut state = PlantState {
+            ctx: mission.context.clone(),
+            thetas: mission.initial_estimates(c.seed),
+            slots: start.defenders.iter().map(|d| d.position).collect(),
+            rates: vec![FormationRate::default(); n],
+            defenders: start.defenders.clone(),
+            attackers: start.attackers.clone(),
+            params: start.attacker_params,
+            held_command: HoldLast::new(),
+            held_observation: HoldLast::new(),
+            tally: MissionTally::default(),
+            command_misses: Vec::new(),
+            defending_steps: 0,
+            reopen_count: 0,
+        };
+        let mut sensing = SensingStage::new(&mission.context, start.attackers.len(), c.seed);
+        let (observation, _) = sensing.observe(0, &start.defenders, &start.attackers, &mission.context);
+        let message = ObservationMsg::from_observation(&observation).with_tracker(&sensing.tracker);
+        let push = vec![Vec2::new(5.0, 0.0); n];
+        let inputs = StepInputsReceived { command: push, command_held: false, received_ns: 1, observation: message };
+        let record = state.advance(0, &inputs).unwrap();
+        assert_eq!((record.step, state.tally.steps, state.defending_steps), (1, 1, 1));
+        assert_eq!(record.estimates, state.thetas, "θ_i(k+1) of the latest decisions");
+        assert!(state.defenders.iter().zip(&start.defenders).all(|(a, b)| a.position.x > b.position.x));
+        assert_eq!(record.defenders, state.defenders.iter().map(|d| d.position).collect::<Vec<_>>());
+        assert_eq!(state.tally.min_defender_distance, record.min_defender_distance);
+        let second = state.advance(1, &inputs).unwrap();
+        assert_eq!((second.step, state.tally.steps), (2, 2));
+        assert!(state.tally.min_defender_distance <= record.min_defender_distance);
+    }
+}

@@ -131,7 +131,9 @@ fn no_velocity_strategy(args: &AblationArgs, full: &Strategy) -> Result<Strategy
             Ok(strategy)
         }
         (StrategyKind::Policy, None) => match full {
-            Strategy::Policy(policy) => Ok(Strategy::Policy(policy.clone().without_velocity_observation())),
+            Strategy::Policy(policy) => {
+                Ok(Strategy::Policy(Box::new(policy.as_ref().clone().without_velocity_observation())))
+            }
             Strategy::Scripted => unreachable!("--strategy policy loads a policy"),
         },
     }

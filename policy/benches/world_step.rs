@@ -1,10 +1,16 @@
 //! One `World::step` (observation, strategy, negotiation, slots, control law, plant,
 //! outcome, metrics), for the scenarios train (8 + 3) and scale-50v20 (50 + 20).
 //!
-//! Two strategies: `constant` returns a fixed zero rate, so the number is the world's
-//! own cost; `scripted` adds the (cheap) hand-written strategy. Each world first runs
-//! `WARM_UP_STEPS` untimed steps; a finished mission is replaced by a fresh one (next
-//! seed) outside the timed region. Targets: 8 + 3 <= 20 µs, 50 + 20 <= 250 µs.
+//! Four strategies: `constant` returns a fixed zero rate, so the number is the world's
+//! own cost; `scripted` adds the (cheap) hand-written strategy; `policy` is the shipped
+//! policy as the World runs it, one burn forward pass for all N defenders of a step
+//! (`DefenderStrategy::decide_team`); `policy-one-by-one` is the same policy asked once
+//! per defender, as N defender processes ask it. Each world first runs `WARM_UP_STEPS`
+//! untimed steps; a finished mission is replaced by a fresh one (next seed) outside the
+//! timed region. Targets: 8 + 3 <= 20 µs, 50 + 20 <= 250 µs (constant); 50 + 20 with the
+//! policy <= 150 µs.
+// criterion's macros generate the undocumented `benches` and `main`.
+#![allow(missing_docs)]
 
 use std::hint::black_box;
 use std::time::{Duration, Instant};
@@ -16,9 +22,26 @@ use herding::scripted::ScriptedStrategy;
 use herding::world::{
     DefenderStrategy, MissionContext, Observation, PerfectLinks, START_STREAM, World, WorldOptions, mission_rng,
 };
+use herding_policy::checkpoint::load_shipped;
+use herding_policy::network::ComputeBackend;
+use herding_policy::strategy::PolicyStrategy;
 
 /// Untimed steps after each world is created, so the formation and filters are past their start.
 const WARM_UP_STEPS: u32 = 30;
+
+/// The shipped policy asked once per defender (the trait's default `decide_team`).
+#[derive(Clone)]
+struct OneByOne(PolicyStrategy);
+
+impl DefenderStrategy for OneByOne {
+    fn reset(&mut self, context: &MissionContext) {
+        self.0.reset(context);
+    }
+
+    fn decide(&mut self, defender: usize, observation: &Observation, own: &Formation) -> FormationRate {
+        self.0.decide(defender, observation, own)
+    }
+}
 
 /// A strategy that always asks for the same rate (zero: hold θ), to exclude strategy cost.
 struct ConstantRate(FormationRate);
@@ -92,6 +115,8 @@ impl<S: DefenderStrategy> RenewingWorld<S> {
 }
 
 fn world_step(c: &mut Criterion) {
+    let checkpoint = load_shipped(ComputeBackend::default()).expect("the embedded shipped model loads");
+    let shipped = PolicyStrategy::from_checkpoint(&checkpoint).expect("the shipped model drives herding");
     let mut group = c.benchmark_group("world_step");
     for name in ["train", "scale-50v20"] {
         let scenario = match Scenario::resolve(name) {
@@ -100,8 +125,12 @@ fn world_step(c: &mut Criterion) {
         };
         let mut constant = RenewingWorld::new(scenario.clone(), ConstantRate(FormationRate::default()));
         group.bench_function(format!("{name}/constant"), |b| b.iter_custom(|n| constant.time_steps(n)));
-        let mut scripted = RenewingWorld::new(scenario, ScriptedStrategy::default());
+        let mut scripted = RenewingWorld::new(scenario.clone(), ScriptedStrategy::default());
         group.bench_function(format!("{name}/scripted"), |b| b.iter_custom(|n| scripted.time_steps(n)));
+        let mut policy = RenewingWorld::new(scenario.clone(), shipped.clone());
+        group.bench_function(format!("{name}/policy"), |b| b.iter_custom(|n| policy.time_steps(n)));
+        let mut one_by_one = RenewingWorld::new(scenario, OneByOne(shipped.clone()));
+        group.bench_function(format!("{name}/policy-one-by-one"), |b| b.iter_custom(|n| one_by_one.time_steps(n)));
     }
     group.finish();
 }
