@@ -26,7 +26,7 @@ use herding_runtime::topic::{TopicPublisher, TopicSubscriber};
 use herding_runtime::{Clock, HoldLast, LockstepClock, RealtimeClock, Receive};
 use serde::{Deserialize, Serialize};
 
-use crate::constellation::{Timing, TimingMode};
+use crate::constellation::{Mission, Timing, TimingMode};
 use crate::messages::{CommandMsg, DecisionMsg, ObservationMsg, StepReportMsg, WorldStateMsg, status};
 use crate::process::{StageArgs, StageProcess};
 use crate::trajectory::TrajectoryWriter;
@@ -135,6 +135,26 @@ struct StepInputsReceived {
 }
 
 impl PlantState {
+    /// The world at the start of `mission` (of seed `seed`), no input yet.
+    fn new(mission: &Mission, seed: u64) -> Self {
+        let start = &mission.start;
+        Self {
+            ctx: mission.context.clone(),
+            thetas: mission.initial_estimates(seed),
+            slots: start.defenders.iter().map(|d| d.position).collect(),
+            rates: vec![FormationRate::default(); start.defenders.len()],
+            defenders: start.defenders.clone(),
+            attackers: start.attackers.clone(),
+            params: start.attacker_params,
+            held_command: HoldLast::new(),
+            held_observation: HoldLast::new(),
+            tally: MissionTally::default(),
+            command_misses: Vec::new(),
+            defending_steps: 0,
+            reopen_count: 0,
+        }
+    }
+
     /// Waits for Command(k) until its deadline (holding the last one if it is late), then
     /// takes Observation(k) and the step's decisions, which came before the command.
     fn receive(
@@ -221,22 +241,7 @@ pub fn run(args: &StageArgs) -> Result<()> {
     }
     let timing = p.constellation.timing.clone();
     let mut clock = StepClock::of(&timing);
-    let start = p.mission.start.clone();
-    let mut state = PlantState {
-        ctx: p.mission.context.clone(),
-        thetas: p.mission.initial_estimates(p.constellation.seed),
-        slots: start.defenders.iter().map(|d| d.position).collect(),
-        rates: vec![FormationRate::default(); start.defenders.len()],
-        defenders: start.defenders.clone(),
-        attackers: start.attackers.clone(),
-        params: start.attacker_params,
-        held_command: HoldLast::new(),
-        held_observation: HoldLast::new(),
-        tally: MissionTally::default(),
-        command_misses: Vec::new(),
-        defending_steps: 0,
-        reopen_count: 0,
-    };
+    let mut state = PlantState::new(&p.mission, p.constellation.seed);
     let mut trajectory = TrajectoryWriter::create(&p.out.join("trajectory.csv"), &state.ctx, state.attackers.len())?;
     let mut final_status = status::STOPPED;
     let mut step = 0;
@@ -324,21 +329,7 @@ mod tests {
         let mission = c.mission().unwrap();
         let start = mission.start.clone();
         let n = start.defenders.len();
-        let mut state = PlantState {
-            ctx: mission.context.clone(),
-            thetas: mission.initial_estimates(c.seed),
-            slots: start.defenders.iter().map(|d| d.position).collect(),
-            rates: vec![FormationRate::default(); n],
-            defenders: start.defenders.clone(),
-            attackers: start.attackers.clone(),
-            params: start.attacker_params,
-            held_command: HoldLast::new(),
-            held_observation: HoldLast::new(),
-            tally: MissionTally::default(),
-            command_misses: Vec::new(),
-            defending_steps: 0,
-            reopen_count: 0,
-        };
+        let mut state = PlantState::new(&mission, c.seed);
         let mut sensing = SensingStage::new(&mission.context, start.attackers.len(), c.seed);
         let (observation, _) = sensing.observe(0, &start.defenders, &start.attackers, &mission.context);
         let message = ObservationMsg::from_observation(&observation).with_tracker(&sensing.tracker);
