@@ -262,3 +262,17 @@ fn eval_with_mixed_starts_breaks_results_down_by_start() {
     let behind = report["by_init"]["behind"]["trials"].as_u64().unwrap();
     assert_eq!(front + behind, 4);
 }
+
+#[test]
+fn the_velocity_ablation_refuses_a_model_that_observed_velocity_and_the_scripted_strategy() {
+    let _guard = shared();
+    let dir = temp_dir("ablation-refusals");
+    let out = dir.to_str().unwrap();
+    let seeing = concat!(env!("CARGO_MANIFEST_DIR"), "/../models/policy");
+    let output = herd(&["experiment", "ablation", "--quick", "--quiet", "--out", out, "--no-velocity-model", seeing]);
+    let line = assert_bad_input(&output);
+    assert!(line.contains("velocity_observation = true") && line.contains("--no-velocity-observation"), "{line}");
+    let output = herd(&["experiment", "ablation", "--quick", "--quiet", "--out", out, "--strategy", "scripted"]);
+    let line = assert_bad_input(&output);
+    assert!(line.contains("--strategy policy"), "{line}");
+}

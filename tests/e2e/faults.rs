@@ -7,13 +7,15 @@ fn forty_percent_packet_loss_drops_forty_percent_of_the_link_packets() {
     let _guard = exclusive();
     let before = iceoryx2_files();
     let out = out_dir("loss");
-    let summary = herd_summary(&["--loss", "0.4"], &out, 0);
-    // Exit 0: the mission of seed 0 is delivered through the lossy links.
-    assert_eq!(summary["outcome"], "delivered", "{summary:#}");
+    // A soak of 1,000 steps: the mission of seed 0 is delivered through the lossy links (a
+    // soak reports its first outcome) and goes on, for enough link decisions (about 20,000)
+    // that a 4σ band is ±1.4 points.
+    let summary = herd_summary(&["--loss", "0.4", "--soak", "--steps", "1000"], &out, 0);
+    assert_eq!((summary["outcome"].as_str(), summary["steps"].as_u64()), (Some("delivered"), Some(1000)), "{summary:#}");
     let links = &summary["links"];
     let (delivered, lost) = (links["delivered"].as_u64().unwrap(), links["lost"].as_u64().unwrap());
     let n = (delivered + lost) as f64;
-    assert!(n > 3_000.0, "only {n} link decisions");
+    assert!(n > 15_000.0, "only {n} link decisions");
     let rate = links["drop_rate"].as_f64().unwrap();
     let four_sigma = 4.0 * (0.4 * 0.6 / n).sqrt();
     assert!((rate - 0.4).abs() <= four_sigma, "measured drop rate {rate}, 4σ = {four_sigma}");
