@@ -11,7 +11,11 @@ fn forty_percent_packet_loss_drops_forty_percent_of_the_link_packets() {
     // soak reports its first outcome) and goes on, for enough link decisions (about 20,000)
     // that a 4σ band is ±1.4 points.
     let summary = herd_summary(&["--loss", "0.4", "--soak", "--steps", "1000"], &out, 0);
-    assert_eq!((summary["outcome"].as_str(), summary["steps"].as_u64()), (Some("delivered"), Some(1000)), "{summary:#}");
+    assert_eq!(
+        (summary["outcome"].as_str(), summary["steps"].as_u64()),
+        (Some("delivered"), Some(1000)),
+        "{summary:#}"
+    );
     let links = &summary["links"];
     let (delivered, lost) = (links["delivered"].as_u64().unwrap(), links["lost"].as_u64().unwrap());
     let n = (delivered + lost) as f64;

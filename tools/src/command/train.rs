@@ -108,11 +108,12 @@ pub fn train_with_progress(plan: &TrainingPlan, quiet: bool) -> Result<herding_p
     Ok(report)
 }
 
+/// "td3bc td3, state-dependent reward, mixed starts, seed 2".
 fn report_title(report: &herding_policy::herding_training::TrainReport) -> String {
+    let algorithm = format!("{:?}", report.algorithm).to_lowercase();
     format!(
-        "{} {:?}, {} reward, {} starts, seed {}",
+        "{} {algorithm}, {} reward, {} starts, seed {}",
         report.pipeline,
-        report.algorithm,
         report.reward.name(),
         report.init,
         report.seed
