@@ -170,6 +170,11 @@ pub struct TrainRow {
     pub actor_loss: Option<f32>,
     /// Mean cloning term of the episode's TD3+BC actor updates.
     pub bc_loss: Option<f32>,
+    /// Q_1(s_0, a_0) before the episode (scaled reward units).
+    pub start_q: f32,
+    /// The episode's discounted scaled return from s_0 (what `start_q` estimates when the
+    /// episode ends terminal).
+    pub discounted_return: f64,
     /// "front" or "behind".
     pub start: String,
     /// 1 when the attacker parameters were drawn (0: the fixed set).
@@ -194,6 +199,8 @@ impl TrainRow {
             mean_q: report.mean_q,
             actor_loss: report.actor_loss,
             bc_loss: report.behaviour_cloning_loss,
+            start_q: report.start_q,
+            discounted_return: report.discounted_return,
             start: info.start.name().to_string(),
             hidden_drawn: u8::from(info.hidden_drawn),
             actor_frozen: u8::from(report.actor_frozen),
@@ -212,6 +219,72 @@ pub fn read_train_csv(path: &Path) -> Result<Vec<TrainRow>, TrainingError> {
     let csv_error = |source| TrainingError::Csv { path: path.to_path_buf(), source };
     let mut reader = csv::Reader::from_path(path).map_err(csv_error)?;
     reader.deserialize().collect::<Result<Vec<TrainRow>, _>>().map_err(csv_error)
+}
+
+/// Success over the last [`WINDOW`] episodes that counts as converged (the learner issue's
+/// criterion).
+pub const CONVERGED_SUCCESS: f64 = 0.9;
+/// How far below its running best a converged run's success may fall.
+pub const ALLOWED_DROP: f64 = 0.10;
+
+/// Whether a run converged and stayed: once its success over the last [`WINDOW`] episodes
+/// reaches [`CONVERGED_SUCCESS`], it never falls more than [`ALLOWED_DROP`] below the best
+/// it reached so far. A run that never reaches it did not converge.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Stability {
+    /// Episodes in the run.
+    pub episodes: usize,
+    /// The first episode (0-based) at which the trailing success reached the threshold.
+    pub converged_at: Option<usize>,
+    /// The best trailing success of the run.
+    pub best: f64,
+    /// The largest fall of the trailing success below its running best after converging.
+    pub largest_drop: f64,
+    /// The episode of that fall's bottom.
+    pub largest_drop_at: Option<usize>,
+    /// The trailing success at the end.
+    pub last: f64,
+    /// Converged, and never fell more than the allowed drop.
+    pub holds: bool,
+}
+
+impl Stability {
+    /// The criterion on a run's episode successes, in order.
+    pub fn of(successes: &[bool]) -> Self {
+        let mut window = RunningWindow::default();
+        let (mut best, mut converged_at, mut largest_drop, mut largest_drop_at) = (0.0_f64, None, 0.0_f64, None);
+        for (k, &success) in successes.iter().enumerate() {
+            window.push(success, 0.0);
+            let rate = window.success_rate();
+            // The trailing window is only a rate once it holds WINDOW episodes.
+            if k + 1 < WINDOW {
+                continue;
+            }
+            best = best.max(rate);
+            if converged_at.is_none() && rate >= CONVERGED_SUCCESS {
+                converged_at = Some(k);
+            }
+            if converged_at.is_some() && best - rate > largest_drop {
+                largest_drop = best - rate;
+                largest_drop_at = Some(k);
+            }
+        }
+        let holds = converged_at.is_some() && largest_drop <= ALLOWED_DROP + 1e-12;
+        Self {
+            episodes: successes.len(),
+            converged_at,
+            best,
+            largest_drop,
+            largest_drop_at,
+            last: window.success_rate(),
+            holds,
+        }
+    }
+
+    /// The criterion on a run's `train.csv` rows.
+    pub fn of_rows(rows: &[TrainRow]) -> Self {
+        Self::of(&rows.iter().map(TrainRow::succeeded).collect::<Vec<_>>())
+    }
 }
 
 /// The running success rate and mean return over the last [`WINDOW`] episodes.
@@ -566,6 +639,8 @@ mod tests {
             mean_q: Some(-1.5),
             actor_loss: None,
             bc_loss: None,
+            start_q: 4.5,
+            discounted_return: 3.25,
             start: "behind".into(),
             hidden_drawn: 0,
             actor_frozen: 1,
@@ -581,10 +656,29 @@ mod tests {
             text.starts_with("episode,steps,return,outcome,success,critic_loss,mean_q,actor_loss,bc_loss,"),
             "{text}"
         );
-        std::fs::write(&path, text + "4,x,1.0,breach,0,,,,,front,0,0,5.0\n").unwrap();
+        std::fs::write(&path, text + "4,x,1.0,breach,0,,,,,0.5,0.5,front,0,0,5.0\n").unwrap();
         let err = read_train_csv(&path).unwrap_err().to_string();
         assert!(err.contains("train.csv") && err.contains("line: 3"), "{err}");
         std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn a_run_that_converges_and_stays_holds_and_one_that_collapses_does_not() {
+        // 150 failures, then successes: converged at the 90th success of a window.
+        let steady: Vec<bool> = (0..600).map(|k| k >= 150).collect();
+        let s = Stability::of(&steady);
+        assert_eq!((s.converged_at, s.best, s.largest_drop, s.holds), (Some(239), 1.0, 0.0, true));
+        // The same, with 30 failures in a row after converging: a 30-point fall.
+        let collapsing: Vec<bool> = (0..600).map(|k| k >= 150 && !(400..430).contains(&k)).collect();
+        let s = Stability::of(&collapsing);
+        assert!(!s.holds && (s.largest_drop - 0.30).abs() < 1e-12 && s.largest_drop_at == Some(429), "{s:?}");
+        // 10 failures in a row: exactly the allowed drop.
+        let wobbling: Vec<bool> = (0..600).map(|k| k >= 150 && !(400..410).contains(&k)).collect();
+        assert!(Stability::of(&wobbling).holds);
+        // Never 90 %: not converged.
+        let never: Vec<bool> = (0..600).map(|k| k % 2 == 0).collect();
+        let s = Stability::of(&never);
+        assert_eq!((s.converged_at, s.holds), (None, false));
     }
 
     #[test]

@@ -215,6 +215,13 @@ impl Learner {
         self.target_actor.clone()
     }
 
+    /// Q_1(s, a) of one normalised state and action (the first critic, plain device).
+    pub fn q_value(&self, state: &[f32], action: &[f32]) -> f32 {
+        let s = self.plain_matrix(state, self.shape.state_dim);
+        let a = self.plain_matrix(action, self.shape.action_dim);
+        tensor_values(self.critics.valid().forward_first(s, a))[0]
+    }
+
     /// π(s) for a row-major batch of normalised states (plain device, no graph).
     pub fn act_batch(&self, states: &[f32]) -> Vec<f32> {
         let rows = states.len() / self.shape.state_dim;

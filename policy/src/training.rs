@@ -149,6 +149,14 @@ pub struct EpisodeReport<I> {
     pub actor_loss: Option<f32>,
     /// Mean cloning term of the episode's TD3+BC actor updates, if any.
     pub behaviour_cloning_loss: Option<f32>,
+    /// Q_1(s_0, a_0): what the critic expected of the episode's first state and action,
+    /// before the episode (scaled reward units).
+    pub start_q: f32,
+    /// Σ γ^t r_t·scale: what the episode returned from s_0, discounted and scaled as the
+    /// critic's targets are. For a terminal episode this is what `start_q` estimated, so
+    /// their difference is the critic's error (positive: overestimation); a truncated
+    /// episode's tail is missing.
+    pub discounted_return: f64,
     /// Whether the actor was still frozen at the end of the episode.
     pub actor_frozen: bool,
     /// The task's facts of the last step.
@@ -371,14 +379,20 @@ impl<E: Environment> TrainingRun<E> {
         let mut state = self.env.reset(seed);
         let batch_size = self.learner.config().batch_size;
         let (mut steps, mut episode_return) = (0u32, 0.0);
+        let (mut discounted_return, mut discount) = (0.0, 1.0);
+        let discount_factor = self.learner.config().discount;
+        let mut start_q = None;
         let mut means = EpisodeMeans::default();
         loop {
             let mut action = self.explore(&state);
             self.env.project_action(&mut action);
+            start_q.get_or_insert_with(|| self.learner.q_value(&state, &action));
             let outcome = self.env.step(&action);
             steps += 1;
             self.total_steps += 1;
             episode_return += outcome.reward;
+            discounted_return += discount * outcome.reward * self.config.reward_scale;
+            discount *= discount_factor;
             self.replay.push(Transition {
                 state: &state,
                 action: &action,
@@ -420,6 +434,8 @@ impl<E: Environment> TrainingRun<E> {
                     mean_q: EpisodeMeans::mean(means.q),
                     actor_loss: EpisodeMeans::mean(means.actor),
                     behaviour_cloning_loss: EpisodeMeans::mean(means.cloning),
+                    start_q: start_q.unwrap_or_default(),
+                    discounted_return,
                     actor_frozen: self.frozen,
                     info: outcome.info,
                 };

@@ -56,7 +56,8 @@ fn a_tiny_td3bc_run_writes_log_checkpoints_figure_and_evaluation() {
     let header = csv.lines().next().unwrap();
     assert_eq!(
         header,
-        "episode,steps,return,outcome,success,critic_loss,mean_q,actor_loss,bc_loss,start,hidden_drawn,actor_frozen,time_s"
+        "episode,steps,return,outcome,success,critic_loss,mean_q,actor_loss,bc_loss,start_q,discounted_return,start,\
+         hidden_drawn,actor_frozen,time_s"
     );
     let rows = read_train_csv(&dir.join("train.csv")).unwrap();
     assert_eq!(rows.len(), 3, "one row per episode:\n{csv}");
@@ -89,6 +90,12 @@ fn a_tiny_td3bc_run_writes_log_checkpoints_figure_and_evaluation() {
         serde_json::from_str(&std::fs::read_to_string(dir.join("eval.json")).unwrap()).unwrap();
     assert_eq!(eval["eval_front"]["trials"], 2);
     assert_eq!(eval["reward_scale"], 0.01);
+
+    // Three episodes never reach 90 % over 100: the stability check says so and exits 1.
+    let check = herd(&["stability", out]);
+    let text = String::from_utf8_lossy(&check.stdout);
+    assert_eq!(check.status.code(), Some(1), "{text}");
+    assert!(text.contains("FAILS") && text.contains("never") && text.contains("0 of 1 runs"), "{text}");
 
     // The model drives `herd eval`.
     let model = dir.join("model");

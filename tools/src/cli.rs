@@ -11,7 +11,7 @@ use herding_policy::training::Pipeline;
 pub const EXIT_CODES: &str = "\
 Exit codes:
   0  success (sim: the swarm was delivered; eval, scenario: the command completed)
-  1  the mission failed (sim: breach or timeout)
+  1  the mission failed (sim: breach or timeout); stability: a run did not converge and stay
   2  bad input or runtime error (unknown scenario, invalid file or --set, I/O failure)";
 
 /// Herding a faster attacking swarm with a team of defenders: simulate, evaluate, inspect.
@@ -49,6 +49,22 @@ pub enum Command {
     /// results folder (Markdown table with the paper's numbers, CSV, figures).
     #[command(subcommand, after_help = EXIT_CODES)]
     Experiment(ExperimentCommand),
+    /// Checks training runs against the learner's stability criterion: once a run's success
+    /// over the last 100 episodes reaches 0.9, it never falls more than 10 points below its
+    /// running best (a run that never reaches 0.9 fails). Exit 1 if any run fails.
+    #[command(after_help = EXIT_CODES)]
+    Stability(StabilityArgs),
+}
+
+/// `herd stability`.
+#[derive(Debug, Clone, Args)]
+pub struct StabilityArgs {
+    /// `train.csv` files, or training folders that hold one.
+    #[arg(required = true, value_name = "TRAIN_CSV|DIR")]
+    pub runs: Vec<std::path::PathBuf>,
+    /// Print one JSON object per run instead of a table.
+    #[arg(long)]
+    pub json: bool,
 }
 
 /// What one mission is: scenario, seed, strategy, start and overrides.

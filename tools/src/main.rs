@@ -39,6 +39,7 @@ fn run(cli: &Cli) -> anyhow::Result<Verdict> {
         Command::Run(args) => command::run::run(args),
         Command::Train(args) => command::train::run(args),
         Command::Experiment(command) => command::experiment::run(command),
+        Command::Stability(args) => command::stability::run(args),
     }
 }
 

@@ -5,6 +5,7 @@ pub mod experiment;
 pub mod run;
 pub mod scenario;
 pub mod sim;
+pub mod stability;
 pub mod train;
 
 use std::io::Write;

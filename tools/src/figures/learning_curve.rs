@@ -20,6 +20,11 @@ pub struct LearningCurve {
     pub successes: Vec<bool>,
     /// Mean Q_1(s, a) of each episode's update batches (NaN without updates).
     pub mean_q: Vec<f64>,
+    /// Q_1(s_0, a_0) before each episode.
+    pub start_q: Vec<f64>,
+    /// Each episode's discounted scaled return from s_0 (NaN for a truncated episode, whose
+    /// tail is missing).
+    pub discounted_return: Vec<f64>,
     /// Mean critic loss of each episode's updates (NaN without).
     pub critic_loss: Vec<f64>,
     /// Mean actor loss of each episode's actor updates (NaN without).
@@ -66,6 +71,11 @@ impl LearningCurve {
             returns: rows.iter().map(|r| r.episode_return).collect(),
             successes: rows.iter().map(TrainRow::succeeded).collect(),
             mean_q: rows.iter().map(|r| or_nan(r.mean_q)).collect(),
+            start_q: rows.iter().map(|r| f64::from(r.start_q)).collect(),
+            discounted_return: rows
+                .iter()
+                .map(|r| if r.outcome == "cut" || r.outcome == "timeout" { f64::NAN } else { r.discounted_return })
+                .collect(),
             critic_loss: rows.iter().map(|r| or_nan(r.critic_loss)).collect(),
             actor_loss: rows.iter().map(|r| or_nan(r.actor_loss)).collect(),
             cloning_loss: rows.iter().map(|r| or_nan(r.bc_loss)).collect(),
@@ -180,12 +190,18 @@ impl Figure for LearningCurve {
         let rate = self.success_rate();
         panel(&rows[1], n, "success rate (last 100)", "", &[("success", RGBColor(40, 160, 70), &rate)], &keep)?;
         let q = running_mean(&self.mean_q, WINDOW);
+        let start_q = running_mean(&self.start_q, WINDOW);
+        let returned = running_mean(&self.discounted_return, WINDOW);
         panel(
             &rows[2],
             n,
-            "mean Q (scaled reward)",
+            "Q (scaled reward, mean of 100)",
             "",
-            &[("Q estimate (mean of 100)", RGBColor(150, 60, 160), &q)],
+            &[
+                ("Q of the update batches", RGBColor(150, 60, 160), &q),
+                ("Q(s0, a0) before the episode", RGBColor(200, 80, 30), &start_q),
+                ("discounted return from s0 (ended episodes)", RGBColor(90, 90, 90), &returned),
+            ],
             &keep,
         )?;
         let critic = running_mean(&self.critic_loss, WINDOW);
