@@ -170,11 +170,14 @@ pub struct TrainRow {
     pub actor_loss: Option<f32>,
     /// Mean cloning term of the episode's TD3+BC actor updates.
     pub bc_loss: Option<f32>,
-    /// Q_1(s_0, a_0) before the episode (scaled reward units).
-    pub start_q: f32,
+    /// Q_1(s_0, a_0) before the episode (scaled reward units; empty in files written
+    /// before 2026-12-18).
+    #[serde(default)]
+    pub start_q: Option<f32>,
     /// The episode's discounted scaled return from s_0 (what `start_q` estimates when the
-    /// episode ends terminal).
-    pub discounted_return: f64,
+    /// episode ends terminal; empty in older files).
+    #[serde(default)]
+    pub discounted_return: Option<f64>,
     /// "front" or "behind".
     pub start: String,
     /// 1 when the attacker parameters were drawn (0: the fixed set).
@@ -199,8 +202,8 @@ impl TrainRow {
             mean_q: report.mean_q,
             actor_loss: report.actor_loss,
             bc_loss: report.behaviour_cloning_loss,
-            start_q: report.start_q,
-            discounted_return: report.discounted_return,
+            start_q: Some(report.start_q),
+            discounted_return: Some(report.discounted_return),
             start: info.start.name().to_string(),
             hidden_drawn: u8::from(info.hidden_drawn),
             actor_frozen: u8::from(report.actor_frozen),
@@ -639,8 +642,8 @@ mod tests {
             mean_q: Some(-1.5),
             actor_loss: None,
             bc_loss: None,
-            start_q: 4.5,
-            discounted_return: 3.25,
+            start_q: Some(4.5),
+            discounted_return: Some(3.25),
             start: "behind".into(),
             hidden_drawn: 0,
             actor_frozen: 1,

@@ -190,6 +190,15 @@ pub struct TrainArgs {
     /// Adam step of the actor during RL (SPEC.md §8: 1e-3).
     #[arg(long, default_value_t = 1e-3)]
     pub actor_lr: f64,
+    /// Adam step of the critics (SPEC.md §8: 1e-3).
+    #[arg(long, default_value_t = 1e-3)]
+    pub critic_lr: f64,
+    /// α of TD3+BC, the weight of the critic's term against the cloning term (2.5; td3bc only).
+    #[arg(long, default_value_t = 2.5)]
+    pub bc_alpha: f64,
+    /// Exploration σ as a fraction of each action bound (SPEC.md §8: 0.1).
+    #[arg(long, default_value_t = 0.1)]
+    pub exploration_sigma: f64,
     /// Environment steps with the actor frozen while the critic warms up (bc, td3bc).
     #[arg(long, default_value_t = 30_000)]
     pub frozen_steps: u64,

@@ -71,10 +71,13 @@ impl LearningCurve {
             returns: rows.iter().map(|r| r.episode_return).collect(),
             successes: rows.iter().map(TrainRow::succeeded).collect(),
             mean_q: rows.iter().map(|r| or_nan(r.mean_q)).collect(),
-            start_q: rows.iter().map(|r| f64::from(r.start_q)).collect(),
+            start_q: rows.iter().map(|r| or_nan(r.start_q)).collect(),
             discounted_return: rows
                 .iter()
-                .map(|r| if r.outcome == "cut" || r.outcome == "timeout" { f64::NAN } else { r.discounted_return })
+                .map(|r| match r.discounted_return {
+                    Some(g) if r.outcome != "cut" && r.outcome != "timeout" => g,
+                    _ => f64::NAN,
+                })
                 .collect(),
             critic_loss: rows.iter().map(|r| or_nan(r.critic_loss)).collect(),
             actor_loss: rows.iter().map(|r| or_nan(r.actor_loss)).collect(),
