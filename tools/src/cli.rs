@@ -285,10 +285,14 @@ pub struct RewardsArgs {
     /// Training episodes of each run (the shared budget).
     #[arg(long, default_value_t = 600)]
     pub episodes: usize,
-    /// The seed of every run.
+    /// The first seed: every cell trains with seeds S, S + 1, ... (the same in every cell).
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
-    /// Results folder (default out/experiment/rewards); run R from start S trains into R-S/.
+    /// How many seeds per cell (the figure shows their mean and range, the table their spread).
+    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u64).range(1..))]
+    pub seeds: u64,
+    /// Results folder (default out/experiment/rewards); reward R from start S with seed N
+    /// trains into R-S/seed-N/.
     #[arg(long, value_name = "DIR")]
     pub out: Option<std::path::PathBuf>,
     /// Keep runs whose folder already holds a finished training (train.csv and eval.json)

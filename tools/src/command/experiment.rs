@@ -6,6 +6,7 @@ use anyhow::{Result, bail};
 use herding_policy::choice::{Strategy, StrategyKind};
 use herding_policy::herding_training::TrainingPlan;
 use herding_policy::mission::MissionPlan;
+use herding_policy::reward::RewardVariant;
 use herding_policy::training::TrainingConfig;
 
 use super::{Verdict, print};
@@ -163,41 +164,49 @@ fn run_rewards(args: &RewardsArgs) -> Result<Verdict> {
     if episodes == 0 {
         bail!("--episodes must be at least 1 (the runs' shared budget)");
     }
+    let seeds: Vec<u64> = (args.seed..args.seed + args.seeds).collect();
     let learner = format!(
-        "--pipeline {} --algo {:?}, {episodes} episodes, seed {}",
+        "--pipeline {} --algo {}, {episodes} episodes, seeds {}-{}",
         args.pipeline.name(),
-        args.algorithm,
-        args.seed
-    )
-    .to_lowercase();
+        format!("{:?}", args.algorithm).to_lowercase(),
+        seeds[0],
+        seeds[seeds.len() - 1]
+    );
     let out = args.out.clone().unwrap_or_else(|| "out/experiment/rewards".into());
     let scenario = load_scenario("train", &[])?;
     let mut runs = Vec::new();
     for init in [herding::InitKind::Front, herding::InitKind::Behind] {
-        for reward in
-            [herding_policy::reward::RewardVariant::StateDependent, herding_policy::reward::RewardVariant::StaticWeight]
-        {
-            let dir = rewards::run_dir(&out, reward.name(), init.name());
-            let finished = dir.join("train.csv").is_file() && dir.join("eval.json").is_file();
-            if !(args.reuse && finished) {
-                let mut training = TrainingConfig::new(args.pipeline, args.algorithm, args.seed);
-                let mut plan = TrainingPlan::new(scenario.clone(), training, dir.clone());
-                if args.quick {
-                    training.demonstrations.episodes = 3;
-                    training.behaviour_cloning.steps = 5;
-                    training.actor_frozen_steps = 50;
-                    plan.training = training;
-                    plan.eval_episodes = 3;
+        for reward in [RewardVariant::StateDependent, RewardVariant::StaticWeight] {
+            for &seed in &seeds {
+                let dir = rewards::run_dir(&out, reward.name(), init.name(), seed);
+                let finished = dir.join("train.csv").is_file() && dir.join("eval.json").is_file();
+                if !(args.reuse && finished) {
+                    let mut training = TrainingConfig::new(args.pipeline, args.algorithm, seed);
+                    if args.quick {
+                        training.demonstrations.episodes = 3;
+                        training.behaviour_cloning.steps = 5;
+                        training.actor_frozen_steps = 50;
+                    }
+                    let mut plan = TrainingPlan::new(scenario.clone(), training, dir.clone());
+                    if args.quick {
+                        plan.eval_episodes = 3;
+                    }
+                    plan.init = init;
+                    plan.reward = reward;
+                    plan.episodes = episodes;
+                    plan.threads = threads(None);
+                    plan.command_line =
+                        format!("herd experiment rewards ({} from {}, seed {seed})", reward.name(), init.name());
+                    eprintln!(
+                        "training {} from {} with seed {seed} into {}",
+                        reward.name(),
+                        init.name(),
+                        dir.display()
+                    );
+                    super::train::train_with_progress(&plan, false)?;
                 }
-                plan.init = init;
-                plan.reward = reward;
-                plan.episodes = episodes;
-                plan.threads = threads(None);
-                plan.command_line = format!("herd experiment rewards ({} from {})", reward.name(), init.name());
-                eprintln!("training {} from {} into {}", reward.name(), init.name(), dir.display());
-                super::train::train_with_progress(&plan, false)?;
+                runs.push(rewards::read_run(&dir, reward.name(), init.name(), seed)?);
             }
-            runs.push(rewards::read_run(&dir, reward.name(), init.name())?);
         }
     }
     let written = rewards::write_results(&out, &runs, &learner)?;

@@ -147,6 +147,7 @@ fn shown_run_figures(v: &Variant, seed: u64, records: &[StepRecord], out: &Path)
             })
             .collect(),
         line_names: Vec::new(),
+        bands: Vec::new(),
         x_desc: "time [s]".into(),
     };
     written.extend(crate::figures::save(&parameters, out, &format!("parameters-{}", v.name))?);
@@ -157,6 +158,7 @@ fn shown_run_figures(v: &Variant, seed: u64, records: &[StepRecord], out: &Path)
             .map(|p| (format!("D_sigma {}", names[p]), vec![records.iter().map(|r| r.consensus_error[p]).collect()]))
             .collect(),
         line_names: Vec::new(),
+        bands: Vec::new(),
         x_desc: "time [s]".into(),
     };
     written.extend(crate::figures::save(&consensus, out, &format!("consensus-{}", v.name))?);

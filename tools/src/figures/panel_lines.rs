@@ -18,6 +18,9 @@ pub fn significant(v: f64) -> String {
     format!("{v:.decimals$}")
 }
 
+/// A shaded range around a line: (lower, upper), one value per abscissa each.
+pub type Band = (Vec<f64>, Vec<f64>);
+
 /// Lines over time in stacked panels, one panel per series group.
 pub struct PanelLines {
     pub title: String,
@@ -25,6 +28,9 @@ pub struct PanelLines {
     pub times: Vec<f64>,
     /// (panel label, lines), each line one value per abscissa.
     pub panels: Vec<(String, Vec<Vec<f64>>)>,
+    /// Per panel, per line, an optional band (lower, upper; one value per abscissa each)
+    /// drawn shaded under the line, e.g. the range over seeds (empty: no bands).
+    pub bands: Vec<Vec<Option<Band>>>,
     /// The name of each line, for a legend in every panel (empty: no legend).
     pub line_names: Vec<String>,
     /// The abscissa's label under the last panel.
@@ -44,9 +50,12 @@ impl Figure for PanelLines {
         let t_end = self.times.last().copied().unwrap_or(1.0).max(1e-6);
         let last = self.panels.len().saturating_sub(1);
         for (k, (area, (label, lines))) in areas.iter().zip(&self.panels).enumerate() {
+            let bands: &[Option<Band>] = self.bands.get(k).map_or(&[], Vec::as_slice);
+            let band_values = bands.iter().flatten().flat_map(|(lo, hi)| lo.iter().chain(hi));
             let (lo, hi) = lines
                 .iter()
                 .flatten()
+                .chain(band_values)
                 .filter(|v| v.is_finite())
                 .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &v| (lo.min(v), hi.max(v)));
             let (lo, hi) = if lo.is_finite() && hi > lo { (lo, hi) } else { (lo.min(0.0) - 1.0, hi.max(0.0) + 1.0) };
@@ -68,6 +77,19 @@ impl Figure for PanelLines {
                 .label_style(("sans-serif", 13))
                 .draw()
                 .map_err(e)?;
+            for (i, band) in bands.iter().enumerate() {
+                let Some((lower, upper)) = band else { continue };
+                let colour = Palette99::pick(i).to_rgba();
+                let ring: Vec<(f64, f64)> = self
+                    .times
+                    .iter()
+                    .copied()
+                    .zip(upper.iter().copied())
+                    .chain(self.times.iter().copied().zip(lower.iter().copied()).rev())
+                    .filter(|(_, v)| v.is_finite())
+                    .collect();
+                chart.draw_series(std::iter::once(Polygon::new(ring, colour.mix(0.18).filled()))).map_err(e)?;
+            }
             for (i, line) in lines.iter().enumerate() {
                 let colour = Palette99::pick(i).to_rgba();
                 let series = chart
