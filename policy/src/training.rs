@@ -67,6 +67,11 @@ impl Pipeline {
     }
 }
 
+/// α of the td3bc fine-tuning (TD3+BC's own default is 2.5; see [`TrainingConfig::new`]).
+pub const FINE_TUNING_ALPHA: f64 = 1.0;
+/// The actor's Adam step in the td3bc fine-tuning (SPEC.md §8's learner: 1e-3).
+pub const FINE_TUNING_ACTOR_LEARNING_RATE: f64 = 1e-4;
+
 /// Settings of a training run.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -101,15 +106,24 @@ impl TrainingConfig {
     /// The herding defaults for `pipeline` with `algorithm` (the project's learnability study:
     /// 400 demonstration episodes, half of them noisy, 4000 cloning steps, 30k frozen steps,
     /// rewards times 1/100; a pure run warms up on 5000 random steps).
+    ///
+    /// The td3bc fine-tuning takes smaller, more anchored actor steps than SPEC.md §8's
+    /// learner: Adam 1e-4 instead of 1e-3 and α = [`FINE_TUNING_ALPHA`] instead of TD3+BC's
+    /// 2.5. With either one alone, runs from behind still collapsed after the frozen phase
+    /// (success over 100 episodes 1.00 → 0.13 with 1e-4 and α 2.5, 1.00 → 0.55 with 1e-3 and
+    /// α 1); with both, they converged and stayed (RESULTS.md §3).
     pub fn new(pipeline: Pipeline, algorithm: Algorithm, seed: u64) -> Self {
         let base = match algorithm {
             Algorithm::Ddpg => LearnerConfig::ddpg(),
             Algorithm::Td3 => LearnerConfig::td3(),
         };
-        let alpha = (pipeline == Pipeline::Td3bc).then_some(LearnerConfig::td3_bc().behaviour_cloning_alpha).flatten();
+        let (alpha, actor_learning_rate) = match pipeline {
+            Pipeline::Td3bc => (Some(FINE_TUNING_ALPHA), FINE_TUNING_ACTOR_LEARNING_RATE),
+            Pipeline::Pure | Pipeline::Bc => (None, base.actor_learning_rate),
+        };
         Self {
             pipeline,
-            learner: LearnerConfig { behaviour_cloning_alpha: alpha, ..base },
+            learner: LearnerConfig { behaviour_cloning_alpha: alpha, actor_learning_rate, ..base },
             hidden: NetworkShape::default().hidden,
             seed,
             demonstrations: DemonstrationConfig::default(),

@@ -187,15 +187,17 @@ pub struct TrainArgs {
     /// Behaviour-cloning Adam steps of batch 256.
     #[arg(long, default_value_t = 4000)]
     pub bc_steps: usize,
-    /// Adam step of the actor during RL (SPEC.md §8: 1e-3).
-    #[arg(long, default_value_t = 1e-3)]
-    pub actor_lr: f64,
+    /// Adam step of the actor during RL (default: SPEC.md §8's 1e-3 for pure and bc, 1e-4
+    /// for td3bc, whose fine-tuning collapses with larger steps).
+    #[arg(long)]
+    pub actor_lr: Option<f64>,
     /// Adam step of the critics (SPEC.md §8: 1e-3).
     #[arg(long, default_value_t = 1e-3)]
     pub critic_lr: f64,
-    /// α of TD3+BC, the weight of the critic's term against the cloning term (2.5; td3bc only).
-    #[arg(long, default_value_t = 2.5)]
-    pub bc_alpha: f64,
+    /// α of TD3+BC, the weight of the critic's term against the cloning term (td3bc only;
+    /// default 1.0: the 2.5 of Fujimoto & Gu let the fine-tuning collapse).
+    #[arg(long)]
+    pub bc_alpha: Option<f64>,
     /// Exploration σ as a fraction of each action bound (SPEC.md §8: 0.1).
     #[arg(long, default_value_t = 0.1)]
     pub exploration_sigma: f64,

@@ -42,10 +42,12 @@ pub fn plan_of(args: &TrainArgs) -> Result<TrainingPlan> {
     training.demonstrations.episodes = args.demo_episodes;
     training.behaviour_cloning.steps = args.bc_steps;
     training.actor_frozen_steps = args.frozen_steps;
-    training.learner.actor_learning_rate = args.actor_lr;
+    if let Some(lr) = args.actor_lr {
+        training.learner.actor_learning_rate = lr;
+    }
     training.learner.critic_learning_rate = args.critic_lr;
-    if training.learner.behaviour_cloning_alpha.is_some() {
-        training.learner.behaviour_cloning_alpha = Some(args.bc_alpha);
+    if let (Some(alpha), Some(_)) = (args.bc_alpha, training.learner.behaviour_cloning_alpha) {
+        training.learner.behaviour_cloning_alpha = Some(alpha);
     }
     training.exploration_sigma = args.exploration_sigma;
     let mut plan = TrainingPlan::new(scenario, training, args.out.clone());
