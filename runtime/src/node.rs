@@ -4,10 +4,11 @@
 //! constellations on one host never collide and the supervisor can tell the
 //! run's nodes (and their leftovers) from everybody else's.
 
+use std::sync::OnceLock;
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::Duration;
 
-use iceoryx2::node::NodeWaitFailure;
+use iceoryx2::node::{NodeView, NodeWaitFailure};
 use iceoryx2::prelude::*;
 use iceoryx2::service::ServiceListError;
 
@@ -52,16 +53,45 @@ impl RunPrefix {
         Ok(Self { run_id: run_id.to_owned() })
     }
 
-    /// A prefix no other live process uses: `<tag>-<pid>-<counter>`.
-    /// Meant for tests and ad-hoc runs; `tag` is sanitised to `[A-Za-z0-9_.-]`.
+    /// A prefix no other process uses: `<tag>-<pid>-<counter>-<start>`, `<start>` the
+    /// microseconds since the epoch at this process's first call, in base 36. The pid
+    /// alone is not enough: in a pid namespace every `herd run` may get the same pid,
+    /// and a run killed while iceoryx2 was creating a service leaves that service "in
+    /// creation" under its prefix, so that the next run of the same name failed with
+    /// `HangsInCreation`. Meant for runs and tests; `tag` is sanitised to `[A-Za-z0-9_.-]`.
     pub fn unique(tag: &str) -> Self {
         static COUNTER: AtomicU64 = AtomicU64::new(0);
+        static START: OnceLock<String> = OnceLock::new();
         let n = COUNTER.fetch_add(1, Ordering::Relaxed);
+        let start = START.get_or_init(|| {
+            let micros =
+                std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map_or(0, |d| d.as_micros());
+            base36(micros)
+        });
         let tag: String = tag
             .chars()
             .map(|c| if c.is_ascii_alphanumeric() || matches!(c, '_' | '.' | '-') { c } else { '_' })
             .collect();
-        Self { run_id: format!("{tag}-{}-{n}", std::process::id()) }
+        Self { run_id: format!("{tag}-{}-{n}-{start}", std::process::id()) }
+    }
+
+    /// The run ids of live nodes whose run id starts with `start`: how a test finds the
+    /// prefix of a `herd run` it started (`run-<its pid>-`).
+    pub fn live_run_ids(start: &str) -> Vec<String> {
+        quiet_iceoryx2_logs();
+        let mut ids = std::collections::BTreeSet::new();
+        let _ = Node::<ipc::Service>::list(Config::global_config(), |state| {
+            if let NodeState::Alive(view) = &state
+                && let Some(details) = view.details().as_ref()
+                && let Some(rest) = details.name().as_str().strip_prefix(&format!("{PREFIX_ROOT}/"))
+                && let Some((run_id, _)) = rest.split_once('/')
+                && run_id.starts_with(start)
+            {
+                ids.insert(run_id.to_owned());
+            }
+            CallbackProgression::Continue
+        });
+        ids.into_iter().collect()
     }
 
     /// The run id alone.
@@ -107,6 +137,20 @@ impl RunPrefix {
             .bytes()
             .fold(0xcbf2_9ce4_8422_2325_u64, |h, b| (h ^ u64::from(b)).wrapping_mul(0x0000_0100_0000_01b3))
     }
+}
+
+/// `n` in base 36, lower case.
+fn base36(mut n: u128) -> String {
+    const DIGITS: &[u8; 36] = b"0123456789abcdefghijklmnopqrstuvwxyz";
+    let mut digits = Vec::new();
+    loop {
+        digits.push(DIGITS[(n % 36) as usize]);
+        n /= 36;
+        if n == 0 {
+            break;
+        }
+    }
+    digits.iter().rev().map(|&d| d as char).collect()
 }
 
 impl std::fmt::Display for RunPrefix {
@@ -195,5 +239,30 @@ impl RuntimeNode {
             // Some signal cut the sleep short; it may be SIGINT/SIGTERM.
             Err(NodeWaitFailure::Interrupt) => !shutdown::termination_requested(),
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn unique_prefixes_carry_the_pid_a_counter_and_the_process_start() {
+        let (a, b) = (RunPrefix::unique("run"), RunPrefix::unique("r u/n"));
+        let pid = std::process::id();
+        let parts: Vec<&str> = a.run_id().split('-').collect();
+        assert_eq!((parts.len(), parts[0], parts[1]), (4, "run", pid.to_string().as_str()), "{}", a.run_id());
+        assert!(b.run_id().starts_with(&format!("r_u_n-{pid}-")), "{}", b.run_id());
+        assert_ne!(a, b);
+        assert_eq!(a.run_id().rsplit('-').next(), b.run_id().rsplit('-').next(), "one start per process");
+        assert!(RunPrefix::new(a.run_id()).is_ok());
+    }
+
+    #[test]
+    fn base36_digits() {
+        assert_eq!(base36(0), "0");
+        assert_eq!(base36(35), "z");
+        assert_eq!(base36(36), "10");
+        assert_eq!(base36(1_766_000_000_000_000).len(), 10);
     }
 }

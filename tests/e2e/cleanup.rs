@@ -16,18 +16,47 @@ fn a_finished_run_leaves_no_shared_memory() {
 }
 
 #[test]
-fn sigint_stops_the_run_with_exit_2_and_removes_its_shared_memory() {
+fn sigint_and_sigterm_stop_the_run_with_exit_130_and_remove_its_shared_memory() {
+    let _guard = exclusive();
+    for (name, sig) in [("sigint", libc::SIGINT), ("sigterm", libc::SIGTERM)] {
+        let before = iceoryx2_files();
+        let out = out_dir(name);
+        let out_text = out.display().to_string();
+        let child = spawn_herd(&["--mode", "realtime", "--steps", "600", "--out", &out_text]);
+        let pid = child.id();
+        wait_for_lines(&out.join("trajectory.csv"), 10, Duration::from_secs(60));
+        signal(pid, sig);
+        let output = wait_limited(child, Duration::from_secs(20));
+        let stderr = String::from_utf8_lossy(&output.stderr);
+        // 130 = 128 + SIGINT, the shell's convention for an interrupted command (issue 19.7).
+        assert_eq!(output.status.code(), Some(130), "{name}: {stderr}");
+        assert!(stderr.contains("interrupted at step"), "{name}: {stderr}");
+        assert!(wait_until_no_process_mentions(&out_text, Duration::from_secs(10)), "stage processes outlived herd");
+        assert_no_new_iceoryx2_files(&before);
+    }
+}
+
+/// A `herd run` SIGKILLed in its first milliseconds, while iceoryx2 creates its node,
+/// used to leave node records that no later run removed (issue 19.1); the next run now
+/// removes them, and its own prefix never meets a dead run's.
+#[test]
+fn runs_killed_in_their_first_milliseconds_leave_nothing_once_the_next_run_has_run() {
     let _guard = exclusive();
     let before = iceoryx2_files();
-    let out = out_dir("sigint");
-    let out_text = out.display().to_string();
-    let child = spawn_herd(&["--mode", "realtime", "--steps", "600", "--out", &out_text]);
-    let pid = child.id();
-    wait_for_lines(&out.join("trajectory.csv"), 10, Duration::from_secs(60));
-    signal(pid, libc::SIGINT);
-    let output = wait_limited(child, Duration::from_secs(20));
-    assert_eq!(output.status.code(), Some(2), "{}", String::from_utf8_lossy(&output.stderr));
-    assert!(wait_until_no_process_mentions(&out_text, Duration::from_secs(10)), "stage processes outlived herd");
+    let tag = format!("herd-e2e-{}-early-kill", std::process::id());
+    for (i, ms) in [5, 10, 15, 20, 20, 20, 20, 20, 30, 50].iter().enumerate() {
+        let out = out_dir(&format!("early-kill-{i}"));
+        let mut child = spawn_herd(&["--steps", "30", "--out", &out.display().to_string()]);
+        std::thread::sleep(Duration::from_millis(*ms));
+        child.kill().unwrap();
+        child.wait().unwrap();
+    }
+    // Stages a killed herd had started get SIGTERM from the kernel and wind down.
+    assert!(wait_until_no_process_mentions(&tag, Duration::from_secs(20)), "stages outlived their herd");
+    // A service a killed run left in creation is taken for stale once 5 s old.
+    std::thread::sleep(Duration::from_secs(5));
+    let out = out_dir("after-early-kills");
+    herd_summary(&["--steps", "30"], &out, 0);
     assert_no_new_iceoryx2_files(&before);
 }
 

@@ -31,8 +31,15 @@ fn the_runs_services_are_listed_while_it_runs_and_gone_after() {
     let out_text = out.display().to_string();
     // Realtime at 15 Hz: 60 steps take 4 s, time enough to look.
     let child = spawn_herd(&["--mode", "realtime", "--steps", "60", "--out", &out_text]);
-    // `herd run` names its run `run-<its pid>-0` (RunPrefix::unique).
-    let prefix = RunPrefix::new(&format!("run-{}-0", child.id())).unwrap();
+    // `herd run` names its run `run-<its pid>-0-<its start>` (RunPrefix::unique).
+    let start = Instant::now();
+    let mut ids = Vec::new();
+    while ids.is_empty() && start.elapsed() < Duration::from_secs(30) {
+        std::thread::sleep(Duration::from_millis(20));
+        ids = RunPrefix::live_run_ids(&format!("run-{}-0-", child.id()));
+    }
+    assert_eq!(ids.len(), 1, "the run's id: {ids:?}");
+    let prefix = RunPrefix::new(&ids[0]).unwrap();
     let mut expected: Vec<String> =
         TOPICS.iter().flat_map(|t| [prefix.service_name(t), format!("{}.event", prefix.service_name(t))]).collect();
     expected.sort();

@@ -258,6 +258,18 @@ impl FaultPlan {
         self.dropouts.iter().any(|s| (s.start_step..s.end_step).contains(&step))
     }
 
+    /// Every process a kill or a delay names, with the fault's kind ("kill", "delay"),
+    /// for the caller to check against the processes that exist.
+    pub fn named_processes(&self) -> impl Iterator<Item = (&'static str, &str)> {
+        let kills = self.kills.iter().map(|k| ("kill", k.process.as_str()));
+        kills.chain(self.delays.iter().map(|d| ("delay", d.process.as_str())))
+    }
+
+    /// The longest injected delay, ms (0 without delays).
+    pub fn longest_delay_ms(&self) -> u64 {
+        self.delays.iter().map(|d| d.delay_ms).max().unwrap_or(0)
+    }
+
     /// The sensor dropout's steps `[start, end)`, if there is one.
     pub fn sensor_dropout_window(&self) -> Option<(u64, u64)> {
         self.dropouts.first().map(|s| (s.start_step, s.end_step))

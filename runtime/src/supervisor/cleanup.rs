@@ -19,7 +19,7 @@ use std::path::{Path, PathBuf};
 use iceoryx2::node::NodeView;
 use iceoryx2::prelude::*;
 
-use crate::node::{RunPrefix, quiet_iceoryx2_logs};
+use crate::node::{PREFIX_ROOT, RunPrefix, quiet_iceoryx2_logs};
 
 /// Where iceoryx2 keeps shared-memory segments.
 pub const SHM_DIR: &str = "/dev/shm";
@@ -68,6 +68,121 @@ pub fn remove_dead_nodes(prefix: Option<&RunPrefix>) -> DeadNodeCleanup {
         }
     }
     report
+}
+
+/// Removes what herd processes killed in the middle of creating (or of removing) their
+/// iceoryx2 resources left behind, and returns the files removed.
+///
+/// A process SIGKILLed in its first milliseconds (a `herd run` killed within ~50 ms)
+/// leaves records that [`Node::list`] reports neither alive nor dead, or that iceoryx2's
+/// own dead-node cleanup removes only in part, so that no later run ever removed them:
+/// - `nodes/<id>/iox2_node.details` of a node that is not alive, naming a node under
+///   `herd/` whose process no longer exists (a live process's node may be in creation now), with its node monitor;
+/// - a node folder without details that holds only port and service tags (tags are made
+///   after the details, so the node's removal had begun), with its node monitor;
+/// - a service's static config under `herd/<run-id>/` older than 5 s when no node of
+///   that run is alive (a run makes its node before its services).
+pub fn remove_interrupted_node_records() -> Vec<PathBuf> {
+    quiet_iceoryx2_logs();
+    let mut alive = BTreeSet::new();
+    let mut live_runs = BTreeSet::new();
+    let _ = Node::<ipc::Service>::list(Config::global_config(), |state| {
+        // A dead node still listed is one whose cleanup failed: the rules below decide on
+        // it as on an unlisted one.
+        if let NodeState::Alive(v) = &state {
+            alive.insert(v.id().value().to_string());
+            if let Some(run) = herd_run_of(&node_name_and_pid(v).0) {
+                live_runs.insert(run.to_owned());
+            }
+        }
+        CallbackProgression::Continue
+    });
+    let listed_at = std::time::SystemTime::now();
+    let nodes = Path::new(ICEORYX2_ROOT).join("nodes");
+    let mut removed = Vec::new();
+    for entry in std::fs::read_dir(&nodes).into_iter().flatten().flatten() {
+        let dir = entry.path();
+        let Some(id) = dir.file_name().and_then(|n| n.to_str()).map(str::to_owned) else {
+            continue;
+        };
+        if !dir.is_dir() || alive.contains(&id) {
+            continue;
+        }
+        let files = list_files(&dir);
+        let stale = match std::fs::read_to_string(dir.join("iox2_node.details")) {
+            Ok(details) => {
+                node_record(&details).is_some_and(|(name, pid)| herd_run_of(&name).is_some() && !process_exists(pid))
+            }
+            Err(_) => {
+                !files.is_empty()
+                    && files.iter().all(|f| f.file_name().and_then(|n| n.to_str()).is_some_and(|n| n.ends_with("_tag")))
+            }
+        };
+        if !stale {
+            continue;
+        }
+        removed.extend(files.into_iter().filter(|f| std::fs::remove_file(f).is_ok()));
+        let _ = std::fs::remove_dir(&dir);
+        let monitor = format!("iox2_{id}.");
+        for entry in std::fs::read_dir(&nodes).into_iter().flatten().flatten() {
+            let file = entry.path();
+            let is_monitor = file.file_name().and_then(|n| n.to_str()).is_some_and(|n| n.starts_with(&monitor));
+            if is_monitor && file.is_file() && std::fs::remove_file(&file).is_ok() {
+                removed.push(file);
+            }
+        }
+    }
+    let services = Path::new(ICEORYX2_ROOT).join("services");
+    for file in list_files(&services) {
+        let old = std::fs::metadata(&file)
+            .and_then(|m| m.modified())
+            .is_ok_and(|t| listed_at.duration_since(t).is_ok_and(|age| age > STALE_SERVICE_AGE));
+        let run = std::fs::read_to_string(&file).ok().and_then(|text| service_run(&text));
+        if old && run.is_some_and(|run| !live_runs.contains(&run)) && std::fs::remove_file(&file).is_ok() {
+            removed.push(file);
+        }
+    }
+    removed
+}
+
+/// A service of a run with no live node is stale once it is this old.
+const STALE_SERVICE_AGE: std::time::Duration = std::time::Duration::from_secs(5);
+
+/// The run id of a node or service name under `herd/`: `herd/<run-id>/...`.
+fn herd_run_of(name: &str) -> Option<&str> {
+    let rest = name.strip_prefix(PREFIX_ROOT)?.strip_prefix('/')?;
+    rest.split_once('/').map(|(run, _)| run)
+}
+
+/// The run id of a service's static config (its `service_name`), if it is herd's.
+fn service_run(static_config: &str) -> Option<String> {
+    let line = static_config.lines().find(|l| l.trim_start().starts_with("service_name"))?;
+    let name = line.split_once('=')?.1.trim().strip_prefix('"')?.strip_suffix('"')?;
+    herd_run_of(name).map(str::to_owned)
+}
+
+/// The `name` and `process` of a node details file (the top-level keys of its TOML,
+/// before the first table).
+fn node_record(details: &str) -> Option<(String, i32)> {
+    let (mut name, mut pid) = (None, None);
+    for line in details.lines().take_while(|l| !l.trim_start().starts_with('[')) {
+        let Some((key, value)) = line.split_once('=') else {
+            continue;
+        };
+        match key.trim() {
+            "name" => name = value.trim().strip_prefix('"').and_then(|v| v.strip_suffix('"')).map(str::to_owned),
+            "process" => pid = value.trim().parse().ok(),
+            _ => {}
+        }
+    }
+    Some((name?, pid?))
+}
+
+/// Whether a process with `pid` exists (signal 0 reaches it, or it exists but is not ours).
+fn process_exists(pid: i32) -> bool {
+    // SAFETY: kill(2) with signal 0 sends nothing; it only checks the pid.
+    let result = unsafe { libc::kill(pid, 0) };
+    result == 0 || std::io::Error::last_os_error().raw_os_error() != Some(libc::ESRCH)
 }
 
 /// The pids of the run's nodes that iceoryx2 reports dead.
@@ -199,4 +314,35 @@ fn list_files(dir: &Path) -> Vec<PathBuf> {
         }
     }
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_node_record_gives_its_name_and_process() {
+        let details = "executable = \"herd\"\nprocess = 21694\nname = \"herd/run-21694-0/supervisor\"\n\n[config.global]\nprefix = \"iox2_\"\n";
+        assert_eq!(node_record(details), Some(("herd/run-21694-0/supervisor".to_owned(), 21694)));
+        assert_eq!(node_record("process = 1\n"), None);
+        assert_eq!(node_record("not toml ["), None);
+    }
+
+    #[test]
+    fn herd_names_give_their_run() {
+        assert_eq!(herd_run_of("herd/run-1-0-x/supervisor"), Some("run-1-0-x"));
+        assert_eq!(herd_run_of("herd/run-1-0-x/supervisor/heartbeat"), Some("run-1-0-x"));
+        assert_eq!(herd_run_of("herdsman/run/x"), None);
+        assert_eq!(herd_run_of("other/run/x"), None);
+        let config = "service_hash = \"a1\"\nservice_name = \"herd/run-3530-0-hp6/supervisor/heartbeat\"\n";
+        assert_eq!(service_run(config).as_deref(), Some("run-3530-0-hp6"));
+        assert_eq!(service_run("service_name = \"camera/frames\"\n"), None);
+    }
+
+    #[test]
+    fn only_processes_that_are_gone_count_as_gone() {
+        assert!(process_exists(std::process::id() as i32));
+        assert!(process_exists(1));
+        assert!(!process_exists(i32::MAX));
+    }
 }

@@ -29,7 +29,10 @@ use std::path::PathBuf;
 use serde::{Deserialize, Serialize};
 
 pub use child::DeathCause;
-pub use cleanup::{DeadNodeCleanup, ICEORYX2_ROOT, RunFootprint, SHM_DIR, dead_node_pids, remove_dead_nodes};
+pub use cleanup::{
+    DeadNodeCleanup, ICEORYX2_ROOT, RunFootprint, SHM_DIR, dead_node_pids, remove_dead_nodes,
+    remove_interrupted_node_records,
+};
 pub use heartbeat::{
     ChildContext, ChildContextError, ChildState, HEARTBEAT_TOPIC, Heartbeat, HeartbeatPublisher, env, heartbeat_qos,
 };
@@ -111,6 +114,10 @@ pub struct SupervisorReport {
     pub files_removed: Vec<PathBuf>,
     /// Files of the run that remained after the sweep (should be empty).
     pub files_left: Vec<PathBuf>,
+    /// Records of herd nodes (of earlier runs) whose processes were killed while their
+    /// node was being created, removed at the start ([`remove_interrupted_node_records`]).
+    #[serde(default)]
+    pub interrupted_node_records_removed: Vec<PathBuf>,
 }
 
 /// Errors that stop the supervisor from running the children at all.

@@ -36,6 +36,28 @@ impl RestartPolicy {
         Duration::from_millis(self.backoff_ms)
     }
 
+    /// The longest backoff a policy may ask for, ms: a restart later than a minute
+    /// leaves a run with a gap no stage can wait through.
+    pub const MAX_BACKOFF_MS: u64 = 60_000;
+
+    /// Checks the values a constellation file may get wrong: `window_s` a positive
+    /// finite number of seconds (0 allowed with `max = 0`, as in [`Self::NEVER`]), `backoff_ms` at most [`Self::MAX_BACKOFF_MS`]. The error
+    /// names the key and its value.
+    pub fn validate(&self) -> Result<(), String> {
+        let never = self.max == 0 && self.window_s == 0.0;
+        if !(self.window_s.is_finite() && (self.window_s > 0.0 || never)) {
+            return Err(format!("restart.window_s = {} must be a positive number of seconds", self.window_s));
+        }
+        if self.backoff_ms > Self::MAX_BACKOFF_MS {
+            return Err(format!(
+                "restart.backoff_ms = {} is more than {} ms (a minute) between a death and its restart",
+                self.backoff_ms,
+                Self::MAX_BACKOFF_MS
+            ));
+        }
+        Ok(())
+    }
+
     /// Whether one more restart is allowed at time `now_s`, given the times
     /// (seconds, same origin) of the earlier restarts.
     pub fn allows_restart(&self, earlier_restarts_s: &[f64], now_s: f64) -> bool {
@@ -135,6 +157,19 @@ mod tests {
         // the first restart leaves the window at t = 11
         assert!(policy.allows_restart(&[1.0, 2.0], 11.5));
         assert!(!RestartPolicy::NEVER.allows_restart(&[], 0.0));
+    }
+
+    #[test]
+    fn windows_that_are_not_positive_seconds_and_backoffs_over_a_minute_are_refused() {
+        assert_eq!(RestartPolicy::default().validate(), Ok(()));
+        assert_eq!(RestartPolicy::NEVER.validate(), Ok(()));
+        for window_s in [-1.0, 0.0, f64::NAN, f64::INFINITY] {
+            let err = RestartPolicy { window_s, ..RestartPolicy::default() }.validate().unwrap_err();
+            assert!(err.contains("restart.window_s") && err.contains(&window_s.to_string()), "{err}");
+        }
+        let err = RestartPolicy { backoff_ms: u64::MAX, ..RestartPolicy::default() }.validate().unwrap_err();
+        assert!(err.contains("restart.backoff_ms = 18446744073709551615"), "{err}");
+        assert_eq!(RestartPolicy { backoff_ms: 60_000, ..RestartPolicy::default() }.validate(), Ok(()));
     }
 
     #[test]

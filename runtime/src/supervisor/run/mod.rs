@@ -3,13 +3,14 @@
 mod stop;
 
 use std::collections::HashSet;
+use std::path::PathBuf;
 use std::process::Command;
 use std::time::Duration;
 
 use super::child::{DeathCause, Process};
 use super::cleanup::{self, DeadNodeCleanup, RunFootprint};
 use super::heartbeat::{ChildState, HEARTBEAT_TOPIC, Heartbeat, env, heartbeat_qos};
-use super::spec::{ChildSpec, SupervisorConfig};
+use super::spec::{ChildSpec, RestartPolicy, SupervisorConfig};
 use super::start::StartAnnouncer;
 use super::{RestartRecord, SupervisorError, SupervisorStatus};
 use crate::clock::MonotonicTime;
@@ -23,6 +24,16 @@ use crate::topic::{Receive, Topic, TopicSubscriber};
 /// of the 2 cores' time (perf, 2026-12-16). Waitpid sees a dead child at once; the scan
 /// is the second witness.
 const NODE_SCAN_INTERVAL: Duration = Duration::from_secs(1);
+
+/// What the log says of a dead child's restart: it will restart, it is never
+/// restarted (a policy of `max = 0`), or its `used` restarts exhausted the window.
+fn restart_verdict(policy: &RestartPolicy, used: u32, gave_up: bool) -> String {
+    match (gave_up, policy.max) {
+        (false, _) => "will restart".to_owned(),
+        (true, 0) => "it is never restarted (its restart policy allows none)".to_owned(),
+        (true, max) => format!("no restarts left ({used} used; at most {max} within {} s)", policy.window_s),
+    }
+}
 
 #[derive(Debug, Clone, Copy, PartialEq)]
 enum Phase {
@@ -70,9 +81,11 @@ pub struct Supervisor {
     last_node_scan: MonotonicTime,
     run_step: Option<u64>,
     pending_kills: Vec<KillSpec>,
+    expected_kills: Vec<KillSpec>,
     restarts: Vec<RestartRecord>,
     fault_log: FaultLog,
     cleaned: DeadNodeCleanup,
+    interrupted_records: Vec<PathBuf>,
     footprint: RunFootprint,
     status: SupervisorStatus,
 }
@@ -89,6 +102,7 @@ impl Supervisor {
             }
         }
         let cleaned = cleanup::remove_dead_nodes(None);
+        let interrupted = cleanup::remove_interrupted_node_records();
         let node = RuntimeNode::create(&config.prefix, "supervisor")?;
         let topic = Topic::<Heartbeat>::open_or_create(&node, HEARTBEAT_TOPIC, &heartbeat_qos(children.len()))?;
         let heartbeats = topic.subscriber()?;
@@ -118,9 +132,11 @@ impl Supervisor {
             last_node_scan: now,
             run_step: None,
             pending_kills: vec![],
+            expected_kills: vec![],
             restarts: vec![],
             fault_log: FaultLog::new(),
             cleaned,
+            interrupted_records: interrupted,
             footprint: RunFootprint::default(),
             status: SupervisorStatus::Running,
         })
@@ -130,6 +146,15 @@ impl Supervisor {
     /// (fault injection; logged in the fault log).
     pub fn schedule_kills(&mut self, kills: impl IntoIterator<Item = KillSpec>) {
         self.pending_kills.extend(kills);
+    }
+
+    /// Expects the children to kill themselves with SIGKILL at given steps (fault
+    /// injection done by the children, on their own step, so that a kill lands exactly
+    /// there): each such death of a named child is logged in the fault log at the step of
+    /// its first expected kill, then treated as any other death.
+    pub fn expect_kills(&mut self, kills: impl IntoIterator<Item = KillSpec>) {
+        self.expected_kills.extend(kills);
+        self.expected_kills.sort_by_key(|k| k.step);
     }
 
     /// Spawns every child and waits until all report ready.
@@ -331,6 +356,15 @@ impl Supervisor {
     fn on_death(&mut self, i: usize, reaped: DeathCause) {
         let now = MonotonicTime::now();
         let now_s = now.saturating_since(self.started).as_secs_f64();
+        let name = self.slots[i].spec.name.clone();
+        if reaped == (DeathCause::Signaled { signal: libc::SIGKILL })
+            && self.slots[i].kill_reason.is_none()
+            && let Some(at) = self.expected_kills.iter().position(|k| k.process == name)
+        {
+            let kill = self.expected_kills.remove(at);
+            self.log(&format!("{name} killed itself at step {} (fault injection)", kill.step));
+            self.fault_log.record(kill.step, FaultEvent::Kill { process: name });
+        }
         let slot = &mut self.slots[i];
         slot.process = None;
         let cause = slot.kill_reason.take().unwrap_or(reaped);
@@ -343,7 +377,7 @@ impl Supervisor {
         };
         let (name, phase) = (slot.spec.name.clone(), slot.phase);
         if !cause.is_success() {
-            let verdict = if matches!(phase, Phase::GaveUp(_)) { "no restarts left" } else { "will restart" };
+            let verdict = restart_verdict(&slot.spec.restart, slot.restarts, matches!(phase, Phase::GaveUp(_)));
             self.log(&format!("{name} {cause} at step {}; {verdict}", self.step_text()));
         }
     }
@@ -461,5 +495,19 @@ impl Supervisor {
             return SupervisorStatus::AllFinished;
         }
         SupervisorStatus::Running
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_child_that_is_never_restarted_is_not_said_to_have_used_its_restarts() {
+        let never = restart_verdict(&RestartPolicy::NEVER, 0, true);
+        assert!(never.contains("never restarted") && !never.contains("left"), "{never}");
+        let exhausted = restart_verdict(&RestartPolicy::default(), 3, true);
+        assert_eq!(exhausted, "no restarts left (3 used; at most 3 within 10 s)");
+        assert_eq!(restart_verdict(&RestartPolicy::default(), 1, false), "will restart");
     }
 }
