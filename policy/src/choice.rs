@@ -7,6 +7,7 @@
 
 use std::path::Path;
 
+use herding::params::ModelParams;
 use herding::scripted::ScriptedStrategy;
 use herding::world::DefenderStrategy;
 use serde::{Deserialize, Serialize};
@@ -67,11 +68,57 @@ impl Strategy {
         }
     }
 
+    /// What a user should know when the policy meets a team it was not trained on, or
+    /// `None` (the script, or the trained team): a mission of `defenders` whose scenario
+    /// maps teams onto `model.trained_team_size` (N_π of the formation transfer,
+    /// SPEC.md §9). A checkpoint trained on another N_π than the scenario's gets the
+    /// transfer of a team it never saw; one used on a larger or smaller team relies on
+    /// the transfer.
+    pub fn team_note(&self, defenders: usize, model: &ModelParams) -> Option<String> {
+        let Strategy::Policy(policy) = self else {
+            return None;
+        };
+        let trained = policy.trained_team_size()?;
+        let transfer_to = model.trained_team_size;
+        if trained != transfer_to {
+            return Some(format!(
+                "the policy was trained on {trained} defenders (its metadata's team_size), but the scenario's \
+                 model.trained_team_size is {transfer_to}: the formation transfer (SPEC.md §9) maps this team of \
+                 {defenders} onto {transfer_to} defenders, a team the policy never saw; set \
+                 model.trained_team_size = {trained} (e.g. --set model.trained_team_size={trained})"
+            ));
+        }
+        (defenders != trained).then(|| {
+            format!(
+                "the policy was trained on {trained} defenders; this mission has {defenders}, which the formation \
+                 transfer (SPEC.md §9) maps onto a team of {trained}"
+            )
+        })
+    }
+
     /// A fresh instance for one mission (reset it with the mission's context).
     pub fn instance(&self) -> Box<dyn DefenderStrategy + Send> {
         match self {
             Strategy::Scripted => Box::new(ScriptedStrategy::default()),
             Strategy::Policy(policy) => Box::new(policy.as_ref().clone()),
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_team_note_says_when_the_policy_meets_another_team_or_another_transfer_size() {
+        let shipped = Strategy::load(StrategyKind::Policy, None).unwrap();
+        let model = ModelParams::default();
+        assert_eq!(shipped.team_note(8, &model), None, "the shipped policy was trained on 8");
+        let larger = shipped.team_note(50, &model).unwrap();
+        assert!(larger.contains("trained on 8") && larger.contains("has 50"), "{larger}");
+        let other = ModelParams { trained_team_size: 5, ..ModelParams::default() };
+        let mismatch = shipped.team_note(8, &other).unwrap();
+        assert!(mismatch.contains("model.trained_team_size is 5") && mismatch.contains("never saw"), "{mismatch}");
+        assert_eq!(Strategy::Scripted.team_note(50, &model), None);
     }
 }

@@ -25,6 +25,8 @@ pub struct PolicyStrategy {
     actions: ActionMap,
     /// The action scale came from the checkpoint; the mission's box does not replace it.
     trained_scale: bool,
+    /// N_π of the checkpoint's metadata (None for an actor built in code).
+    trained_team_size: Option<usize>,
     context: Option<MissionContext>,
 }
 
@@ -32,7 +34,14 @@ impl PolicyStrategy {
     /// A strategy from an actor and the state encoding it was trained with. The action
     /// box is taken from the mission at [`DefenderStrategy::reset`].
     pub fn new(actor: ActorInference, encoder: StateEncoder) -> Self {
-        Self { actor, encoder, actions: ActionMap::default(), trained_scale: false, context: None }
+        Self {
+            actor,
+            encoder,
+            actions: ActionMap::default(),
+            trained_scale: false,
+            trained_team_size: None,
+            context: None,
+        }
     }
 
     /// The same actor with the velocity features replaced by the fixed "without velocity
@@ -66,7 +75,13 @@ impl PolicyStrategy {
         let mut strategy = Self::new(ActorInference::from_actor(&checkpoint.actor), encoder);
         strategy.actions = actions;
         strategy.trained_scale = true;
+        strategy.trained_team_size = Some(meta.team_size);
         Ok(strategy)
+    }
+
+    /// The team size the checkpoint says it was trained on (N_π), if it came from one.
+    pub fn trained_team_size(&self) -> Option<usize> {
+        self.trained_team_size
     }
 
     /// The state encoding in use.

@@ -86,7 +86,9 @@ pub struct Timing {
     #[serde(default = "default_window")]
     pub negotiation_window: f64,
     /// Lockstep: how long a stage waits for a missing input before treating it as lost, ms
-    /// (default 2000; a stall guard, never reached without faults).
+    /// (default 2000; a stall guard, never reached without faults). The guard is per
+    /// stage: a step whose defender is stopped takes up to two of them, the other
+    /// defenders' wait for its estimate and then the controller's for its decision.
     #[serde(default = "default_stall")]
     pub stall_timeout_ms: u64,
     /// A latency soak: keep stepping after the mission's outcome until `steps`; the run
@@ -117,6 +119,10 @@ pub struct Timing {
     /// an `exchange` process that forwards each step's estimates as one message).
     #[serde(default)]
     pub estimate_exchange: EstimateExchange,
+    /// The run must meet its latency budget (default false): a run whose monitor's
+    /// verdict is not "pass" exits with status 3 even when the mission succeeded.
+    #[serde(default)]
+    pub require_budget: bool,
 }
 
 /// The part of a period a defender waits for the relayed estimates beyond the
@@ -146,6 +152,7 @@ impl Default for Timing {
             realtime_priority: 0,
             keep_cores_awake: KeepAwake::Off,
             estimate_exchange: EstimateExchange::Direct,
+            require_budget: false,
         }
     }
 }
@@ -345,6 +352,13 @@ impl Constellation {
         if !(t.rate_hz.is_finite() && t.rate_hz > 0.0) {
             return Err(invalid(format!("timing.rate_hz = {} must be a positive number", t.rate_hz)));
         }
+        if t.rate_hz > MAX_RATE_HZ {
+            return Err(invalid(format!(
+                "timing.rate_hz = {} is above {MAX_RATE_HZ} Hz: no stage can keep a period under a millisecond \
+                 (a step of 8 + 3 takes about 1 ms end to end)",
+                t.rate_hz
+            )));
+        }
         if !(t.negotiation_window.is_finite() && t.negotiation_window > 0.0 && t.negotiation_window < 1.0) {
             return Err(invalid(format!("timing.negotiation_window = {} must lie in (0, 1)", t.negotiation_window)));
         }
@@ -366,6 +380,7 @@ impl Constellation {
         if t.soak && t.steps.is_none() {
             return Err(invalid("timing.soak needs timing.steps (how long to keep stepping)".into()));
         }
+        self.restart.validate().map_err(invalid)?;
         self.mission_at(origin).map(|_| ())
     }
 
@@ -386,6 +401,29 @@ impl Constellation {
                 origin: origin.into(),
                 message: format!(
                     "{n} defenders and {m} attackers exceed the message capacities ({MAX_DEFENDERS}, {MAX_ATTACKERS})"
+                ),
+            });
+        }
+        let processes = self.process_names(n);
+        for (fault, process) in faults.named_processes() {
+            if !processes.iter().any(|p| p == process) {
+                return Err(ConstellationError::Invalid {
+                    origin: origin.into(),
+                    message: format!(
+                        "a {fault} fault names process {process:?}, which this constellation does not have \
+                         ({n} defenders; its processes: {})",
+                        processes.join(", ")
+                    ),
+                });
+            }
+        }
+        if faults.longest_delay_ms() > MAX_DELAY_MS {
+            return Err(ConstellationError::Invalid {
+                origin: origin.into(),
+                message: format!(
+                    "a delay fault of {} ms is more than {MAX_DELAY_MS} ms (a minute): the supervisor takes a \
+                     stage silent that long for hung",
+                    faults.longest_delay_ms()
                 ),
             });
         }
@@ -422,6 +460,12 @@ impl Constellation {
         names
     }
 }
+
+/// The fastest step rate a constellation may ask for, Hz.
+pub const MAX_RATE_HZ: f64 = 1000.0;
+
+/// The longest injected delay a constellation may ask for, ms.
+pub const MAX_DELAY_MS: u64 = 60_000;
 
 /// The process name of the estimate exchange (`timing.estimate_exchange = "relay"`).
 pub const EXCHANGE_PROCESS: &str = "exchange";
@@ -461,6 +505,44 @@ mod tests {
         assert!(err.to_string().contains("rate_hz"), "{err}");
         let err = Constellation::parse("scenario = \"no-such-scenario\"\n", "z").unwrap_err();
         assert!(matches!(err, ConstellationError::Scenario { .. }), "{err}");
+    }
+
+    #[test]
+    fn faults_on_processes_that_do_not_exist_are_refused_with_the_list_of_those_that_do() {
+        let kill = |process: &str| {
+            format!("scenario = \"train\"\n[[fault]]\nkill = {{ process = \"{process}\", step = 10 }}\n")
+        };
+        assert!(Constellation::parse(&kill("defender-7"), "k.toml").is_ok());
+        for process in ["defender-99", "defender-8", "planner", "exchange"] {
+            let text = Constellation::parse(&kill(process), "k.toml").unwrap_err().to_string();
+            assert!(text.contains("k.toml") && text.contains(&format!("{process:?}")), "{text}");
+            assert!(text.contains("8 defenders") && text.contains("plant, sensing, defender-0"), "{text}");
+        }
+        let delay = "scenario = \"train\"\n[[fault]]\ndelay = { process = \"radio\", step = 3, delay_ms = 10 }\n";
+        let text = Constellation::parse(delay, "d.toml").unwrap_err().to_string();
+        assert!(text.contains("delay fault") && text.contains("\"radio\""), "{text}");
+        let long = "scenario = \"train\"\n[[fault]]\ndelay = { process = \"sensing\", step = 3, delay_ms = 60001 }\n";
+        let text = Constellation::parse(long, "l.toml").unwrap_err().to_string();
+        assert!(text.contains("60001 ms"), "{text}");
+    }
+
+    #[test]
+    fn rates_above_a_kilohertz_and_bad_restart_policies_are_refused() {
+        let rate = |hz: &str| format!("scenario = \"train\"\n[timing]\nrate_hz = {hz}\n");
+        assert!(Constellation::parse(&rate("1000.0"), "r.toml").is_ok());
+        let text = Constellation::parse(&rate("1e9"), "r.toml").unwrap_err().to_string();
+        assert!(text.contains("r.toml") && text.contains("timing.rate_hz = 1000000000"), "{text}");
+        for restart in [
+            "max = 3, window_s = -1.0, backoff_ms = 50",
+            "max = 3, window_s = nan, backoff_ms = 50",
+            "max = 3, window_s = inf, backoff_ms = 50",
+            "max = 3, window_s = 0.0, backoff_ms = 50",
+            "max = 3, window_s = 10.0, backoff_ms = 18446744073709551615",
+        ] {
+            let text = format!("scenario = \"train\"\nrestart = {{ {restart} }}\n");
+            let err = Constellation::parse(&text, "p.toml").unwrap_err().to_string();
+            assert!(err.contains("p.toml") && err.contains("restart."), "{restart}: {err}");
+        }
     }
 
     #[test]

@@ -13,7 +13,9 @@ use herding_runtime::{
     SupervisorReport,
 };
 
-use crate::constellation::{Constellation, ConstellationError, EXCHANGE_PROCESS, EstimateExchange, defender_name};
+use crate::constellation::{
+    Constellation, ConstellationError, EXCHANGE_PROCESS, EstimateExchange, Timing, TimingMode, defender_name,
+};
 use crate::stage::monitor::files;
 use crate::stage::plant::PlantSummary;
 use crate::stats::ProcessStats;
@@ -100,6 +102,23 @@ fn output_error(path: &Path) -> impl FnOnce(std::io::Error) -> LaunchError + '_ 
     move |source| LaunchError::Output { path: path.display().to_string(), source }
 }
 
+/// How long a ready process may be silent before the supervisor takes it for hung,
+/// SIGKILLs and restarts it. Every stage beats once a step.
+/// - Realtime: the plant ticks every period whatever the others do, and no stage waits
+///   longer than a period for an input, so a process silent for 30 periods (2 s at 15 Hz,
+///   at least 2 s) is stopped or hung: a defender SIGSTOPped for 6 s is restarted.
+/// - Lockstep: a stage waits up to two stall timeouts for an input, and a stage behind a
+///   dead one waits behind it, so silence is normal for several stall timeouts.
+fn heartbeat_timeout(timing: &Timing) -> Duration {
+    match timing.mode {
+        TimingMode::Realtime => (timing.period() * 30).max(Duration::from_secs(2)),
+        TimingMode::Lockstep => {
+            let stall = Duration::from_millis(timing.stall_timeout_ms);
+            (stall * 5 + Duration::from_secs(5)).max(Duration::from_secs(10))
+        }
+    }
+}
+
 /// Runs `constellation` with the programs of `bin_dir`, writing into `out`.
 pub fn launch(constellation: &Constellation, out: &Path, bin_dir: &Path) -> Result<RunResult, LaunchError> {
     let mission = constellation.mission()?;
@@ -145,11 +164,12 @@ pub fn launch(constellation: &Constellation, out: &Path, bin_dir: &Path) -> Resu
     let prefix = RunPrefix::unique("run");
     let run_id = prefix.run_id().to_string();
     let mut config = SupervisorConfig::new(prefix);
-    let stall = Duration::from_millis(constellation.timing.stall_timeout_ms);
     config.ready_timeout = Duration::from_secs(60);
-    config.heartbeat_timeout = Some((stall * 5 + Duration::from_secs(5)).max(Duration::from_secs(10)));
+    config.heartbeat_timeout = Some(heartbeat_timeout(&constellation.timing));
     let mut supervisor = Supervisor::new(config, children)?;
-    supervisor.schedule_kills(mission.faults.kills().to_vec());
+    // Each process kills itself on its own step (StageProcess::inject_faults), so that
+    // a kill lands on its step in lockstep too; the supervisor logs it and restarts.
+    supervisor.expect_kills(mission.faults.kills().to_vec());
     // Held from before the first child starts (its start-up connects and warms up) to
     // after the last has ended.
     let method = constellation.timing.keep_cores_awake;
@@ -175,4 +195,21 @@ pub fn launch(constellation: &Constellation, out: &Path, bin_dir: &Path) -> Resu
     let latency =
         std::fs::read_to_string(out.join(files::SUMMARY)).ok().and_then(|text| serde_json::from_str(&text).ok());
     Ok(RunResult { run_id, plant, latency, supervisor: report, awake, processes: ProcessStats::read_all(&out) })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_realtime_process_silent_for_thirty_periods_is_taken_for_hung_a_lockstep_one_much_later() {
+        let realtime = Timing { mode: TimingMode::Realtime, ..Timing::default() };
+        let close = |a: Duration, b: Duration| a.abs_diff(b) < Duration::from_micros(1);
+        assert!(close(heartbeat_timeout(&realtime), Duration::from_secs(2)), "{:?}", heartbeat_timeout(&realtime));
+        let slow = Timing { mode: TimingMode::Realtime, rate_hz: 5.0, ..Timing::default() };
+        assert!(close(heartbeat_timeout(&slow), Duration::from_secs(6)));
+        let fast = Timing { mode: TimingMode::Realtime, rate_hz: 100.0, ..Timing::default() };
+        assert_eq!(heartbeat_timeout(&fast), Duration::from_secs(2));
+        assert_eq!(heartbeat_timeout(&Timing::default()), Duration::from_secs(15));
+    }
 }

@@ -99,20 +99,37 @@ impl StageProcess {
         Ok(self.heartbeat.beat(step)?)
     }
 
-    /// Stalls for the injected delay of this process at `step`, if any (logged).
+    /// Injects this process's faults of `step`: a kill, then a delay.
     ///
     /// Every stage calls it at one point of its step: right before it publishes its first
     /// output of step k (the plant before WorldState(k), sensing before Observation(k), a
     /// defender before Estimate_i(k), the exchange before EstimateBatch(k), the controller
     /// before Command(k)). So a delay of d ms holds that output back by d ms after the stage
-    /// had everything it needed to send it.
-    pub fn injected_delay(&mut self, step: u64) {
+    /// had everything it needed to send it, and a kill at step k ends the process with its
+    /// inputs of step k read and nothing of step k sent, in every run alike.
+    ///
+    /// Kills: incarnation r (r restarts before it) applies the (r + 1)-th kill of this
+    /// process, by step, if its step comes; it SIGKILLs itself (no clean-up, as a crash),
+    /// and the supervisor logs the kill and restarts it.
+    pub fn inject_faults(&mut self, step: u64) {
+        if self.kill_step() == Some(step) {
+            // SAFETY: kill(2) on this process with SIGKILL: it ends here.
+            unsafe { libc::kill(libc::getpid(), libc::SIGKILL) };
+        }
         if let Some(d) = self.mission.faults.delay_at(&self.child.name, step) {
             self.stats
                 .faults
                 .record(step, FaultEvent::Delay { process: self.child.name.clone(), delay_ms: d.as_millis() as u64 });
             std::thread::sleep(d);
         }
+    }
+
+    /// The step at which this incarnation is to be killed, if any.
+    fn kill_step(&self) -> Option<u64> {
+        let mut steps: Vec<u64> =
+            self.mission.faults.kills().iter().filter(|k| k.process == self.child.name).map(|k| k.step).collect();
+        steps.sort_unstable();
+        steps.get(self.child.restarts as usize).copied()
     }
 
     /// Reports done, writes the statistics and lets the last messages be read.

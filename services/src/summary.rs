@@ -108,6 +108,11 @@ pub struct RunDetails {
     pub clock_misses: u64,
     /// Which steps those were.
     pub clock_missed_steps: Vec<u64>,
+    /// Whether the run was asked to meet its latency budget (`timing.require_budget`,
+    /// `herd run --require-budget`: a miss then exits with status 3).
+    pub budget_required: bool,
+    /// Whether it met it: the monitor's verdict is "pass" (None: no latency summary).
+    pub budget_met: Option<bool>,
 }
 
 /// `summary.json` of `herd sim` and `herd run`: one schema, so that a simulation and a run
@@ -180,11 +185,14 @@ impl MissionReport {
                 Misses { count: plant.command_misses, steps: plant.command_missed_steps.clone() },
             );
         }
+        let report = &result.supervisor;
         let summary = plant.map(|p| p.mission.clone()).unwrap_or_else(|| {
             let start = &mission.start;
+            // No plant summary: the steps are the largest the supervisor saw any process report.
+            let steps = report.last_step.map_or(0, |s| u32::try_from(s).unwrap_or(u32::MAX));
             MissionSummary::new(
                 "error",
-                &MissionTally::default(),
+                &MissionTally { steps, ..MissionTally::default() },
                 0,
                 0,
                 start.defenders.len(),
@@ -192,7 +200,6 @@ impl MissionReport {
                 start.attacker_params,
             )
         });
-        let report = &result.supervisor;
         let mut out = Self::new(
             &mission.scenario.name,
             constellation.strategy,
@@ -221,6 +228,8 @@ impl MissionReport {
             },
             clock_misses: plant.map_or(0, |p| p.clock_misses),
             clock_missed_steps: plant.map(|p| p.clock_missed_steps.clone()).unwrap_or_default(),
+            budget_required: constellation.timing.require_budget,
+            budget_met: result.latency.as_ref().map(|l| l.verdict == herding_runtime::monitor::Verdict::Pass),
         });
         out
     }

@@ -27,5 +27,6 @@ mod discovery;
 mod equivalence;
 mod errors;
 mod faults;
+mod hardening;
 mod isolation;
 mod realtime;

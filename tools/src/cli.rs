@@ -12,7 +12,10 @@ pub const EXIT_CODES: &str = "\
 Exit codes:
   0  success (sim: the swarm was delivered; eval, scenario: the command completed)
   1  the mission failed (sim: breach or timeout); stability: a run did not converge and stay
-  2  bad input or runtime error (unknown scenario, invalid file or --set, I/O failure)";
+  2  bad input or runtime error (unknown scenario, invalid file or --set, I/O failure)
+  3  run: the mission succeeded but missed the latency budget it was required to meet
+     (--require-budget)
+  130  run: interrupted (Ctrl-C or SIGTERM); the processes were stopped and cleaned up";
 
 /// Herding a faster attacking swarm with a team of defenders: simulate, evaluate, inspect.
 #[derive(Debug, Parser)]

@@ -1,7 +1,8 @@
 //! `herd`: the command line of the herding project (simulate, evaluate, inspect scenarios).
 //!
 //! The exit code is decided here and only here (see [`cli::EXIT_CODES`]): 0 success,
-//! 1 a failed mission (breach or timeout), 2 bad input or a runtime error. Errors print
+//! 1 a failed mission (breach or timeout), 2 bad input or a runtime error, 3 a run that
+//! missed the latency budget it was required to meet, 130 interrupted (Ctrl-C). Errors print
 //! as one line, `error: {:#}` (the context chain); a closed stdout pipe exits 0.
 
 mod cli;
@@ -22,6 +23,8 @@ fn main() -> ExitCode {
     match run(&cli) {
         Ok(Verdict::Success) => ExitCode::from(0),
         Ok(Verdict::MissionFailed) => ExitCode::from(1),
+        Ok(Verdict::BudgetMissed) => ExitCode::from(3),
+        Ok(Verdict::Interrupted) => ExitCode::from(130),
         Err(error) if is_broken_pipe(&error) => ExitCode::from(0),
         Err(error) => {
             eprintln!("error: {error:#}");

@@ -43,6 +43,14 @@ pub fn plan_of(args: &MissionArgs) -> Result<MissionPlan> {
     Ok(plan)
 }
 
+/// Prints, on stderr, what the strategy's team note says (a policy on a team it was not
+/// trained on; see [`Strategy::team_note`]).
+pub fn print_team_note(strategy: &Strategy, scenario: &Scenario) {
+    if let Some(note) = strategy.team_note(scenario.defender_count, &scenario.model) {
+        eprintln!("note: {note}");
+    }
+}
+
 /// The number of worker threads: `requested`, or all cores.
 pub fn threads(requested: Option<u64>) -> usize {
     requested

@@ -127,6 +127,9 @@ fn inconsistent_ranges_are_invalid() {
 fn model_values_are_checked() {
     assert_eq!(invalid_field(with(&["model.dt=0"])), "model.dt");
     assert_eq!(invalid_field(with(&["model.dt=-0.1"])), "model.dt");
+    assert_eq!(invalid_field(with(&["model.dt=1e308"])), "model.dt");
+    assert_eq!(invalid_field(with(&["model.dt=1.01"])), "model.dt");
+    assert_eq!(with(&["model.dt=1.0"]).unwrap().model.dt, 1.0);
     assert_eq!(invalid_field(with(&["model.mission_limit=10"])), "model.mission_limit");
     assert_eq!(invalid_field(with(&["model.sensing.position_sigma_max=-1"])), "model.sensing.position_sigma_max");
     let s = with(&["model.sensing.kalman=false", "model.dt=0.05"]).unwrap();

@@ -19,6 +19,11 @@ use crate::params::ModelParams;
 /// The kernel needs r2 above the plateau's start 1.01 r1 (SPEC.md §3).
 const PLATEAU_FACTOR: Real = 1.01;
 
+/// The longest time step a scenario may ask for, s (`model.dt`; SPEC.md: 0.1 s). With
+/// `model.dt = 1e308` a mission's positions overflow to infinity, and drawing its figure
+/// never ends.
+const MAX_DT: Real = 1.0;
+
 /// The validated scenario of `file`.
 pub(super) fn validate(file: ScenarioFile, origin: &str) -> Result<Scenario, ScenarioError> {
     let c = Checker { origin };
@@ -293,7 +298,14 @@ impl Checker<'_> {
     }
 
     fn model(&self, m: ModelParams) -> Result<ModelParams, ScenarioError> {
-        self.positive("model.dt", m.dt)?;
+        if self.positive("model.dt", m.dt)? > MAX_DT {
+            return Err(self.invalid(
+                "model.dt",
+                m.dt,
+                "must be at most 1 s: the model is integrated in explicit steps (SPEC.md: 0.1 s), and a \
+                 step of seconds throws the robots off the map",
+            ));
+        }
         self.positive("model.env_scale", m.env_scale)?;
         self.positive("model.barrier_threshold", m.barrier_threshold)?;
         self.positive("model.string_tolerance", m.string_tolerance)?;

@@ -93,7 +93,7 @@ pub fn run(args: &StageArgs) -> Result<()> {
         }
         let terms = control_commands(&defenders, &targets.slots, &targets.velocities, &mut graph, &ctx);
         let u: Vec<Vec2> = terms.iter().map(|t| t.total()).collect();
-        p.injected_delay(step);
+        p.inject_faults(step);
         commands.publish(step, &CommandMsg::new(&u))?;
     }
     p.finish(step)

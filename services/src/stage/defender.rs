@@ -181,7 +181,7 @@ pub fn run(args: &StageArgs) -> Result<()> {
         let (own, arrived) = match stage.as_mut() {
             Some(stage) => {
                 let own = stage.decide(&observation, strategy.as_mut(), &ctx);
-                p.injected_delay(step);
+                p.inject_faults(step);
                 estimate_out.publish(step, &EstimateMsg::from_message(&own))?;
                 (stage, inbox.collect(step, &sources, deadline)?)
             }
@@ -190,7 +190,7 @@ pub fn run(args: &StageArgs) -> Result<()> {
                 p.stats.joined_at = Some(step);
                 let joined = stage.insert(DefenderStage::new(i, rejoin_estimate(&arrived, initial)));
                 let own = joined.decide(&observation, strategy.as_mut(), &ctx);
-                p.injected_delay(step);
+                p.inject_faults(step);
                 estimate_out.publish(step, &EstimateMsg::from_message(&own))?;
                 (joined, arrived)
             }

@@ -49,7 +49,7 @@ pub fn run(args: &StageArgs) -> Result<()> {
         }
         let deadline = MonotonicTime::now() + window;
         let collected = estimates.collect_step(step, &senders, deadline)?;
-        p.injected_delay(step);
+        p.inject_faults(step);
         batch_out.publish(step, &EstimateBatchMsg::new(collected.messages.iter().map(|m| m.payload)))?;
     }
     p.finish(step)

@@ -250,7 +250,7 @@ pub fn run(args: &StageArgs) -> Result<()> {
     while let Some(k) = clock.next_step() {
         step = k;
         p.beat(k)?;
-        p.injected_delay(k);
+        p.inject_faults(k);
         let header =
             ports.world_out.publish(k, &WorldStateMsg::new(&state.defenders, &state.attackers, status::RUNNING))?;
         let Some(inputs) = state.receive(k, &mut ports, clock.command_deadline())? else { break };

@@ -63,7 +63,7 @@ pub fn run(args: &StageArgs) -> Result<()> {
             }
             None => sensing.observe(k, &defenders, &attackers, &ctx).0,
         };
-        p.injected_delay(step);
+        p.inject_faults(step);
         observations.publish(step, &ObservationMsg::from_observation(&observation).with_tracker(&sensing.tracker))?;
     }
     p.finish(step)

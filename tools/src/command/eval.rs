@@ -13,7 +13,7 @@ use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 
 use super::{Verdict, print};
 use crate::cli::EvalArgs;
-use crate::mission::{plan_of, threads};
+use crate::mission::{plan_of, print_team_note, threads};
 
 /// The report as a table.
 pub fn table(report: &EvaluationReport) -> String {
@@ -68,6 +68,7 @@ pub fn write_trials_csv(path: &Path, results: &[TrialResult]) -> Result<()> {
 /// Runs `herd eval`.
 pub fn run(args: &EvalArgs) -> Result<Verdict> {
     let plan = plan_of(&args.mission)?;
+    print_team_note(&plan.strategy, &plan.scenario);
     let trials = usize::try_from(args.trials).map_err(|_| anyhow!("--trials {} is too large", args.trials))?;
     let threads = threads(args.threads).min(trials);
     let progress = if args.json {

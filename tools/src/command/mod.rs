@@ -17,6 +17,11 @@ pub enum Verdict {
     Success,
     /// Exit 1: the mission ended in a breach or a timeout.
     MissionFailed,
+    /// Exit 3: the mission succeeded, but the run was required to meet its latency
+    /// budget (`herd run --require-budget`) and did not.
+    BudgetMissed,
+    /// Exit 130 (128 + SIGINT, the shell's convention): Ctrl-C or SIGTERM stopped the run.
+    Interrupted,
 }
 
 /// Writes `text` to stdout (a closed pipe surfaces as an `io::Error` for `main`).

@@ -5,21 +5,24 @@
 //! `latency.json`, `latency.hlog` (HdrHistogram interval log), `latency_percentiles.csv`,
 //! the figure `latency.png`/`latency.svg`, the resolved `constellation.toml` and each
 //! process's statistics under `processes/`. Exit code: 0 delivered (or the `--steps`
-//! limit reached), 1 breach or timeout, 2 an error.
+//! limit reached), 1 breach or timeout, 2 an error, 3 the budget was required
+//! (`--require-budget`) and missed, 130 interrupted.
 
 use std::path::PathBuf;
 
 use anyhow::{Context, Result, bail};
 use clap::Args;
 use herding_runtime::fault::{LossModelKind, PacketLossSpec};
+use herding_runtime::supervisor::{SupervisorError, SupervisorStatus};
 use herding_runtime::{AwakeReport, FaultSpec, KeepAwake, LatencySummary};
 use herding_services::constellation::{Constellation, EstimateExchange, TimingMode};
-use herding_services::launch::{launch, programs_next_to_current_exe};
+use herding_services::launch::{LaunchError, launch, programs_next_to_current_exe};
 use herding_services::stage::monitor::files;
 use herding_services::summary::MissionReport;
 
 use super::{Verdict, print};
 use crate::figures::{self, latency::LatencyFigure, latency::read_percentiles};
+use crate::mission::{load_strategy, print_team_note};
 
 /// `herd run`.
 #[derive(Debug, Clone, Args)]
@@ -72,6 +75,11 @@ pub struct RunArgs {
     /// A scenario override `key.path=value` added to the file's; may be repeated.
     #[arg(long = "set", value_name = "KEY.PATH=VALUE")]
     pub overrides: Vec<String>,
+    /// Require the latency budget: a run whose monitor's verdict is not "pass" (a step
+    /// over one period, or a missed deadline) exits with status 3 even when the mission
+    /// succeeded (overrides the file's timing.require_budget).
+    #[arg(long)]
+    pub require_budget: bool,
     /// Print the processes and topics of the constellation before running.
     #[arg(long)]
     pub print_graph: bool,
@@ -100,6 +108,7 @@ pub fn constellation_of(args: &RunArgs) -> Result<Constellation> {
         c.seed = seed;
     }
     c.timing.soak |= args.soak;
+    c.timing.require_budget |= args.require_budget;
     if let Some(us) = args.collect_poll_us {
         c.timing.collect_poll_us = us;
     }
@@ -166,7 +175,16 @@ pub fn run(args: &RunArgs) -> Result<Verdict> {
     if args.print_graph {
         print(&graph_text(&constellation, mission.defenders()))?;
     }
-    let result = launch(&constellation, &args.out, &programs_next_to_current_exe())?;
+    if let Ok(strategy) = load_strategy(constellation.strategy, constellation.model.as_deref()) {
+        print_team_note(&strategy, &mission.scenario);
+    }
+    let result = match launch(&constellation, &args.out, &programs_next_to_current_exe()) {
+        Err(LaunchError::Supervisor(SupervisorError::Terminated)) => {
+            eprintln!("interrupted while the processes were starting; they were stopped and cleaned up");
+            return Ok(Verdict::Interrupted);
+        }
+        other => other?,
+    };
     let out = args.out.as_path();
     let summary = MissionReport::of_run(&constellation, &mission, &result);
     let run = summary.run.as_ref().context("a run's report has its run details")?;
@@ -220,8 +238,19 @@ pub fn run(args: &RunArgs) -> Result<Verdict> {
     for path in written.iter().filter(|p| p.exists()) {
         report.push_str(&format!("wrote {}\n", path.display()));
     }
+    if run.budget_required && run.budget_met != Some(true) {
+        report.push_str(&format!(
+            "the latency budget ({} us a step) was required and not met\n",
+            constellation.timing.budget().as_micros()
+        ));
+    }
     print(&report)?;
+    if run.cleanup.status == SupervisorStatus::Terminated {
+        eprintln!("interrupted at step {}; the processes were stopped and cleaned up", summary.mission.steps);
+        return Ok(Verdict::Interrupted);
+    }
     match summary.mission.outcome.as_str() {
+        "delivered" | "step-limit" if run.budget_required && run.budget_met != Some(true) => Ok(Verdict::BudgetMissed),
         "delivered" | "step-limit" => Ok(Verdict::Success),
         "breach" | "timeout" => Ok(Verdict::MissionFailed),
         other => bail!(

@@ -12,11 +12,12 @@ use herding_services::trajectory;
 use super::{Verdict, print};
 use crate::cli::SimArgs;
 use crate::figures::{self, metrics::MetricsFigure, trajectory::TrajectoryFigure};
-use crate::mission::plan_of;
+use crate::mission::{plan_of, print_team_note};
 
 /// Runs `herd sim`.
 pub fn run(args: &SimArgs) -> Result<Verdict> {
     let plan = plan_of(&args.mission)?;
+    print_team_note(&plan.strategy, &plan.scenario);
     let seed = args.mission.seed;
     let dt = plan.scenario.model.dt;
     let mut records: Vec<StepRecord> = Vec::new();
