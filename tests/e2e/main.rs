@@ -22,6 +22,7 @@ mod installed;
 mod train;
 
 // Whole constellations under `herd run`.
+mod chaos;
 mod cleanup;
 mod discovery;
 mod equivalence;
