@@ -68,7 +68,7 @@ impl Pipeline {
 }
 
 /// α of the td3bc fine-tuning (TD3+BC's own default is 2.5; see [`TrainingConfig::new`]).
-pub const FINE_TUNING_ALPHA: f64 = 1.0;
+pub const FINE_TUNING_ALPHA: f64 = 0.5;
 /// The actor's Adam step in the td3bc fine-tuning (SPEC.md §8's learner: 1e-3).
 pub const FINE_TUNING_ACTOR_LEARNING_RATE: f64 = 1e-4;
 
@@ -111,7 +111,9 @@ impl TrainingConfig {
     /// learner: Adam 1e-4 instead of 1e-3 and α = [`FINE_TUNING_ALPHA`] instead of TD3+BC's
     /// 2.5. With either one alone, runs from behind still collapsed after the frozen phase
     /// (success over 100 episodes 1.00 → 0.13 with 1e-4 and α 2.5, 1.00 → 0.55 with 1e-3 and
-    /// α 1); with both, they converged and stayed (RESULTS.md §3).
+    /// α 1). With 1e-4 and α 1, 19 of 20 runs of `herd experiment rewards --seeds 5` held
+    /// and one fell 12 points in its last episodes, its critic overestimating the start
+    /// (Q 4.5 against a return of 2.3); with α 0.5 that run held (RESULTS.md §3).
     pub fn new(pipeline: Pipeline, algorithm: Algorithm, seed: u64) -> Self {
         let base = match algorithm {
             Algorithm::Ddpg => LearnerConfig::ddpg(),

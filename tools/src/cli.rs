@@ -198,7 +198,8 @@ pub struct TrainArgs {
     #[arg(long, default_value_t = 1e-3)]
     pub critic_lr: f64,
     /// α of TD3+BC, the weight of the critic's term against the cloning term (td3bc only;
-    /// default 1.0: the 2.5 of Fujimoto & Gu let the fine-tuning collapse).
+    /// default 0.5: the 2.5 of Fujimoto & Gu let the fine-tuning collapse, and 1.0 let one
+    /// run of twenty fall 12 points; RESULTS.md §3).
     #[arg(long)]
     pub bc_alpha: Option<f64>,
     /// Exploration σ as a fraction of each action bound (SPEC.md §8: 0.1).
