@@ -83,8 +83,7 @@ impl RunPrefix {
         let _ = Node::<ipc::Service>::list(Config::global_config(), |state| {
             if let NodeState::Alive(view) = &state
                 && let Some(details) = view.details().as_ref()
-                && let Some(rest) = details.name().as_str().strip_prefix(&format!("{PREFIX_ROOT}/"))
-                && let Some((run_id, _)) = rest.split_once('/')
+                && let Some(run_id) = run_id_of(details.name().as_str())
                 && run_id.starts_with(start)
             {
                 ids.insert(run_id.to_owned());
@@ -137,6 +136,12 @@ impl RunPrefix {
             .bytes()
             .fold(0xcbf2_9ce4_8422_2325_u64, |h, b| (h ^ u64::from(b)).wrapping_mul(0x0000_0100_0000_01b3))
     }
+}
+
+/// The run id of a node or service name under `herd/`: `herd/<run-id>/...`.
+pub(crate) fn run_id_of(name: &str) -> Option<&str> {
+    let rest = name.strip_prefix(PREFIX_ROOT)?.strip_prefix('/')?;
+    rest.split_once('/').map(|(run, _)| run)
 }
 
 /// `n` in base 36, lower case.

@@ -51,6 +51,9 @@ pub struct StageProcess {
     pub heartbeat: HeartbeatPublisher,
     /// This process's iceoryx2 node, named after the process under the run prefix.
     pub node: RuntimeNode,
+    /// The step at which this incarnation kills itself (fault injection), if any:
+    /// incarnation r applies the (r + 1)-th kill of this process, by step.
+    kill_step: Option<u64>,
 }
 
 impl StageProcess {
@@ -66,7 +69,8 @@ impl StageProcess {
         let ports = Ports::open(&node, mission.defenders(), constellation.timing.estimate_exchange)?;
         let mut stats = ProcessStats::new(&child.name, child.restarts);
         stats.scheduling = apply_scheduling(&child.name, constellation.timing.realtime_priority);
-        Ok(Self { constellation, mission, out: args.out.clone(), stats, ports, heartbeat, node, child })
+        let kill_step = mission.faults.kill_steps_of(&child.name).get(child.restarts as usize).copied();
+        Ok(Self { constellation, mission, out: args.out.clone(), stats, ports, heartbeat, node, child, kill_step })
     }
 
     /// Waits until every process of the constellation has opened its ports, then
@@ -112,7 +116,7 @@ impl StageProcess {
     /// process, by step, if its step comes; it SIGKILLs itself (no clean-up, as a crash),
     /// and the supervisor logs the kill and restarts it.
     pub fn inject_faults(&mut self, step: u64) {
-        if self.kill_step() == Some(step) {
+        if self.kill_step == Some(step) {
             // SAFETY: kill(2) on this process with SIGKILL: it ends here.
             unsafe { libc::kill(libc::getpid(), libc::SIGKILL) };
         }
@@ -122,14 +126,6 @@ impl StageProcess {
                 .record(step, FaultEvent::Delay { process: self.child.name.clone(), delay_ms: d.as_millis() as u64 });
             std::thread::sleep(d);
         }
-    }
-
-    /// The step at which this incarnation is to be killed, if any.
-    fn kill_step(&self) -> Option<u64> {
-        let mut steps: Vec<u64> =
-            self.mission.faults.kills().iter().filter(|k| k.process == self.child.name).map(|k| k.step).collect();
-        steps.sort_unstable();
-        steps.get(self.child.restarts as usize).copied()
     }
 
     /// Reports done, writes the statistics and lets the last messages be read.

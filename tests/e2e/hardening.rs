@@ -77,20 +77,13 @@ fn faults_on_missing_processes_absurd_rates_steps_and_backoffs_are_refused_befor
 
 /// The pid of the defender process with `index` of the run writing into `out`.
 fn defender_pid(out: &str, index: usize) -> Option<i32> {
-    for e in std::fs::read_dir("/proc").ok()?.flatten() {
-        let Ok(pid) = e.file_name().to_string_lossy().parse::<i32>() else { continue };
-        let Ok(cmdline) = std::fs::read(e.path().join("cmdline")) else { continue };
-        let args: Vec<String> = cmdline.split(|&b| b == 0).map(|a| String::from_utf8_lossy(a).into_owned()).collect();
+    let index = index.to_string();
+    live_processes().into_iter().find_map(|(pid, args)| {
         let is_defender = args.first().is_some_and(|p| p.ends_with("/defender"));
         let index_at = args.iter().position(|a| a == "--index");
-        if is_defender
-            && args.iter().any(|a| a == out)
-            && index_at.and_then(|i| args.get(i + 1)).is_some_and(|i| *i == index.to_string())
-        {
-            return Some(pid);
-        }
-    }
-    None
+        let has_index = index_at.and_then(|i| args.get(i + 1)).is_some_and(|i| *i == index);
+        (is_defender && has_index && args.iter().any(|a| a == out)).then_some(pid)
+    })
 }
 
 /// A defender SIGSTOPped for 6 s in a realtime run is silent, so the supervisor takes it

@@ -199,20 +199,26 @@ pub fn constellation_with(dir: &Path, extra: &str) -> String {
     path.display().to_string()
 }
 
-/// Pids of live processes whose command line mentions `needle` (e.g. a run's folder).
-pub fn processes_mentioning(needle: &str) -> Vec<i32> {
-    let mut pids = Vec::new();
-    let Ok(entries) = std::fs::read_dir("/proc") else { return pids };
+/// Every live (not zombie) process with its arguments, program first.
+pub fn live_processes() -> Vec<(i32, Vec<String>)> {
+    let mut processes = Vec::new();
+    let Ok(entries) = std::fs::read_dir("/proc") else { return processes };
     for e in entries.flatten() {
         let Ok(pid) = e.file_name().to_string_lossy().parse::<i32>() else { continue };
         let Ok(cmdline) = std::fs::read(e.path().join("cmdline")) else { continue };
         let stat = std::fs::read_to_string(e.path().join("stat")).unwrap_or_default();
         let zombie = stat.rsplit(')').next().is_some_and(|rest| rest.trim_start().starts_with('Z'));
-        if !zombie && String::from_utf8_lossy(&cmdline).contains(needle) {
-            pids.push(pid);
+        if !zombie {
+            let args = cmdline.split(|&b| b == 0).map(|a| String::from_utf8_lossy(a).into_owned()).collect();
+            processes.push((pid, args));
         }
     }
-    pids
+    processes
+}
+
+/// Pids of live processes whose command line mentions `needle` (e.g. a run's folder).
+pub fn processes_mentioning(needle: &str) -> Vec<i32> {
+    live_processes().into_iter().filter(|(_, args)| args.join("\0").contains(needle)).map(|(pid, _)| pid).collect()
 }
 
 /// Waits until `path` has at least `lines` lines (at most `limit`).

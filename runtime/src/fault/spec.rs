@@ -258,6 +258,13 @@ impl FaultPlan {
         self.dropouts.iter().any(|s| (s.start_step..s.end_step).contains(&step))
     }
 
+    /// The steps at which `process` is to be killed, in order.
+    pub fn kill_steps_of(&self, process: &str) -> Vec<u64> {
+        let mut steps: Vec<u64> = self.kills.iter().filter(|k| k.process == process).map(|k| k.step).collect();
+        steps.sort_unstable();
+        steps
+    }
+
     /// Every process a kill or a delay names, with the fault's kind ("kill", "delay"),
     /// for the caller to check against the processes that exist.
     pub fn named_processes(&self) -> impl Iterator<Item = (&'static str, &str)> {

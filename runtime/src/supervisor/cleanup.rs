@@ -19,7 +19,7 @@ use std::path::{Path, PathBuf};
 use iceoryx2::node::NodeView;
 use iceoryx2::prelude::*;
 
-use crate::node::{PREFIX_ROOT, RunPrefix, quiet_iceoryx2_logs};
+use crate::node::{RunPrefix, quiet_iceoryx2_logs, run_id_of};
 
 /// Where iceoryx2 keeps shared-memory segments.
 pub const SHM_DIR: &str = "/dev/shm";
@@ -82,7 +82,7 @@ pub fn remove_dead_nodes(prefix: Option<&RunPrefix>) -> DeadNodeCleanup {
 ///   after the details, so the node's removal had begun), with its node monitor;
 /// - a service's static config under `herd/<run-id>/` older than 5 s when no node of
 ///   that run is alive (a run makes its node before its services).
-pub fn remove_interrupted_node_records() -> Vec<PathBuf> {
+pub fn remove_interrupted_leftovers() -> Vec<PathBuf> {
     quiet_iceoryx2_logs();
     let mut alive = BTreeSet::new();
     let mut live_runs = BTreeSet::new();
@@ -91,7 +91,7 @@ pub fn remove_interrupted_node_records() -> Vec<PathBuf> {
         // it as on an unlisted one.
         if let NodeState::Alive(v) = &state {
             alive.insert(v.id().value().to_string());
-            if let Some(run) = herd_run_of(&node_name_and_pid(v).0) {
+            if let Some(run) = run_id_of(&node_name_and_pid(v).0) {
                 live_runs.insert(run.to_owned());
             }
         }
@@ -111,7 +111,7 @@ pub fn remove_interrupted_node_records() -> Vec<PathBuf> {
         let files = list_files(&dir);
         let stale = match std::fs::read_to_string(dir.join("iox2_node.details")) {
             Ok(details) => {
-                node_record(&details).is_some_and(|(name, pid)| herd_run_of(&name).is_some() && !process_exists(pid))
+                node_record(&details).is_some_and(|(name, pid)| run_id_of(&name).is_some() && !process_exists(pid))
             }
             Err(_) => {
                 !files.is_empty()
@@ -148,17 +148,11 @@ pub fn remove_interrupted_node_records() -> Vec<PathBuf> {
 /// A service of a run with no live node is stale once it is this old.
 const STALE_SERVICE_AGE: std::time::Duration = std::time::Duration::from_secs(5);
 
-/// The run id of a node or service name under `herd/`: `herd/<run-id>/...`.
-fn herd_run_of(name: &str) -> Option<&str> {
-    let rest = name.strip_prefix(PREFIX_ROOT)?.strip_prefix('/')?;
-    rest.split_once('/').map(|(run, _)| run)
-}
-
 /// The run id of a service's static config (its `service_name`), if it is herd's.
 fn service_run(static_config: &str) -> Option<String> {
     let line = static_config.lines().find(|l| l.trim_start().starts_with("service_name"))?;
     let name = line.split_once('=')?.1.trim().strip_prefix('"')?.strip_suffix('"')?;
-    herd_run_of(name).map(str::to_owned)
+    run_id_of(name).map(str::to_owned)
 }
 
 /// The `name` and `process` of a node details file (the top-level keys of its TOML,
@@ -330,10 +324,10 @@ mod tests {
 
     #[test]
     fn herd_names_give_their_run() {
-        assert_eq!(herd_run_of("herd/run-1-0-x/supervisor"), Some("run-1-0-x"));
-        assert_eq!(herd_run_of("herd/run-1-0-x/supervisor/heartbeat"), Some("run-1-0-x"));
-        assert_eq!(herd_run_of("herdsman/run/x"), None);
-        assert_eq!(herd_run_of("other/run/x"), None);
+        assert_eq!(run_id_of("herd/run-1-0-x/supervisor"), Some("run-1-0-x"));
+        assert_eq!(run_id_of("herd/run-1-0-x/supervisor/heartbeat"), Some("run-1-0-x"));
+        assert_eq!(run_id_of("herdsman/run/x"), None);
+        assert_eq!(run_id_of("other/run/x"), None);
         let config = "service_hash = \"a1\"\nservice_name = \"herd/run-3530-0-hp6/supervisor/heartbeat\"\n";
         assert_eq!(service_run(config).as_deref(), Some("run-3530-0-hp6"));
         assert_eq!(service_run("service_name = \"camera/frames\"\n"), None);

@@ -31,7 +31,7 @@ use serde::{Deserialize, Serialize};
 pub use child::DeathCause;
 pub use cleanup::{
     DeadNodeCleanup, ICEORYX2_ROOT, RunFootprint, SHM_DIR, dead_node_pids, remove_dead_nodes,
-    remove_interrupted_node_records,
+    remove_interrupted_leftovers,
 };
 pub use heartbeat::{
     ChildContext, ChildContextError, ChildState, HEARTBEAT_TOPIC, Heartbeat, HeartbeatPublisher, env, heartbeat_qos,
@@ -114,10 +114,10 @@ pub struct SupervisorReport {
     pub files_removed: Vec<PathBuf>,
     /// Files of the run that remained after the sweep (should be empty).
     pub files_left: Vec<PathBuf>,
-    /// Records of herd nodes (of earlier runs) whose processes were killed while their
-    /// node was being created, removed at the start ([`remove_interrupted_node_records`]).
+    /// Files that earlier herd runs, killed while they created or removed their iceoryx2
+    /// resources, left behind, removed at the start ([`remove_interrupted_leftovers`]).
     #[serde(default)]
-    pub interrupted_node_records_removed: Vec<PathBuf>,
+    pub interrupted_leftovers_removed: Vec<PathBuf>,
 }
 
 /// Errors that stop the supervisor from running the children at all.

@@ -238,7 +238,8 @@ pub fn run(args: &RunArgs) -> Result<Verdict> {
     for path in written.iter().filter(|p| p.exists()) {
         report.push_str(&format!("wrote {}\n", path.display()));
     }
-    if run.budget_required && run.budget_met != Some(true) {
+    let budget_missed = run.budget_required && run.budget_met != Some(true);
+    if budget_missed {
         report.push_str(&format!(
             "the latency budget ({} us a step) was required and not met\n",
             constellation.timing.budget().as_micros()
@@ -250,7 +251,7 @@ pub fn run(args: &RunArgs) -> Result<Verdict> {
         return Ok(Verdict::Interrupted);
     }
     match summary.mission.outcome.as_str() {
-        "delivered" | "step-limit" if run.budget_required && run.budget_met != Some(true) => Ok(Verdict::BudgetMissed),
+        "delivered" | "step-limit" if budget_missed => Ok(Verdict::BudgetMissed),
         "delivered" | "step-limit" => Ok(Verdict::Success),
         "breach" | "timeout" => Ok(Verdict::MissionFailed),
         other => bail!(

@@ -102,7 +102,7 @@ impl Supervisor {
             }
         }
         let cleaned = cleanup::remove_dead_nodes(None);
-        let interrupted = cleanup::remove_interrupted_node_records();
+        let interrupted = cleanup::remove_interrupted_leftovers();
         let node = RuntimeNode::create(&config.prefix, "supervisor")?;
         let topic = Topic::<Heartbeat>::open_or_create(&node, HEARTBEAT_TOPIC, &heartbeat_qos(children.len()))?;
         let heartbeats = topic.subscriber()?;
@@ -363,7 +363,7 @@ impl Supervisor {
         {
             let kill = self.expected_kills.remove(at);
             self.log(&format!("{name} killed itself at step {} (fault injection)", kill.step));
-            self.fault_log.record(kill.step, FaultEvent::Kill { process: name });
+            self.fault_log.record(kill.step, FaultEvent::Kill { process: name.clone() });
         }
         let slot = &mut self.slots[i];
         slot.process = None;
@@ -375,7 +375,7 @@ impl Supervisor {
         } else {
             Phase::GaveUp(cause)
         };
-        let (name, phase) = (slot.spec.name.clone(), slot.phase);
+        let phase = slot.phase;
         if !cause.is_success() {
             let verdict = restart_verdict(&slot.spec.restart, slot.restarts, matches!(phase, Phase::GaveUp(_)));
             self.log(&format!("{name} {cause} at step {}; {verdict}", self.step_text()));

@@ -86,7 +86,7 @@ impl Supervisor {
             stragglers_killed: stragglers,
             files_removed,
             files_left,
-            interrupted_node_records_removed: std::mem::take(&mut self.interrupted_records),
+            interrupted_leftovers_removed: std::mem::take(&mut self.interrupted_records),
         }
     }
 }
