@@ -119,12 +119,14 @@ impl RunPrefix {
     pub fn live_services(&self) -> Result<Vec<String>, ServiceListError> {
         quiet_iceoryx2_logs();
         let mut names = Vec::new();
-        ipc::Service::list(Config::global_config(), |details| {
-            let name = details.static_details.name().as_str();
-            if self.owns(name) {
-                names.push(name.to_owned());
-            }
-            CallbackProgression::Continue
+        crate::supervisor::cleanup::while_sweeping(|| {
+            ipc::Service::list(Config::global_config(), |details| {
+                let name = details.static_details.name().as_str();
+                if self.owns(name) {
+                    names.push(name.to_owned());
+                }
+                CallbackProgression::Continue
+            })
         })?;
         names.sort();
         Ok(names)
@@ -191,6 +193,20 @@ pub struct RuntimeNode {
     process_name: String,
 }
 
+/// iceoryx2's configuration for herd's nodes: the global one without iceoryx2's own
+/// sweep for dead nodes when a node is created or dropped. That sweep waits, without end,
+/// for the dynamic config of a service that a process killed in the middle of creating it
+/// left half made (seen: a sensing process of a `herd run` SIGKILLed 20 ms after its
+/// start hung in its exit for minutes). The supervisor removes dead nodes itself, with
+/// calls that do not wait ([`remove_dead_nodes`](crate::supervisor::remove_dead_nodes)),
+/// at its start, after each death and at the end.
+fn node_config() -> Config {
+    let mut config = Config::global_config().clone();
+    config.global.node.cleanup_dead_nodes_on_creation = false;
+    config.global.node.cleanup_dead_nodes_on_destruction = false;
+    config
+}
+
 /// Sets iceoryx2's log level to Error (silences "No config file was loaded").
 pub fn quiet_iceoryx2_logs() {
     set_log_level(LogLevel::Error);
@@ -209,6 +225,7 @@ impl RuntimeNode {
         })?;
         let node = NodeBuilder::new()
             .name(&name)
+            .config(&node_config())
             .create::<ipc::Service>()
             .map_err(|e| NodeError::Create { name: full.clone(), reason: format!("{e:?}") })?;
         Ok(Self { node, prefix: prefix.clone(), process_name: process_name.to_owned() })

@@ -54,7 +54,7 @@ fn runs_killed_in_their_first_milliseconds_leave_nothing_once_the_next_run_has_r
     // Stages a killed herd had started get SIGTERM from the kernel and wind down.
     assert!(wait_until_no_process_mentions(&tag, Duration::from_secs(20)), "stages outlived their herd");
     // A service a killed run left in creation is taken for stale once 5 s old.
-    std::thread::sleep(Duration::from_secs(5));
+    std::thread::sleep(Duration::from_secs(6));
     let out = out_dir("after-early-kills");
     herd_summary(&["--steps", "30"], &out, 0);
     assert_no_new_iceoryx2_files(&before);
@@ -76,4 +76,63 @@ fn after_a_sigkilled_supervisor_the_next_run_leaves_no_shared_memory() {
     let summary = herd_summary(&["--steps", "20"], &next, 0);
     assert_eq!(summary["steps"].as_u64(), Some(20));
     assert_no_new_iceoryx2_files(&before);
+}
+
+/// The leftover check counts only files that belong to nothing alive (issue 19.9): it holds
+/// beside another constellation running on the host, and it still sees a leftover.
+#[test]
+fn the_leftover_check_holds_beside_another_live_constellation_and_still_sees_leftovers() {
+    let _guard = exclusive();
+    let before = iceoryx2_files();
+    let other = out_dir("beside-other");
+    let other_text = other.display().to_string();
+    let child = spawn_herd(&["--mode", "realtime", "--steps", "600", "--out", &other_text]);
+    wait_for_lines(&other.join("trajectory.csv"), 10, Duration::from_secs(60));
+    let grown = iceoryx2_files();
+    assert!(grown.difference(&before).count() > 20, "the other constellation's files are there");
+    herd_summary(&["--steps", "30"], &out_dir("beside-mine"), 0);
+    assert!(new_iceoryx2_leftovers(&before).is_empty(), "{:?}", new_iceoryx2_leftovers(&before));
+    // A file of nothing alive is a leftover.
+    let fake = std::path::PathBuf::from(format!("/dev/shm/iox2_{}_e2e_leftover.data", std::process::id()));
+    std::fs::write(&fake, b"x").unwrap();
+    let seen = new_iceoryx2_leftovers(&before);
+    std::fs::remove_file(&fake).unwrap();
+    assert_eq!(seen, vec![fake]);
+    signal(child.id(), libc::SIGINT);
+    let output = wait_limited(child, Duration::from_secs(20));
+    assert_eq!(output.status.code(), Some(130), "{}", String::from_utf8_lossy(&output.stderr));
+    assert_no_new_iceoryx2_files(&before);
+}
+
+/// A process killed between creating a service's dynamic config and sizing it leaves a
+/// zero-size segment, on which iceoryx2 0.10's `Service::list` waits without end: a soak's
+/// `herd run` hung four minutes in its shutdown on one that an early-killed run had left.
+/// Such segments are swept now: a run beside one ends, and the segment is gone.
+#[test]
+fn a_zero_size_segment_left_by_a_killed_process_does_not_hang_the_next_run() {
+    use herding_runtime::{RunPrefix, RuntimeNode, Topic, TopicQos};
+    let _guard = exclusive();
+    let before = iceoryx2_files();
+    let node = RuntimeNode::create(&RunPrefix::unique("e2e-half-made"), "maker").unwrap();
+    let topic =
+        Topic::<herding_services::messages::StepReportMsg>::open_or_create(&node, "probe", &TopicQos::default())
+            .unwrap();
+    let made: Vec<std::path::PathBuf> = iceoryx2_files()
+        .difference(&before)
+        .filter(|f| f.starts_with("/dev/shm") && f.extension().is_some_and(|e| e == "dynamic"))
+        .cloned()
+        .collect();
+    assert!(!made.is_empty(), "the probe service has a dynamic config");
+    // As its creator would have left it, killed before sizing it. This process never
+    // touches the service again (its mapping is gone): it is forgotten, not dropped.
+    for f in &made {
+        std::fs::OpenOptions::new().write(true).open(f).unwrap().set_len(0).unwrap();
+    }
+    std::mem::forget(topic);
+    std::mem::forget(node);
+    let out = out_dir("beside-half-made");
+    let child = spawn_herd(&["--steps", "20", "--out", &out.display().to_string()]);
+    let output = wait_limited(child, Duration::from_secs(60));
+    assert_eq!(output.status.code(), Some(0), "{}", String::from_utf8_lossy(&output.stderr));
+    assert!(made.iter().all(|f| !f.exists()), "the abandoned segments were swept: {made:?}");
 }

@@ -12,6 +12,7 @@ use std::time::{Duration, Instant};
 
 use herding::world::{PerfectLinks, World};
 use herding_policy::choice::Strategy;
+use herding_runtime::supervisor::RunFootprint;
 use herding_services::constellation::Constellation;
 use herding_services::trajectory::{header, row};
 
@@ -183,10 +184,26 @@ pub fn iceoryx2_files() -> BTreeSet<PathBuf> {
     files
 }
 
-/// Asserts that no iceoryx2 file exists now that did not exist in `before`.
+/// The iceoryx2 files that exist now, did not exist in `before`, and belong to nothing
+/// alive on the host ([`RunFootprint::collect_live`]): the leftovers of runs that have
+/// ended. The files of live nodes and services (another constellation, another user of
+/// iceoryx2) are not counted (issue 19.9: the check used to fail beside a soak).
+pub fn new_iceoryx2_leftovers(before: &BTreeSet<PathBuf>) -> Vec<PathBuf> {
+    let live = RunFootprint::collect_live();
+    iceoryx2_files().difference(before).filter(|f| !live.owns(f)).cloned().collect()
+}
+
+/// Asserts that no run left iceoryx2 files behind ([`new_iceoryx2_leftovers`]); a run
+/// beside this one that is ending now gets a few seconds to remove its own.
 pub fn assert_no_new_iceoryx2_files(before: &BTreeSet<PathBuf>) {
-    let now = iceoryx2_files();
-    let left: Vec<&PathBuf> = now.difference(before).collect();
+    let mut left = new_iceoryx2_leftovers(before);
+    for _ in 0..6 {
+        if left.is_empty() {
+            return;
+        }
+        std::thread::sleep(Duration::from_millis(500));
+        left = new_iceoryx2_leftovers(before);
+    }
     assert!(left.is_empty(), "shared-memory files remain after the run: {left:?}");
 }
 

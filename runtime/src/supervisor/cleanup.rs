@@ -21,6 +21,54 @@ use iceoryx2::prelude::*;
 
 use crate::node::{RunPrefix, quiet_iceoryx2_logs, run_id_of};
 
+/// A zero-size iceoryx2 segment this old is abandoned: iceoryx2 sizes a segment right
+/// after it creates it, so its creator died in between.
+pub const ABANDONED_SEGMENT_AGE: std::time::Duration = std::time::Duration::from_secs(1);
+
+/// Removes the zero-size iceoryx2 segments in `/dev/shm` older than `min_age`, and
+/// returns them.
+///
+/// A process killed between creating a service's dynamic config and sizing it leaves a
+/// zero-size `/dev/shm/iox2_*.dynamic`. iceoryx2 0.10 then waits without end in every call
+/// that opens that config (it retries a zero-size mapping with no timeout):
+/// `Service::list`, and the removal of a dead node's resources. Seen: a `herd run` of a
+/// soak hung four minutes in its shutdown, in `Service::list`, on a segment that a
+/// `herd run` SIGKILLed 20 ms after its start had left; it went on the moment the file
+/// was removed. Nobody can use such a segment, whoever made it.
+pub fn remove_abandoned_segments(min_age: std::time::Duration) -> Vec<PathBuf> {
+    let now = std::time::SystemTime::now();
+    let mut removed = Vec::new();
+    for entry in std::fs::read_dir(SHM_DIR).into_iter().flatten().flatten() {
+        let path = entry.path();
+        let ours = path.file_name().and_then(|n| n.to_str()).is_some_and(|n| n.starts_with("iox2_"));
+        let Ok(meta) = entry.metadata() else { continue };
+        let old = meta.modified().is_ok_and(|t| now.duration_since(t).is_ok_and(|age| age >= min_age));
+        if ours && meta.is_file() && meta.len() == 0 && old && std::fs::remove_file(&path).is_ok() {
+            removed.push(path);
+        }
+    }
+    removed
+}
+
+/// Runs `call`, an iceoryx2 call that opens other services' dynamic configs (a listing
+/// of services, the removal of dead nodes), while a sweeper thread removes abandoned
+/// segments ([`remove_abandoned_segments`]) every 100 ms, so that one left by a killed
+/// process delays it by about [`ABANDONED_SEGMENT_AGE`] instead of hanging it.
+pub(crate) fn while_sweeping<R>(call: impl FnOnce() -> R) -> R {
+    let done = std::sync::atomic::AtomicBool::new(false);
+    std::thread::scope(|scope| {
+        scope.spawn(|| {
+            while !done.load(std::sync::atomic::Ordering::Relaxed) {
+                remove_abandoned_segments(ABANDONED_SEGMENT_AGE);
+                std::thread::sleep(std::time::Duration::from_millis(100));
+            }
+        });
+        let result = call();
+        done.store(true, std::sync::atomic::Ordering::Relaxed);
+        result
+    })
+}
+
 /// Where iceoryx2 keeps shared-memory segments.
 pub const SHM_DIR: &str = "/dev/shm";
 /// iceoryx2's root for static configs, node records and event sockets.
@@ -60,14 +108,16 @@ pub fn remove_dead_nodes(prefix: Option<&RunPrefix>) -> DeadNodeCleanup {
         }
         CallbackProgression::Continue
     });
-    let mut report = DeadNodeCleanup::default();
-    for (name, pid, view) in dead {
-        match view.try_remove_stale_resources() {
-            Ok(()) => report.removed.push((name, pid)),
-            Err(_) => report.failed.push(name),
+    while_sweeping(|| {
+        let mut report = DeadNodeCleanup::default();
+        for (name, pid, view) in dead {
+            match view.try_remove_stale_resources() {
+                Ok(()) => report.removed.push((name, pid)),
+                Err(_) => report.failed.push(name),
+            }
         }
-    }
-    report
+        report
+    })
 }
 
 /// Removes what herd processes killed in the middle of creating (or of removing) their
@@ -81,9 +131,11 @@ pub fn remove_dead_nodes(prefix: Option<&RunPrefix>) -> DeadNodeCleanup {
 /// - a node folder without details that holds only port and service tags (tags are made
 ///   after the details, so the node's removal had begun), with its node monitor;
 /// - a service's static config under `herd/<run-id>/` older than 5 s when no node of
-///   that run is alive (a run makes its node before its services).
+///   that run is alive (a run makes its node before its services), and an empty static
+///   config older than 5 s (its creator died between creating and writing it).
 pub fn remove_interrupted_leftovers() -> Vec<PathBuf> {
     quiet_iceoryx2_logs();
+    let mut removed = remove_abandoned_segments(ABANDONED_SEGMENT_AGE);
     let mut alive = BTreeSet::new();
     let mut live_runs = BTreeSet::new();
     let _ = Node::<ipc::Service>::list(Config::global_config(), |state| {
@@ -99,7 +151,6 @@ pub fn remove_interrupted_leftovers() -> Vec<PathBuf> {
     });
     let listed_at = std::time::SystemTime::now();
     let nodes = Path::new(ICEORYX2_ROOT).join("nodes");
-    let mut removed = Vec::new();
     for entry in std::fs::read_dir(&nodes).into_iter().flatten().flatten() {
         let dir = entry.path();
         let Some(id) = dir.file_name().and_then(|n| n.to_str()).map(str::to_owned) else {
@@ -137,8 +188,14 @@ pub fn remove_interrupted_leftovers() -> Vec<PathBuf> {
         let old = std::fs::metadata(&file)
             .and_then(|m| m.modified())
             .is_ok_and(|t| listed_at.duration_since(t).is_ok_and(|age| age > STALE_SERVICE_AGE));
-        let run = std::fs::read_to_string(&file).ok().and_then(|text| service_run(&text));
-        if old && run.is_some_and(|run| !live_runs.contains(&run)) && std::fs::remove_file(&file).is_ok() {
+        let text = std::fs::read_to_string(&file).ok();
+        // An empty one is a creation that never finished (iceoryx2 writes the config
+        // right after it creates the file): whose it was cannot be read, and nobody can
+        // open that service again while it is there.
+        let abandoned = text.as_deref().is_some_and(str::is_empty);
+        let run = text.as_deref().and_then(service_run);
+        let stale = abandoned || run.is_some_and(|run| !live_runs.contains(&run));
+        if old && stale && std::fs::remove_file(&file).is_ok() {
             removed.push(file);
         }
     }
@@ -211,24 +268,70 @@ impl RunFootprint {
             }
             CallbackProgression::Continue
         });
-        let _ = ipc::Service::list(Config::global_config(), |details| {
-            let config = &details.static_details;
-            if prefix.owns(config.name().as_str()) {
-                footprint.tokens.insert(config.service_hash().as_str().to_owned());
-                footprint.tokens.insert(config.unique_service_id().value().to_string());
+        let _ = while_sweeping(|| {
+            ipc::Service::list(Config::global_config(), |details| {
+                let config = &details.static_details;
+                if prefix.owns(config.name().as_str()) {
+                    footprint.tokens.insert(config.service_hash().as_str().to_owned());
+                    footprint.tokens.insert(config.unique_service_id().value().to_string());
+                }
+                CallbackProgression::Continue
+            })
+        });
+        footprint.add_port_ids();
+        footprint
+    }
+
+    /// The ids of what is alive on the host now, whoever runs it: every live node (with
+    /// its ports), every service of a herd run that has a live node, and every service
+    /// not named under `herd/` (another iceoryx2 user's). What a check for the leftovers
+    /// of finished runs must not count: with it, a test that runs beside another
+    /// constellation, or beside any other user of iceoryx2, sees only files that belong
+    /// to nothing alive.
+    pub fn collect_live() -> Self {
+        quiet_iceoryx2_logs();
+        let mut footprint = Self::default();
+        let mut live_runs = BTreeSet::new();
+        let _ = Node::<ipc::Service>::list(Config::global_config(), |state| {
+            if let NodeState::Alive(v) = &state {
+                footprint.node_ids.insert(v.id().value().to_string());
+                footprint.tokens.insert(v.id().value().to_string());
+                if let Some(run) = run_id_of(&node_name_and_pid(v).0) {
+                    live_runs.insert(run.to_owned());
+                }
             }
             CallbackProgression::Continue
         });
-        // Port ids are recorded as `iox2_<port-id>.port_tag` in each node's folder.
-        for node_id in footprint.node_ids.clone() {
-            let dir = Path::new(ICEORYX2_ROOT).join("nodes").join(&node_id);
+        let _ = while_sweeping(|| {
+            ipc::Service::list(Config::global_config(), |details| {
+                let config = &details.static_details;
+                if run_id_of(config.name().as_str()).is_none_or(|run| live_runs.contains(run)) {
+                    footprint.tokens.insert(config.service_hash().as_str().to_owned());
+                    footprint.tokens.insert(config.unique_service_id().value().to_string());
+                }
+                CallbackProgression::Continue
+            })
+        });
+        footprint.add_port_ids();
+        footprint
+    }
+
+    /// Port ids are recorded as `iox2_<port-id>.port_tag` in each node's folder.
+    fn add_port_ids(&mut self) {
+        for node_id in &self.node_ids {
+            let dir = Path::new(ICEORYX2_ROOT).join("nodes").join(node_id);
             for file in list_files(&dir) {
                 if let Some(id) = file_stem_id(&file, ".port_tag") {
-                    footprint.tokens.insert(id);
+                    self.tokens.insert(id);
                 }
             }
         }
-        footprint
+    }
+
+    /// Whether `path` (a file in `/dev/shm` or under `/tmp/iceoryx2`) belongs to the
+    /// nodes and services of this footprint.
+    pub fn owns(&self, path: &Path) -> bool {
+        self.owns_file(path)
     }
 
     /// Whether nothing of the run was found.
@@ -331,6 +434,25 @@ mod tests {
         let config = "service_hash = \"a1\"\nservice_name = \"herd/run-3530-0-hp6/supervisor/heartbeat\"\n";
         assert_eq!(service_run(config).as_deref(), Some("run-3530-0-hp6"));
         assert_eq!(service_run("service_name = \"camera/frames\"\n"), None);
+    }
+
+    #[test]
+    fn only_old_zero_size_iceoryx2_segments_count_as_abandoned() {
+        let name = |what: &str| PathBuf::from(format!("{SHM_DIR}/iox2_unit_{}_{what}.dynamic", std::process::id()));
+        let (old_empty, new_empty, old_full) = (name("old-empty"), name("new-empty"), name("old-full"));
+        let an_hour_ago = std::time::SystemTime::now() - std::time::Duration::from_secs(3600);
+        for (path, bytes, age) in [(&old_empty, 0, true), (&new_empty, 0, false), (&old_full, 8, true)] {
+            let file = std::fs::File::create(path).unwrap();
+            file.set_len(bytes).unwrap();
+            if age {
+                file.set_modified(an_hour_ago).unwrap();
+            }
+        }
+        let removed = remove_abandoned_segments(std::time::Duration::from_secs(60));
+        let kept = (new_empty.exists(), old_full.exists());
+        let _ = (std::fs::remove_file(&new_empty), std::fs::remove_file(&old_full));
+        assert!(removed.contains(&old_empty) && !old_empty.exists());
+        assert_eq!(kept, (true, true), "a fresh one may be in creation; a sized one is in use");
     }
 
     #[test]

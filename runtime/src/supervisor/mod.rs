@@ -18,7 +18,7 @@
 //! exit code.
 
 mod child;
-mod cleanup;
+pub(crate) mod cleanup;
 mod heartbeat;
 mod run;
 mod spec;
@@ -30,8 +30,8 @@ use serde::{Deserialize, Serialize};
 
 pub use child::DeathCause;
 pub use cleanup::{
-    DeadNodeCleanup, ICEORYX2_ROOT, RunFootprint, SHM_DIR, dead_node_pids, remove_dead_nodes,
-    remove_interrupted_leftovers,
+    ABANDONED_SEGMENT_AGE, DeadNodeCleanup, ICEORYX2_ROOT, RunFootprint, SHM_DIR, dead_node_pids,
+    remove_abandoned_segments, remove_dead_nodes, remove_interrupted_leftovers,
 };
 pub use heartbeat::{
     ChildContext, ChildContextError, ChildState, HEARTBEAT_TOPIC, Heartbeat, HeartbeatPublisher, env, heartbeat_qos,
