@@ -68,7 +68,9 @@ pub mod supervisor;
 pub mod topic;
 
 pub use clock::{Clock, HoldLast, LockstepClock, ManualClock, MonotonicTime, RealtimeClock};
-pub use fault::{FaultEvent, FaultLog, FaultPlan, FaultSpec, LinkLoss, LossModel, StepWindow};
+pub use fault::{
+    BROADCAST_SENDER, FaultEvent, FaultLog, FaultPlan, FaultSpec, LinkDelay, LinkLoss, LossModel, StepWindow,
+};
 /// Derive macro and trait for payloads that may travel through shared memory.
 pub use iceoryx2::prelude::ZeroCopySend;
 pub use keep_awake::{AwakeCores, AwakeReport, KeepAwake};

@@ -23,11 +23,15 @@ use std::time::Duration;
 
 use herding::formation::Formation;
 use herding::scenario::{InitialState, MAX_ATTACKERS, MAX_DEFENDERS, Scenario, ScenarioError};
-use herding::world::{MissionContext, START_STREAM, StepRange, WorldOptions, initial_estimates, mission_rng};
+use herding::world::{
+    DefenderCrashes, MissionContext, START_STREAM, StepRange, World, WorldOptions, initial_estimates, mission_rng,
+};
 use herding_policy::choice::StrategyKind;
 use herding_runtime::fault::FaultSpecError;
 use herding_runtime::{FaultPlan, FaultSpec, KeepAwake, RestartPolicy, WaitMode};
 use serde::{Deserialize, Serialize};
+
+use crate::links::LossyLinks;
 
 /// The embedded default constellation (`scenarios/constellation.toml`).
 pub const DEFAULT_CONSTELLATION: &str = include_str!("../../scenarios/constellation.toml");
@@ -315,6 +319,26 @@ impl Mission {
     /// θ_i(0) of every defender, as the in-process World starts them.
     pub fn initial_estimates(&self, seed: u64) -> Vec<Formation> {
         initial_estimates(&self.start, seed, &self.options, &self.context)
+    }
+
+    /// The in-process World of this mission with its seed, its faults replayed: the
+    /// defender kills as [`DefenderCrashes`] (kills of other processes are not replayed);
+    /// step it with [`Mission::in_process_links`]. A lockstep run of the constellation
+    /// writes this World's trajectory (the e2e equivalence tests).
+    pub fn in_process_world(&self, seed: u64) -> World {
+        let mut world = World::new(&self.scenario, self.start.clone(), seed, self.options);
+        let kills = self.faults.kills().iter().filter_map(|k| {
+            let index = k.process.strip_prefix("defender-")?.parse::<usize>().ok()?;
+            Some((index, u32::try_from(k.step).ok()?))
+        });
+        world.crashes = DefenderCrashes::new(self.defenders(), kills);
+        world
+    }
+
+    /// The radios of this mission's faults for the in-process World: packet loss,
+    /// broadcast loss and link delay.
+    pub fn in_process_links(&self) -> LossyLinks {
+        LossyLinks::of(&self.faults)
     }
 }
 

@@ -38,6 +38,9 @@ pub struct ProcessStats {
     pub joined_at: Option<u64>,
     /// Incoming links (defenders only).
     pub links: Vec<LinkTally>,
+    /// Navigation broadcasts this defender missed and predicted (`broadcast_loss`).
+    #[serde(default)]
+    pub broadcasts_missed: u64,
     /// Injected faults this process applied (delays, sensor dropouts).
     pub faults: FaultLog,
     /// How the process was scheduled (`normal`, `SCHED_FIFO 10, memory locked`).

@@ -31,6 +31,9 @@ pub struct LinkSummary {
     pub late: u64,
     /// lost / (delivered + lost): the loss model's measured rate.
     pub drop_rate: f64,
+    /// Navigation broadcasts the defenders missed and predicted (`broadcast_loss`).
+    #[serde(default)]
+    pub broadcasts_missed: u64,
     /// Per link, summed over the receiver's incarnations.
     pub per_link: Vec<LinkTally>,
 }
@@ -51,7 +54,7 @@ impl LinkSummary {
         let lost = per_link.iter().map(|t| t.lost).sum();
         let late = per_link.iter().map(|t| t.late).sum();
         let drop_rate = if delivered + lost == 0 { 0.0 } else { lost as f64 / (delivered + lost) as f64 };
-        Self { delivered, lost, late, drop_rate, per_link }
+        Self { delivered, lost, late, drop_rate, broadcasts_missed: 0, per_link }
     }
 }
 
@@ -217,7 +220,10 @@ impl MissionReport {
             restart_count: report.restarts.len(),
             restarts: report.restarts.clone(),
             faults,
-            links: LinkSummary::of(result.processes.iter().flat_map(|p| &p.links)),
+            links: LinkSummary {
+                broadcasts_missed: result.processes.iter().map(|p| p.broadcasts_missed).sum(),
+                ..LinkSummary::of(result.processes.iter().flat_map(|p| &p.links))
+            },
             misses,
             keep_cores_awake: result.awake.clone(),
             cleanup: Cleanup {

@@ -33,3 +33,42 @@ fn lockstep_constellation_reproduces_the_in_process_trajectory_exactly() {
         assert_no_new_iceoryx2_files(&before);
     }
 }
+
+/// Lockstep stays exact with faults (issue 19.3): a defender killed at step 10 and
+/// restarted, bursty packet loss, a lost navigation broadcast, links up to two steps late
+/// and a stalled sensing stage; the in-process World replays the same faults and the run
+/// writes its trajectory bit for bit.
+#[test]
+fn lockstep_constellation_with_faults_reproduces_the_in_process_replay_exactly() {
+    let _guard = exclusive();
+    let before = iceoryx2_files();
+    let dir = out_dir("equivalence-faults");
+    let faults = concat!(
+        "[[fault]]\nkill = { process = \"defender-2\", step = 10 }\n",
+        "[[fault]]\npacket_loss = { model = \"gilbert-elliott\", p = 0.2, r = 0.5, seed = 3 }\n",
+        "[[fault]]\nbroadcast_loss = { model = \"bernoulli\", p = 0.2, seed = 4 }\n",
+        "[[fault]]\nlink_delay = { min_steps = 0, max_steps = 2, seed = 5 }\n",
+        "[[fault]]\ndelay = { process = \"sensing\", step = 20, delay_ms = 50 }\n",
+    );
+    let file = constellation_with(&dir, faults);
+    let steps = 150;
+    let out = dir.join("run");
+    let summary = herd_summary(&[&file, "--steps", &steps.to_string()], &out, 0);
+    assert_eq!(summary["restart_count"], 1, "{}", summary["restarts"]);
+    assert!(summary["links"]["broadcasts_missed"].as_u64().unwrap() > 0, "{}", summary["links"]);
+    assert!(summary["links"]["lost"].as_u64().unwrap() > 0, "{}", summary["links"]);
+    let restarted: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("processes/defender-2.1.json")).unwrap()).unwrap();
+    assert_eq!(restarted["joined_at"], 11, "the restarted defender rejoins at the step after its kill");
+    let c = herding_services::constellation::Constellation::load(std::path::Path::new(&file)).unwrap();
+    let reference = in_process_trajectory_of(&c, steps);
+    let run = std::fs::read_to_string(out.join("trajectory.csv")).unwrap();
+    assert!(reference.lines().count() > 100);
+    for (k, (a, b)) in run.lines().zip(reference.lines()).enumerate() {
+        assert_eq!(a, b, "line {k} differs (constellation first, in-process replay second)");
+    }
+    assert_eq!(run.lines().count(), reference.lines().count());
+    // Without the replay the World would not have written this trajectory.
+    assert_ne!(run, in_process_trajectory(c.seed, steps));
+    assert_no_new_iceoryx2_files(&before);
+}

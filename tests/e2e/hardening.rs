@@ -136,6 +136,24 @@ fn packet_loss_changes_the_default_runs_trajectory() {
     assert_eq!(read(&again), b);
 }
 
+/// A defender that misses the navigation broadcast predicts it (issue 19.2):
+/// `--broadcast-loss` changes the trajectory, is counted, and repeats itself in lockstep.
+#[test]
+fn broadcast_loss_changes_the_trajectory_and_repeats_itself() {
+    let _guard = exclusive();
+    let (lossless, lossy, again) =
+        (out_dir("broadcast-lossless"), out_dir("broadcast-lossy"), out_dir("broadcast-again"));
+    herd_summary(&["--steps", "60"], &lossless, 0);
+    let summary = herd_summary(&["--steps", "60", "--broadcast-loss", "0.5"], &lossy, 0);
+    let missed = summary["links"]["broadcasts_missed"].as_u64().unwrap();
+    // 8 defenders x 59 steps that have a broadcast to predict from, half of them missed.
+    assert!((150..330).contains(&missed), "{missed} broadcasts missed of 472 at p = 0.5");
+    let read = |dir: &std::path::Path| std::fs::read_to_string(dir.join("trajectory.csv")).unwrap();
+    assert_ne!(read(&lossless), read(&lossy), "a lost broadcast left the trajectory as it was");
+    herd_summary(&["--steps", "60", "--broadcast-loss", "0.5"], &again, 0);
+    assert_eq!(read(&again), read(&lossy));
+}
+
 /// A kill fires on its step, and lockstep stays deterministic with it (issue 19.2: a
 /// kill at step 10 used to fire at steps 10, 100, 90, 144 and 27 in five runs): two
 /// runs of one constellation file with a kill at step 10 write identical trajectories.

@@ -10,7 +10,6 @@ use std::process::{Child, Command, Output, Stdio};
 use std::sync::{OnceLock, RwLock, RwLockReadGuard, RwLockWriteGuard};
 use std::time::{Duration, Instant};
 
-use herding::world::{PerfectLinks, World};
 use herding_policy::choice::Strategy;
 use herding_runtime::supervisor::RunFootprint;
 use herding_services::constellation::Constellation;
@@ -141,16 +140,18 @@ pub fn in_process_trajectory(seed: u64, steps: u32) -> String {
 }
 
 /// The in-process twin of the constellation `c` (its mission, World options and strategy,
-/// perfect links): its trajectory rows with the header, `steps` steps at most.
+/// its faults replayed: defender kills, packet and broadcast loss, link delays): its
+/// trajectory rows with the header, `steps` steps at most.
 pub fn in_process_trajectory_of(c: &Constellation, steps: u32) -> String {
     let mission = c.mission().unwrap();
-    let mut world = World::new(&mission.scenario, mission.start.clone(), c.seed, mission.options);
+    let mut world = mission.in_process_world(c.seed);
+    let mut links = mission.in_process_links();
     let mut strategy = Strategy::load(c.strategy, c.model.as_deref()).unwrap().instance();
     strategy.reset(&world.context);
     let dt = mission.context.model.dt;
     let mut text = header(mission.defenders(), mission.attackers()) + "\n";
     while world.outcome.is_none() && world.step < steps {
-        text.push_str(&row(world.step(strategy.as_mut(), &mut PerfectLinks), dt));
+        text.push_str(&row(world.step(strategy.as_mut(), &mut links), dt));
         text.push('\n');
     }
     text

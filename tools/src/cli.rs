@@ -368,6 +368,32 @@ pub struct CommArgs {
     /// compare them trial by trial; e.g. `--radii 5 --losses 0.4 --trials 20`.
     #[arg(long)]
     pub constellation: bool,
+    /// Which rows: `paper` (only the estimates between defenders are lost), `broadcast`
+    /// (the navigation broadcast is lost too, per defender, at the same rate), or `both`.
+    #[arg(long, value_enum, default_value_t = BroadcastRows::Both)]
+    pub broadcast: BroadcastRows,
+}
+
+/// The row sets of `herd experiment comm`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum BroadcastRows {
+    /// The paper's rows: the estimates between defenders are lost.
+    Paper,
+    /// The navigation broadcast is lost too, per defender, at the same rate.
+    Broadcast,
+    /// Both sets of rows.
+    Both,
+}
+
+impl BroadcastRows {
+    /// The row sets, as "is the broadcast lost too".
+    pub fn rows(self) -> Vec<bool> {
+        match self {
+            BroadcastRows::Paper => vec![false],
+            BroadcastRows::Broadcast => vec![true],
+            BroadcastRows::Both => vec![false, true],
+        }
+    }
 }
 
 /// `herd experiment ablation`.

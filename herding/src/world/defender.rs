@@ -9,6 +9,7 @@
 
 use crate::formation::{Deployment, Formation, FormationRate};
 use crate::math::Vec2;
+use crate::metrics::mean_formation;
 use crate::negotiation::{EstimateMessage, within_comm_radius};
 
 use super::phase::Phase;
@@ -130,6 +131,13 @@ pub fn received_by(
         .filter(|m| delivered(m.sender))
         .copied()
         .collect()
+}
+
+/// The θ_i a restarted defender rejoins with: the mean of the estimates its neighbours
+/// sent at the step it rejoins ([`mean_formation`]), or θ_i(0) if none arrived.
+pub fn rejoin_estimate(arrived: &[EstimateMessage], initial: Formation) -> Formation {
+    let thetas: Vec<Formation> = arrived.iter().map(|m| m.theta).collect();
+    if thetas.is_empty() { initial } else { mean_formation(&thetas) }
 }
 
 #[cfg(test)]

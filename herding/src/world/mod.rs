@@ -7,11 +7,18 @@
 //! while world.outcome.is_none() { world.step(&mut strategy, &mut PerfectLinks); }
 //! ```
 
+pub mod crash;
 pub mod defender;
 pub mod phase;
 pub mod record;
 pub mod sensing_stage;
 pub mod stages;
+
+#[cfg(test)]
+mod fault_tests;
+
+use std::collections::VecDeque;
+use std::sync::Arc;
 
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -23,11 +30,12 @@ use crate::dynamics::Robot;
 use crate::formation::{Formation, FormationRate};
 use crate::geometry::Disk;
 use crate::math::Vec2;
-use crate::negotiation::EstimateMessage;
+use crate::negotiation::{EstimateMessage, neighbours_within};
 use crate::scenario::{InitialState, Scenario};
 use crate::sensing::SwarmEstimate;
 
-pub use defender::{DefenderDecision, DefenderStage, received_by};
+pub use crash::DefenderCrashes;
+pub use defender::{DefenderDecision, DefenderStage, received_by, rejoin_estimate};
 pub use phase::{Phase, PhaseEvent, PhaseTracker};
 pub use record::{MissionSummary, MissionTally, StepInputs, StepRecord};
 pub use sensing_stage::SensingStage;
@@ -141,6 +149,29 @@ pub struct World {
     pub options: WorldOptions,
     /// The latest step's record (None before the first step).
     pub last: Option<StepRecord>,
+    /// θ_i(0) per defender (what a restarted defender falls back on).
+    pub initial_estimates: Vec<Formation>,
+    /// Defender processes that crash and restart (none unless set after [`World::new`]):
+    /// the constellation's defender kills, replayed.
+    pub crashes: DefenderCrashes,
+    /// Per defender, the last navigation broadcast it received (None before the first
+    /// and after a crash): what it predicts from when it misses one.
+    pub received_observations: Vec<Option<Arc<Observation>>>,
+    /// The estimates sent at the latest steps, as (step, per sender; None: not sent),
+    /// oldest first, kept as far back as the longest link delay reaches.
+    pub sent_estimates: VecDeque<(u32, Vec<Option<EstimateMessage>>)>,
+    /// Each defender's latest decision: what the controller holds for one that does not
+    /// decide (None before its first).
+    pub last_decisions: Vec<Option<DefenderDecision>>,
+    /// The longest link delay, steps (asked of the links at the first step).
+    delay_horizon: Option<u32>,
+}
+
+/// One step's decisions: the slot targets and rates the controller and the record take.
+struct TeamDecisions {
+    slots: Vec<Vec2>,
+    slot_velocities: Vec<Vec2>,
+    rates: Vec<FormationRate>,
 }
 
 impl World {
@@ -148,12 +179,19 @@ impl World {
     pub fn new(scenario: &Scenario, start: InitialState, seed: u64, options: WorldOptions) -> Self {
         let context = MissionContext::of(scenario, &start);
         let estimates = initial_estimates(&start, seed, &options, &context);
+        let n = start.defenders.len();
         Self {
             sensing: SensingStage::new(&context, start.attackers.len(), seed),
             attacker_params: start.attacker_params,
             defenders: start.defenders,
             attackers: start.attackers,
-            defender_stages: estimates.into_iter().enumerate().map(|(i, t)| DefenderStage::new(i, t)).collect(),
+            defender_stages: estimates.iter().enumerate().map(|(i, &t)| DefenderStage::new(i, t)).collect(),
+            initial_estimates: estimates,
+            crashes: DefenderCrashes::default(),
+            received_observations: vec![None; n],
+            sent_estimates: VecDeque::new(),
+            last_decisions: vec![None; n],
+            delay_horizon: None,
             graph: ProtectedGraph::default(),
             step: 0,
             outcome: None,
@@ -185,33 +223,26 @@ impl World {
             None => self.sensing.observe(self.step, &self.defenders, &self.attackers, ctx),
         };
 
-        // The strategy decides for the whole team at once (one batch for a learned policy);
-        // every defender then sends θ_i(k), and negotiates with what arrived.
-        let proposed = match observation.phase {
-            Phase::Defending => strategy.decide_team(&observation, &self.estimates()),
-            Phase::Guiding => vec![FormationRate::default(); self.defender_stages.len()],
-        };
-        let messages: Vec<EstimateMessage> = self
-            .defender_stages
-            .iter_mut()
-            .zip(proposed)
-            .map(|(d, rate)| d.decide_with(&observation, rate, ctx))
-            .collect();
         let step = self.step;
-        let decisions: Vec<DefenderDecision> = self
-            .defender_stages
-            .iter_mut()
-            .map(|d| {
-                let i = d.index;
-                let received = received_by(i, &messages, &observation, ctx.model.comm_radius, |from| {
-                    links.delivered(step, from, i)
-                });
-                d.negotiate(&received, ctx)
-            })
-            .collect();
-        let slot_positions: Vec<Vec2> = decisions.iter().map(|d| d.slot).collect();
-        let slot_velocities: Vec<Vec2> = decisions.iter().map(|d| d.slot_velocity).collect();
-        let rates: Vec<_> = decisions.iter().map(|d| d.rate).collect();
+        let observation = Arc::new(observation);
+        let n = self.defender_stages.len();
+        // Who heard the broadcast; the others predict it. One with nothing to predict from
+        // (none received yet) takes it as heard.
+        let heard: Vec<bool> =
+            (0..n).map(|i| self.received_observations[i].is_none() || links.broadcast_delivered(step, i)).collect();
+        for (received, _) in self.received_observations.iter_mut().zip(&heard).filter(|(_, h)| **h) {
+            *received = Some(Arc::clone(&observation));
+        }
+        let horizon = *self.delay_horizon.get_or_insert_with(|| {
+            (0..n).flat_map(|i| (0..n).map(move |j| (i, j))).map(|(i, j)| links.delay_steps(i, j)).max().unwrap_or(0)
+        });
+        let TeamDecisions { slots: slot_positions, slot_velocities, rates } =
+            if self.crashes.is_empty() && horizon == 0 && heard.iter().all(|&h| h) {
+                self.decide_as_one_team(&observation, strategy, links)
+            } else {
+                self.decide_with_faults(&observation, &heard, horizon, strategy, links)
+            };
+        let ctx = &self.context;
 
         // Controller, then plant, then the outcome on the true state.
         let terms = stages::control_commands(&self.defenders, &slot_positions, &slot_velocities, &mut self.graph, ctx);
@@ -248,6 +279,146 @@ impl World {
         );
         self.last = Some(record);
         self.last.as_ref().expect("just set")
+    }
+
+    /// The decisions of a step without faults: the strategy decides for the whole team at
+    /// once (one batch for a learned policy); every defender then sends θ_i(k), and
+    /// negotiates with what arrived.
+    fn decide_as_one_team(
+        &mut self,
+        observation: &Observation,
+        strategy: &mut dyn DefenderStrategy,
+        links: &mut dyn LinkDelivery,
+    ) -> TeamDecisions {
+        let ctx = &self.context;
+        let proposed = match observation.phase {
+            Phase::Defending => strategy.decide_team(observation, &self.estimates()),
+            Phase::Guiding => vec![FormationRate::default(); self.defender_stages.len()],
+        };
+        let messages: Vec<EstimateMessage> = self
+            .defender_stages
+            .iter_mut()
+            .zip(proposed)
+            .map(|(d, rate)| d.decide_with(observation, rate, ctx))
+            .collect();
+        let step = self.step;
+        let decisions: Vec<DefenderDecision> = self
+            .defender_stages
+            .iter_mut()
+            .map(|d| {
+                let i = d.index;
+                let received = received_by(i, &messages, observation, ctx.model.comm_radius, |from| {
+                    links.delivered(step, from, i)
+                });
+                d.negotiate(&received, ctx)
+            })
+            .collect();
+        TeamDecisions {
+            slots: decisions.iter().map(|d| d.slot).collect(),
+            slot_velocities: decisions.iter().map(|d| d.slot_velocity).collect(),
+            rates: decisions.iter().map(|d| d.rate).collect(),
+        }
+    }
+
+    /// The decisions of a step with faults, each defender on its own as in its process
+    /// of the constellation: on the broadcast it heard or its prediction, a crashed
+    /// defender sending nothing and its last decision held, a restarted one rejoining
+    /// ([`crash`]), and each estimate arriving as late as its link's delay.
+    fn decide_with_faults(
+        &mut self,
+        observation: &Arc<Observation>,
+        heard: &[bool],
+        horizon: u32,
+        strategy: &mut dyn DefenderStrategy,
+        links: &mut dyn LinkDelivery,
+    ) -> TeamDecisions {
+        let ctx = &self.context;
+        let r_com = ctx.model.comm_radius;
+        let k = self.step;
+        let n = self.defender_stages.len();
+        let views: Vec<Arc<Observation>> = (0..n)
+            .map(|i| match (&self.received_observations[i], heard[i]) {
+                (Some(last), false) => Arc::new(last.predicted(k, ctx.model.dt)),
+                _ => Arc::clone(observation),
+            })
+            .collect();
+        let dies: Vec<bool> = (0..n).map(|i| self.crashes.dies_at(i, k)).collect();
+        let rejoins: Vec<bool> = (0..n).map(|i| self.crashes.rejoins_at(i, k)).collect();
+        let mut sent: Vec<Option<EstimateMessage>> = vec![None; n];
+        for i in (0..n).filter(|&i| !rejoins[i]) {
+            let message = self.defender_stages[i].decide(&views[i], strategy, ctx);
+            sent[i] = (!dies[i]).then_some(message);
+        }
+        // A restarted defender starts from its neighbours' estimates of this step (each
+        // restarted one waits for its own before it sends, so they do not hear each other).
+        let rejoined: Vec<(usize, Formation)> = (0..n)
+            .filter(|&i| rejoins[i])
+            .map(|i| {
+                let heard_from: Vec<EstimateMessage> =
+                    neighbours_within(i, views[i].defenders.iter().map(|d| d.position), r_com)
+                        .filter_map(|j| sent[j])
+                        .collect();
+                (i, rejoin_estimate(&heard_from, self.initial_estimates[i]))
+            })
+            .collect();
+        for (i, theta) in rejoined {
+            self.defender_stages[i] = DefenderStage::new(i, theta);
+            sent[i] = Some(self.defender_stages[i].decide(&views[i], strategy, ctx));
+        }
+        let mut team = TeamDecisions {
+            slots: Vec::with_capacity(n),
+            slot_velocities: Vec::with_capacity(n),
+            rates: Vec::with_capacity(n),
+        };
+        for i in 0..n {
+            let decision = if dies[i] {
+                self.last_decisions[i]
+            } else {
+                let joined = self.crashes.joined_at(i);
+                let sent_at = |s: u32, j: usize| -> Option<EstimateMessage> {
+                    if s == k {
+                        return sent[j];
+                    }
+                    let (_, messages) = self.sent_estimates.iter().find(|(at, _)| *at == s)?;
+                    messages[j]
+                };
+                let candidates: Vec<EstimateMessage> = (0..n)
+                    .filter(|&j| j != i)
+                    .filter_map(|j| {
+                        k.checked_sub(links.delay_steps(j, i)).filter(|&s| s >= joined).and_then(|s| sent_at(s, j))
+                    })
+                    .collect();
+                let received = received_by(i, &candidates, &views[i], r_com, |from| {
+                    links.delivered(k - links.delay_steps(from, i), from, i)
+                });
+                let decision = self.defender_stages[i].negotiate(&received, ctx);
+                self.last_decisions[i] = Some(decision);
+                Some(decision)
+            };
+            match decision {
+                Some(d) => {
+                    team.slots.push(d.slot);
+                    team.slot_velocities.push(d.slot_velocity);
+                    team.rates.push(d.rate);
+                }
+                None => {
+                    team.slots.push(self.defenders[i].position);
+                    team.slot_velocities.push(Vec2::zeros());
+                    team.rates.push(FormationRate::default());
+                }
+            }
+        }
+        for i in (0..n).filter(|&i| dies[i]) {
+            self.crashes.restart(i, k);
+            self.received_observations[i] = None;
+        }
+        if horizon > 0 {
+            self.sent_estimates.push_back((k, sent));
+            while self.sent_estimates.front().is_some_and(|(s, _)| s + horizon <= k) {
+                self.sent_estimates.pop_front();
+            }
+        }
+        team
     }
 
     /// Runs until the mission ends; returns the outcome.

@@ -46,6 +46,21 @@ pub struct Observation {
     pub phase: Phase,
 }
 
+impl Observation {
+    /// Observation(`step`) as a defender that missed its broadcast predicts it from this,
+    /// the last one it received: every defender and every attacker estimate moved on at
+    /// its velocity for the steps between (the swarm's centre at the mean velocity, its
+    /// radius kept), the flag and the phase as they were.
+    pub fn predicted(&self, step: u32, dt: f64) -> Observation {
+        let elapsed = dt * f64::from(step.saturating_sub(self.step));
+        let moved = |r: &Robot| Robot { position: r.position + r.velocity * elapsed, velocity: r.velocity };
+        let mut swarm = self.swarm.clone();
+        swarm.attackers = self.swarm.attackers.iter().map(moved).collect();
+        swarm.centre = self.swarm.centre + self.swarm.velocity * elapsed;
+        Observation { step, defenders: self.defenders.iter().map(moved).collect(), swarm, ..self.clone() }
+    }
+}
+
 /// The fixed facts of a mission a strategy may use.
 #[derive(Clone, Debug, PartialEq)]
 pub struct MissionContext {
@@ -85,10 +100,26 @@ pub trait DefenderStrategy {
     }
 }
 
-/// Whether the estimate sent on the link `from -> to` at `step` arrives.
+/// What the radios deliver: the estimates on the links between defenders, and the
+/// navigation broadcast to each defender.
 pub trait LinkDelivery {
     /// Whether defender `to` receives the estimate defender `from` sent at step `step`.
     fn delivered(&mut self, step: u32, from: usize, to: usize) -> bool;
+
+    /// Whether defender `to` receives the navigation broadcast Observation(`step`); one
+    /// that misses it predicts it from the last one it received
+    /// ([`Observation::predicted`]). Every one arrives unless a fault says otherwise.
+    fn broadcast_delivered(&mut self, _step: u32, _to: usize) -> bool {
+        true
+    }
+
+    /// How many steps late the estimates on the link `from -> to` arrive: at step k
+    /// defender `to` hears the estimate `from` sent at step k − d (none while k < d). 0, the
+    /// same step, unless a fault says otherwise. A link's delay does not change during a
+    /// mission.
+    fn delay_steps(&self, _from: usize, _to: usize) -> u32 {
+        0
+    }
 }
 
 /// Every message arrives.

@@ -94,6 +94,10 @@ struct ChainState {
     bad: bool,
 }
 
+/// The sender index under which the navigation broadcast's loss is decided: link
+/// (`BROADCAST_SENDER`, i) is the broadcast to defender i.
+pub const BROADCAST_SENDER: usize = 0xffff_ffff;
+
 /// Seeded, deterministic packet loss for all links (see the module docs).
 #[derive(Debug, Clone)]
 pub struct LinkLoss {

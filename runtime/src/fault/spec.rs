@@ -10,12 +10,17 @@
 //! delay = { process = "sensing", step = 40, delay_ms = 100 }
 //! [[fault]]
 //! sensor_dropout = { start_step = 200, end_step = 230 }
+//! [[fault]]
+//! broadcast_loss = { model = "bernoulli", p = 0.3, seed = 2 }
+//! [[fault]]
+//! link_delay = { min_steps = 0, max_steps = 2, seed = 4 }
 //! ```
 
 use std::time::Duration;
 
 use serde::{Deserialize, Serialize};
 
+use super::link_delay::LinkDelay;
 use super::link_loss::{LinkLoss, LossModel, StepWindow};
 
 /// One fault of a constellation file.
@@ -30,6 +35,11 @@ pub enum FaultSpec {
     Delay(DelaySpec),
     /// No sensor data during a window of steps.
     SensorDropout(SensorDropoutSpec),
+    /// Loss of the navigation broadcast, decided per defender (the keys of
+    /// `packet_loss`); a defender that misses it predicts it from the last one it heard.
+    BroadcastLoss(PacketLossSpec),
+    /// Estimates that arrive steps late, a fixed delay per link.
+    LinkDelay(LinkDelaySpec),
 }
 
 /// Which loss process.
@@ -92,6 +102,25 @@ pub struct DelaySpec {
     pub delay_ms: u64,
 }
 
+/// `link_delay = { min_steps, max_steps, seed }`: each directed link between defenders
+/// delivers its estimates a fixed number of steps late, drawn per link from
+/// `[min_steps, max_steps]` (equal bounds: every link alike).
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LinkDelaySpec {
+    /// The shortest delay of a link, steps (default 0).
+    #[serde(default)]
+    pub min_steps: u32,
+    /// The longest delay of a link, steps.
+    pub max_steps: u32,
+    /// Seed of each link's draw (default 0).
+    #[serde(default)]
+    pub seed: u64,
+}
+
+/// The longest link delay accepted, steps (10 s at 15 Hz).
+pub const MAX_LINK_DELAY_STEPS: u32 = 150;
+
 /// `sensor_dropout = { start_step, end_step }`: steps [start, end).
 #[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -106,25 +135,44 @@ pub struct SensorDropoutSpec {
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum FaultSpecError {
     /// A probability lies outside [0, 1] or is not finite.
-    #[error("packet_loss `{field}` = {value}: must be a probability in [0, 1]")]
+    #[error("{what} `{field}` = {value}: must be a probability in [0, 1]")]
     NotAProbability {
+        /// Which fault (`packet_loss`, `broadcast_loss`).
+        what: &'static str,
         /// The key.
         field: &'static str,
         /// The value.
         value: f64,
     },
     /// Gilbert-Elliott needs `r`.
-    #[error("packet_loss with model gilbert-elliott needs `r` (P(Bad -> Good))")]
-    MissingR,
+    #[error("{0} with model gilbert-elliott needs `r` (P(Bad -> Good))")]
+    MissingR(&'static str),
     /// `r`, `loss_good` or `loss_bad` given for Bernoulli.
-    #[error("packet_loss with model bernoulli takes only `p`, but `{0}` is given")]
-    NotForBernoulli(&'static str),
-    /// More than one packet_loss entry.
-    #[error("at most one packet_loss fault, but {0} are given")]
-    SeveralPacketLosses(usize),
-    /// More than one sensor_dropout entry.
-    #[error("at most one sensor_dropout fault, but {0} are given")]
-    SeveralDropouts(usize),
+    #[error("{what} with model bernoulli takes only `p`, but `{key}` is given")]
+    NotForBernoulli {
+        /// Which fault.
+        what: &'static str,
+        /// The key that does not belong.
+        key: &'static str,
+    },
+    /// More than one entry of a fault that a run can have once.
+    #[error("at most one {what} fault, but {count} are given")]
+    SeveralOf {
+        /// Which fault (`packet_loss`, `broadcast_loss`, `link_delay`).
+        what: &'static str,
+        /// How many.
+        count: usize,
+    },
+    /// A link delay whose bounds are out of order or too long.
+    #[error("link_delay: min_steps {min} and max_steps {max} must satisfy min_steps <= max_steps <= {limit}")]
+    BadLinkDelay {
+        /// min_steps.
+        min: u32,
+        /// max_steps.
+        max: u32,
+        /// The longest accepted.
+        limit: u32,
+    },
     /// A sensor dropout from step 0: before its first measurement the navigation system
     /// has no estimate to predict from.
     #[error(
@@ -143,35 +191,48 @@ pub enum FaultSpecError {
     },
 }
 
-fn probability(field: &'static str, value: f64) -> Result<f64, FaultSpecError> {
-    if value.is_finite() && (0.0..=1.0).contains(&value) {
-        Ok(value)
-    } else {
-        Err(FaultSpecError::NotAProbability { field, value })
-    }
-}
-
 impl PacketLossSpec {
-    /// The validated loss model, seed and window.
-    pub fn to_link_loss(&self) -> Result<LinkLoss, FaultSpecError> {
+    /// Bernoulli loss with probability `p` at every step, seeded by `seed`.
+    pub fn bernoulli(p: f64, seed: u64) -> Self {
+        Self {
+            model: LossModelKind::Bernoulli,
+            p,
+            r: None,
+            loss_good: None,
+            loss_bad: None,
+            seed,
+            start_step: 0,
+            end_step: None,
+        }
+    }
+
+    /// The validated loss model, seed and window; `what` names the fault in errors.
+    pub fn to_link_loss(&self, what: &'static str) -> Result<LinkLoss, FaultSpecError> {
+        let probability = |field: &'static str, value: f64| {
+            if value.is_finite() && (0.0..=1.0).contains(&value) {
+                Ok(value)
+            } else {
+                Err(FaultSpecError::NotAProbability { what, field, value })
+            }
+        };
         let model = match self.model {
             LossModelKind::Bernoulli => {
-                for (name, v) in [("r", self.r), ("loss_good", self.loss_good), ("loss_bad", self.loss_bad)] {
+                for (key, v) in [("r", self.r), ("loss_good", self.loss_good), ("loss_bad", self.loss_bad)] {
                     if v.is_some() {
-                        return Err(FaultSpecError::NotForBernoulli(name));
+                        return Err(FaultSpecError::NotForBernoulli { what, key });
                     }
                 }
                 LossModel::Bernoulli { rate: probability("p", self.p)? }
             }
             LossModelKind::GilbertElliott => LossModel::GilbertElliott {
                 good_to_bad: probability("p", self.p)?,
-                bad_to_good: probability("r", self.r.ok_or(FaultSpecError::MissingR)?)?,
+                bad_to_good: probability("r", self.r.ok_or(FaultSpecError::MissingR(what))?)?,
                 loss_in_good: probability("loss_good", self.loss_good.unwrap_or(0.0))?,
                 loss_in_bad: probability("loss_bad", self.loss_bad.unwrap_or(1.0))?,
             },
         };
         if let Some(end) = self.end_step.filter(|end| *end < self.start_step) {
-            return Err(FaultSpecError::EmptyWindow { what: "packet_loss", start: self.start_step, end });
+            return Err(FaultSpecError::EmptyWindow { what, start: self.start_step, end });
         }
         Ok(LinkLoss::new(model, self.seed, StepWindow { start: self.start_step, end: self.end_step }))
     }
@@ -181,6 +242,8 @@ impl PacketLossSpec {
 #[derive(Debug, Clone)]
 pub struct FaultPlan {
     link_loss: LinkLoss,
+    broadcast_loss: LinkLoss,
+    link_delay: LinkDelay,
     kills: Vec<KillSpec>,
     delays: Vec<DelaySpec>,
     dropouts: Vec<SensorDropoutSpec>,
@@ -188,26 +251,44 @@ pub struct FaultPlan {
 
 impl Default for FaultPlan {
     fn default() -> Self {
-        Self { link_loss: LinkLoss::lossless(), kills: vec![], delays: vec![], dropouts: vec![] }
+        Self {
+            link_loss: LinkLoss::lossless(),
+            broadcast_loss: LinkLoss::lossless(),
+            link_delay: LinkDelay::NONE,
+            kills: vec![],
+            delays: vec![],
+            dropouts: vec![],
+        }
     }
 }
 
 impl FaultPlan {
-    /// Validates `specs` (at most one packet_loss and one sensor_dropout; probabilities in
-    /// [0, 1]; windows not empty; a dropout from step 1 on).
+    /// Validates `specs` (at most one packet_loss, broadcast_loss, link_delay and
+    /// sensor_dropout; probabilities in [0, 1]; windows not empty; a dropout from step 1
+    /// on; link delays in order and at most [`MAX_LINK_DELAY_STEPS`]).
     pub fn new(specs: &[FaultSpec]) -> Result<Self, FaultSpecError> {
-        let losses: Vec<&PacketLossSpec> =
-            specs.iter().filter_map(|s| if let FaultSpec::PacketLoss(p) = s { Some(p) } else { None }).collect();
-        if losses.len() > 1 {
-            return Err(FaultSpecError::SeveralPacketLosses(losses.len()));
-        }
+        let once = |what: &'static str, count: usize| {
+            if count > 1 { Err(FaultSpecError::SeveralOf { what, count }) } else { Ok(()) }
+        };
+        let count = |pick: fn(&FaultSpec) -> bool| specs.iter().filter(|s| pick(s)).count();
+        once("packet_loss", count(|s| matches!(s, FaultSpec::PacketLoss(_))))?;
+        once("broadcast_loss", count(|s| matches!(s, FaultSpec::BroadcastLoss(_))))?;
+        once("link_delay", count(|s| matches!(s, FaultSpec::LinkDelay(_))))?;
         let mut plan = FaultPlan::default();
-        if let Some(loss) = losses.first() {
-            plan.link_loss = loss.to_link_loss()?;
-        }
         for spec in specs {
             match spec {
-                FaultSpec::PacketLoss(_) => {}
+                FaultSpec::PacketLoss(loss) => plan.link_loss = loss.to_link_loss("packet_loss")?,
+                FaultSpec::BroadcastLoss(loss) => plan.broadcast_loss = loss.to_link_loss("broadcast_loss")?,
+                FaultSpec::LinkDelay(d) => {
+                    if d.min_steps > d.max_steps || d.max_steps > MAX_LINK_DELAY_STEPS {
+                        return Err(FaultSpecError::BadLinkDelay {
+                            min: d.min_steps,
+                            max: d.max_steps,
+                            limit: MAX_LINK_DELAY_STEPS,
+                        });
+                    }
+                    plan.link_delay = LinkDelay { min_steps: d.min_steps, max_steps: d.max_steps, seed: d.seed };
+                }
                 FaultSpec::Kill(k) => plan.kills.push(k.clone()),
                 FaultSpec::Delay(d) => plan.delays.push(d.clone()),
                 FaultSpec::SensorDropout(s) => {
@@ -225,9 +306,7 @@ impl FaultPlan {
                 }
             }
         }
-        if plan.dropouts.len() > 1 {
-            return Err(FaultSpecError::SeveralDropouts(plan.dropouts.len()));
-        }
+        once("sensor_dropout", plan.dropouts.len())?;
         Ok(plan)
     }
 
@@ -235,6 +314,19 @@ impl FaultPlan {
     /// into every receiver: decisions do not depend on who asks.
     pub fn link_loss(&self) -> &LinkLoss {
         &self.link_loss
+    }
+
+    /// The navigation broadcast's loss, decided on the link ([`BROADCAST_SENDER`], i)
+    /// for defender i (lossless when none is configured).
+    ///
+    /// [`BROADCAST_SENDER`]: super::link_loss::BROADCAST_SENDER
+    pub fn broadcast_loss(&self) -> &LinkLoss {
+        &self.broadcast_loss
+    }
+
+    /// Each link's delay (none when no link_delay is configured).
+    pub fn link_delay(&self) -> LinkDelay {
+        self.link_delay
     }
 
     /// The processes to kill at exactly `step`.

@@ -54,16 +54,22 @@ fn unknown_keys_are_rejected() {
 #[test]
 fn invalid_packet_loss_is_refused_with_the_value() {
     let bad_p = parse("[[fault]]\npacket_loss = { model = \"bernoulli\", p = 1.5 }").unwrap();
-    assert_eq!(FaultPlan::new(&bad_p).unwrap_err(), FaultSpecError::NotAProbability { field: "p", value: 1.5 });
+    assert_eq!(
+        FaultPlan::new(&bad_p).unwrap_err(),
+        FaultSpecError::NotAProbability { what: "packet_loss", field: "p", value: 1.5 }
+    );
     let no_r = parse("[[fault]]\npacket_loss = { model = \"gilbert-elliott\", p = 0.1 }").unwrap();
-    assert_eq!(FaultPlan::new(&no_r).unwrap_err(), FaultSpecError::MissingR);
+    assert_eq!(FaultPlan::new(&no_r).unwrap_err(), FaultSpecError::MissingR("packet_loss"));
     let r_for_bernoulli = parse("[[fault]]\npacket_loss = { model = \"bernoulli\", p = 0.1, r = 0.2 }").unwrap();
-    assert_eq!(FaultPlan::new(&r_for_bernoulli).unwrap_err(), FaultSpecError::NotForBernoulli("r"));
+    assert_eq!(
+        FaultPlan::new(&r_for_bernoulli).unwrap_err(),
+        FaultSpecError::NotForBernoulli { what: "packet_loss", key: "r" }
+    );
     let two = parse(
         "[[fault]]\npacket_loss = { model = \"bernoulli\", p = 0.1 }\n[[fault]]\npacket_loss = { model = \"bernoulli\", p = 0.2 }",
     )
     .unwrap();
-    assert_eq!(FaultPlan::new(&two).unwrap_err(), FaultSpecError::SeveralPacketLosses(2));
+    assert_eq!(FaultPlan::new(&two).unwrap_err(), FaultSpecError::SeveralOf { what: "packet_loss", count: 2 });
 }
 
 #[test]
@@ -104,8 +110,35 @@ fn a_sensor_dropout_must_start_after_the_first_measurement_and_come_alone() {
         "[[fault]]\nsensor_dropout = { start_step = 1, end_step = 3 }\n[[fault]]\nsensor_dropout = { start_step = 5, end_step = 6 }",
     )
     .unwrap();
-    assert_eq!(FaultPlan::new(&two).unwrap_err(), FaultSpecError::SeveralDropouts(2));
+    assert_eq!(FaultPlan::new(&two).unwrap_err(), FaultSpecError::SeveralOf { what: "sensor_dropout", count: 2 });
     let one = parse("[[fault]]\nsensor_dropout = { start_step = 4, end_step = 9 }").unwrap();
     assert_eq!(FaultPlan::new(&one).unwrap().sensor_dropout_window(), Some((4, 9)));
     assert_eq!(FaultPlan::new(&[]).unwrap().sensor_dropout_window(), None);
+}
+
+#[test]
+fn broadcast_loss_and_link_delay_parse_and_are_validated_by_name() {
+    let specs = parse(
+        "[[fault]]\nbroadcast_loss = { model = \"gilbert-elliott\", p = 0.05, r = 0.25, seed = 2 }\n[[fault]]\nlink_delay = { min_steps = 1, max_steps = 3, seed = 4 }",
+    )
+    .unwrap();
+    let plan = FaultPlan::new(&specs).unwrap();
+    assert_eq!(
+        *plan.broadcast_loss().model(),
+        LossModel::GilbertElliott { good_to_bad: 0.05, bad_to_good: 0.25, loss_in_good: 0.0, loss_in_bad: 1.0 }
+    );
+    assert_eq!(*plan.link_loss().model(), LossModel::Lossless, "the peer links stay lossless");
+    assert_eq!(plan.link_delay(), LinkDelay { min_steps: 1, max_steps: 3, seed: 4 });
+    assert_eq!(FaultPlan::new(&[]).unwrap().link_delay(), LinkDelay::NONE);
+    let bad_p = parse("[[fault]]\nbroadcast_loss = { model = \"bernoulli\", p = -0.1 }").unwrap();
+    let err = FaultPlan::new(&bad_p).unwrap_err();
+    assert_eq!(err, FaultSpecError::NotAProbability { what: "broadcast_loss", field: "p", value: -0.1 });
+    assert!(err.to_string().starts_with("broadcast_loss `p`"), "{err}");
+    let reversed = parse("[[fault]]\nlink_delay = { min_steps = 3, max_steps = 1 }").unwrap();
+    assert!(matches!(FaultPlan::new(&reversed).unwrap_err(), FaultSpecError::BadLinkDelay { min: 3, max: 1, .. }));
+    let too_long = parse("[[fault]]\nlink_delay = { max_steps = 100000 }").unwrap();
+    assert!(FaultPlan::new(&too_long).unwrap_err().to_string().contains("max_steps <= 150"));
+    let two = parse("[[fault]]\nlink_delay = { max_steps = 1 }\n[[fault]]\nlink_delay = { max_steps = 2 }").unwrap();
+    assert_eq!(FaultPlan::new(&two).unwrap_err(), FaultSpecError::SeveralOf { what: "link_delay", count: 2 });
+    assert!(parse("[[fault]]\nlink_delay = { max_steps = 1, jitter = 2 }").is_err(), "unknown keys are refused");
 }

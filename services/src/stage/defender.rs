@@ -1,11 +1,14 @@
 //! A defender process: one [`DefenderStage`] with its own copy of the strategy.
 //!
 //! ```text
-//! Observation(k) -> decide: a_i, Estimate_i(k) out
+//! Observation(k) (or, if the seeded broadcast loss says it missed it, its prediction
+//!                from the last one heard)
+//!                -> decide: a_i, Estimate_i(k) out
 //!                -> collect the neighbours' Estimate_j(k) within the negotiation window
 //!                   (late ones count as lost), drop lost ones with the seeded LinkLoss
 //!                   (straight from the defenders, or from the exchange's batch:
-//!                   `timing.estimate_exchange`)
+//!                   `timing.estimate_exchange`); on links d steps late (`link_delay`)
+//!                   the estimate of step k − d is the one due
 //!                -> negotiate: θ_i(k+1), slot -> Decision_i(k) out
 //! ```
 //!
@@ -14,17 +17,16 @@
 //! A restarted defender rejoins at the first observation it sees: its θ_i is the mean of
 //! the estimates its neighbours sent at that step (θ_i(0) if none arrived).
 
+use std::collections::VecDeque;
 use std::time::Instant;
 
 use anyhow::{Context, Result, bail};
-use herding::formation::Formation;
-use herding::metrics::mean_formation;
 use herding::negotiation::{EstimateMessage, neighbours_within};
 use herding::world::stages::estimate_message;
-use herding::world::{DefenderStage, DefenderStrategy, Observation, SensingStage, received_by};
+use herding::world::{DefenderStage, DefenderStrategy, Observation, SensingStage, received_by, rejoin_estimate};
 use herding_policy::choice::Strategy;
 use herding_runtime::clock::MonotonicTime;
-use herding_runtime::{Connect, LinkLoss, Receive, TopicSubscriber};
+use herding_runtime::{BROADCAST_SENDER, Connect, LinkLoss, LossModel, Receive, TopicSubscriber};
 
 use super::next_message;
 use crate::constellation::{Constellation, EstimateExchange, Mission};
@@ -34,13 +36,6 @@ use crate::process::{StageArgs, StageProcess};
 /// The neighbours of `i` within r_com by the observed positions (what it waits for).
 pub fn neighbours(i: usize, observation: &Observation, comm_radius: f64) -> Vec<u32> {
     neighbours_within(i, observation.defenders.iter().map(|d| d.position), comm_radius).map(|j| j as u32).collect()
-}
-
-/// The θ_i a restarted defender rejoins with: the mean of the estimates its neighbours
-/// sent at the step it rejoins, or θ_i(0) if none arrived.
-pub fn rejoin_estimate(arrived: &[EstimateMessage], initial: Formation) -> Formation {
-    let thetas: Vec<Formation> = arrived.iter().map(|m| m.theta).collect();
-    if thetas.is_empty() { initial } else { mean_formation(&thetas) }
 }
 
 /// Where a defender's neighbours' estimates come from (`timing.estimate_exchange`).
@@ -164,7 +159,18 @@ pub fn run(args: &StageArgs) -> Result<()> {
         EstimateExchange::Direct => timing.input_wait(timing.negotiation_window, 1),
         EstimateExchange::Relay => timing.relayed_estimates_wait(),
     };
-    let mut link_loss: LinkLoss = p.mission.faults.link_loss().clone();
+    let faults = &p.mission.faults;
+    let mut link_loss: LinkLoss = faults.link_loss().clone();
+    let mut broadcast_loss: LinkLoss = faults.broadcast_loss().clone();
+    let predicts = !matches!(broadcast_loss.model(), LossModel::Lossless);
+    let delay = faults.link_delay();
+    // With late links, the estimates of every defender are kept as far back as the
+    // longest incoming delay (a sender out of range now may be in range when its
+    // estimate is due).
+    let horizon = (0..n).filter(|&j| j != i).map(|j| delay.steps(j, i)).max().unwrap_or(0);
+    let everyone_else: Vec<u32> = (0..n as u32).filter(|&j| j as usize != i).collect();
+    let mut sent: VecDeque<(u64, Vec<EstimateMessage>)> = VecDeque::new();
+    let mut last_heard: Option<Observation> = None;
     let rejoining = p.child.restarts > 0;
     let mut stage = (!rejoining).then(|| DefenderStage::new(i, initial));
     let r_com = ctx.model.comm_radius;
@@ -175,20 +181,37 @@ pub fn run(args: &StageArgs) -> Result<()> {
         if status::is_terminal(message.payload.status) {
             break;
         }
-        let observation = message.payload.to_observation()?;
+        let broadcast = message.payload.to_observation()?;
+        // A defender that missed the broadcast predicts it from the last one it heard (one
+        // with nothing to predict from takes it as heard), as the World does.
+        let observation = match &last_heard {
+            Some(last) if !broadcast_loss.delivered(step, BROADCAST_SENDER, i) => {
+                p.stats.broadcasts_missed += 1;
+                last.predicted(step as u32, ctx.model.dt)
+            }
+            _ => {
+                if predicts {
+                    last_heard = Some(broadcast.clone());
+                }
+                broadcast
+            }
+        };
         let sources = neighbours(i, &observation, r_com);
+        let wait_for = if horizon > 0 { &everyone_else } else { &sources };
         let deadline = MonotonicTime::now() + window;
         let (own, arrived) = match stage.as_mut() {
             Some(stage) => {
                 let own = stage.decide(&observation, strategy.as_mut(), &ctx);
                 p.inject_faults(step);
                 estimate_out.publish(step, &EstimateMsg::from_message(&own))?;
-                (stage, inbox.collect(step, &sources, deadline)?)
+                (stage, inbox.collect(step, wait_for, deadline)?)
             }
             None => {
-                let arrived = inbox.collect(step, &sources, deadline)?;
+                let arrived = inbox.collect(step, wait_for, deadline)?;
                 p.stats.joined_at = Some(step);
-                let joined = stage.insert(DefenderStage::new(i, rejoin_estimate(&arrived, initial)));
+                let from_neighbours: Vec<EstimateMessage> =
+                    arrived.iter().filter(|m| sources.contains(&(m.sender as u32))).copied().collect();
+                let joined = stage.insert(DefenderStage::new(i, rejoin_estimate(&from_neighbours, initial)));
                 let own = joined.decide(&observation, strategy.as_mut(), &ctx);
                 p.inject_faults(step);
                 estimate_out.publish(step, &EstimateMsg::from_message(&own))?;
@@ -200,9 +223,25 @@ pub fn run(args: &StageArgs) -> Result<()> {
                 p.stats.link(j as usize, i).late += 1;
             }
         }
+        // The estimates due now: each sender's of step k − d on a link d steps late.
+        let due = if horizon == 0 {
+            arrived
+        } else {
+            sent.push_back((step, arrived));
+            while sent.front().is_some_and(|(s, _)| s + u64::from(horizon) < step) {
+                sent.pop_front();
+            }
+            let sent_at = |s: u64, j: usize| {
+                sent.iter().find(|(at, _)| *at == s).and_then(|(_, m)| m.iter().find(|m| m.sender == j)).copied()
+            };
+            (0..n)
+                .filter(|&j| j != i)
+                .filter_map(|j| step.checked_sub(u64::from(delay.steps(j, i))).and_then(|s| sent_at(s, j)))
+                .collect()
+        };
         let stats = &mut p.stats;
-        let received = received_by(i, &arrived, &observation, r_com, |from| {
-            let delivered = link_loss.delivered(step, from, i);
+        let received = received_by(i, &due, &observation, r_com, |from| {
+            let delivered = link_loss.delivered(step - u64::from(delay.steps(from, i)), from, i);
             let tally = stats.link(from, i);
             if delivered {
                 tally.delivered += 1
@@ -221,6 +260,7 @@ pub fn run(args: &StageArgs) -> Result<()> {
 mod tests {
     use super::*;
     use herding::dynamics::Robot;
+    use herding::formation::Formation;
     use herding::math::vec2;
     use herding::scripted::ScriptedStrategy;
     use herding::sensing::SwarmEstimate;

@@ -47,6 +47,7 @@ fn run_comm(args: &CommArgs) -> Result<Verdict> {
         base,
         radii: args.radii.clone(),
         losses: args.losses.clone(),
+        broadcast: args.broadcast.rows(),
         trials,
         seed: common.seed,
         threads: threads(common.threads),
@@ -62,8 +63,9 @@ fn run_comm(args: &CommArgs) -> Result<Verdict> {
         args.perturb
     );
     let out = common.out.clone().unwrap_or_else(|| "out/experiment/comm".into());
-    let written = comm::write_results(&out, &cells, &args.radii, &args.losses, &title)?;
-    let mut report = comm::markdown(&cells, &args.radii, &args.losses);
+    let rows = args.broadcast.rows();
+    let written = comm::write_results(&out, &cells, &args.radii, &args.losses, &rows, &title)?;
+    let mut report = comm::markdown(&cells, &args.radii, &args.losses, &rows);
     for path in written {
         report += &format!("wrote {}\n", path.display());
     }

@@ -12,7 +12,7 @@ use std::path::PathBuf;
 
 use anyhow::{Context, Result, bail};
 use clap::Args;
-use herding_runtime::fault::{LossModelKind, PacketLossSpec};
+use herding_runtime::fault::PacketLossSpec;
 use herding_runtime::supervisor::{SupervisorError, SupervisorStatus};
 use herding_runtime::{AwakeReport, FaultSpec, KeepAwake, LatencySummary};
 use herding_services::constellation::{Constellation, EstimateExchange, TimingMode};
@@ -66,6 +66,10 @@ pub struct RunArgs {
     /// Bernoulli packet loss on the defender links (replaces the file's packet_loss).
     #[arg(long, value_name = "P")]
     pub loss: Option<f64>,
+    /// Bernoulli loss of the navigation broadcast, per defender (replaces the file's
+    /// broadcast_loss); a defender that misses it predicts it from the last one it heard.
+    #[arg(long, value_name = "P")]
+    pub broadcast_loss: Option<f64>,
     /// A builtin scenario name or scenario file (overrides the file's), e.g. `scale-50v20`.
     #[arg(long, value_name = "NAME|FILE")]
     pub scenario: Option<String>,
@@ -126,16 +130,11 @@ pub fn constellation_of(args: &RunArgs) -> Result<Constellation> {
     }
     if let Some(p) = args.loss {
         c.faults.retain(|f| !matches!(f, FaultSpec::PacketLoss(_)));
-        c.faults.push(FaultSpec::PacketLoss(PacketLossSpec {
-            model: LossModelKind::Bernoulli,
-            p,
-            r: None,
-            loss_good: None,
-            loss_bad: None,
-            seed: c.seed,
-            start_step: 0,
-            end_step: None,
-        }));
+        c.faults.push(FaultSpec::PacketLoss(PacketLossSpec::bernoulli(p, c.seed)));
+    }
+    if let Some(p) = args.broadcast_loss {
+        c.faults.retain(|f| !matches!(f, FaultSpec::BroadcastLoss(_)));
+        c.faults.push(FaultSpec::BroadcastLoss(PacketLossSpec::bernoulli(p, c.seed)));
     }
     c.overrides.extend(args.overrides.iter().cloned());
     c.validate("the command line")?;

@@ -3,7 +3,10 @@
 //! in process, with the runtime's per-link loss model deciding every drop.
 //!
 //! Every cell uses the same seeds (trial t: seed S + t), so the cells compare the same
-//! starts; success means delivered.
+//! starts; success means delivered. Beside the paper's rows (only the estimates between
+//! defenders are lost), rows where the radio loses the navigation broadcast too, per
+//! defender and at the same rate: a defender that misses it predicts it from the last one
+//! it heard (issue 19.2).
 
 use std::path::PathBuf;
 use std::sync::Arc;
@@ -28,6 +31,8 @@ pub const PAPER_SUCCESS: [[f64; 4]; 3] = [[73.0, 59.0, 45.0, 43.0], [86.0, 68.0,
 pub struct CommCell {
     pub comm_radius: f64,
     pub loss: f64,
+    /// The loss of the navigation broadcast per defender (0 in the paper's rows).
+    pub broadcast_loss: f64,
     pub trials: u64,
     pub delivered: u64,
     pub success_rate: f64,
@@ -45,6 +50,9 @@ pub struct CommPlan {
     pub radii: Vec<f64>,
     /// The packet loss rates (columns).
     pub losses: Vec<f64>,
+    /// Which row sets: `false` the paper's (estimates lost), `true` the broadcast lost
+    /// too at the same rate.
+    pub broadcast: Vec<bool>,
     /// Trials per cell.
     pub trials: usize,
     /// Seed of trial 0 in every cell.
@@ -58,11 +66,28 @@ pub struct CommPlan {
     pub perturb: f64,
 }
 
-/// Bernoulli loss with probability `loss` on every link, seeded per mission by its seed
-/// (the constellation's `--loss` model); perfect links for 0.
-pub fn lossy_links(loss: f64) -> Option<LinkModel> {
-    let links = move |seed: u64| -> Box<dyn LinkDelivery + Send> { Box::new(LossyLinks::bernoulli(loss, seed)) };
-    (loss > 0.0).then(|| Arc::new(links) as LinkModel)
+/// Bernoulli loss with probability `loss` on every link and `broadcast_loss` on the
+/// navigation broadcast to each defender, seeded per mission by its seed (the
+/// constellation's `--loss` and `--broadcast-loss` models); perfect links for 0 and 0.
+pub fn lossy_links(loss: f64, broadcast_loss: f64) -> Option<LinkModel> {
+    let links = move |seed: u64| -> Box<dyn LinkDelivery + Send> {
+        Box::new(LossyLinks::bernoulli(loss, seed).with_broadcast_loss(broadcast_loss, seed))
+    };
+    (loss > 0.0 || broadcast_loss > 0.0).then(|| Arc::new(links) as LinkModel)
+}
+
+/// A row's label: the radius, and whether the broadcast is lost too.
+fn row_label(radius: f64, broadcast: bool) -> String {
+    if broadcast { format!("{radius} m, broadcast lost too") } else { format!("{radius} m") }
+}
+
+/// The rows of the table: every radius of each row set, in order.
+fn rows(radii: &[f64], broadcast: &[bool]) -> Vec<(f64, bool)> {
+    broadcast.iter().flat_map(|&b| radii.iter().map(move |&r| (r, b))).collect()
+}
+
+fn find(cells: &[CommCell], radius: f64, loss: f64, broadcast: bool) -> Option<&CommCell> {
+    cells.iter().find(|c| c.comm_radius == radius && c.loss == loss && (c.broadcast_loss > 0.0) == broadcast)
 }
 
 pub fn paper_value(radius: f64, loss: f64) -> Option<f64> {
@@ -73,33 +98,39 @@ pub fn paper_value(radius: f64, loss: f64) -> Option<f64> {
 
 /// Runs every cell.
 pub fn run(plan: &CommPlan) -> Result<Vec<CommCell>> {
-    let cells: Vec<(f64, f64)> = plan.radii.iter().flat_map(|&r| plan.losses.iter().map(move |&l| (r, l))).collect();
+    let cells: Vec<(f64, f64, bool)> = rows(&plan.radii, &plan.broadcast)
+        .into_iter()
+        .flat_map(|(r, b)| plan.losses.iter().map(move |&l| (r, l, b)))
+        .collect();
     let bar = progress_bar((cells.len() * plan.trials) as u64, "comm", plan.quiet);
     let mut out = Vec::with_capacity(cells.len());
-    for &(radius, loss) in &cells {
+    for &(radius, loss, broadcast) in &cells {
+        let broadcast_loss = if broadcast { loss } else { 0.0 };
         let mut cell = plan.base.clone();
         cell.scenario.model.comm_radius = radius;
         cell.options =
             WorldOptions { perturb_estimates: (plan.perturb > 0.0).then_some(plan.perturb), ..plan.base.options };
-        cell.links = lossy_links(loss);
+        cell.links = lossy_links(loss, broadcast_loss);
         let results = run_trials(&cell, plan.seed, plan.trials, plan.threads, &|| bar.inc(1))?;
         let counts = OutcomeCounts::of(&results);
         out.push(CommCell {
             comm_radius: radius,
             loss,
+            broadcast_loss,
             trials: counts.trials,
             delivered: counts.delivered,
             success_rate: counts.success_rate,
             success_ci95: counts.success_ci95,
-            paper_percent: paper_value(radius, loss),
+            paper_percent: if broadcast { None } else { paper_value(radius, loss) },
         });
     }
     bar.finish_and_clear();
     Ok(out)
 }
 
-/// The Markdown table: rows r_com, columns loss, "ours (paper)" in %.
-pub fn markdown(cells: &[CommCell], radii: &[f64], losses: &[f64]) -> String {
+/// The Markdown table: rows r_com (and r_com with the broadcast lost too), columns loss,
+/// "ours (paper)" in %.
+pub fn markdown(cells: &[CommCell], radii: &[f64], losses: &[f64], broadcast: &[bool]) -> String {
     let mut s = String::from("| r_com \\ loss |");
     for l in losses {
         s += &format!(" {l} |");
@@ -107,11 +138,10 @@ pub fn markdown(cells: &[CommCell], radii: &[f64], losses: &[f64]) -> String {
     s += "\n|---|";
     s += &"---|".repeat(losses.len());
     s += "\n";
-    for &r in radii {
-        s += &format!("| {r} m |");
+    for (r, b) in rows(radii, broadcast) {
+        s += &format!("| {} |", row_label(r, b));
         for &l in losses {
-            let cell = cells.iter().find(|c| c.comm_radius == r && c.loss == l);
-            s += &match cell {
+            s += &match find(cells, r, l, b) {
                 Some(c) => match c.paper_percent {
                     Some(p) => format!(" {:.0} % (paper {p:.0} %) |", 100.0 * c.success_rate),
                     None => format!(" {:.0} % |", 100.0 * c.success_rate),
@@ -126,12 +156,14 @@ pub fn markdown(cells: &[CommCell], radii: &[f64], losses: &[f64]) -> String {
 
 /// The cells as CSV.
 pub fn csv(cells: &[CommCell]) -> String {
-    let mut s = String::from("comm_radius,loss,trials,delivered,success_rate,ci95_lo,ci95_hi,paper_percent\n");
+    let mut s =
+        String::from("comm_radius,loss,broadcast_loss,trials,delivered,success_rate,ci95_lo,ci95_hi,paper_percent\n");
     for c in cells {
         s += &format!(
-            "{},{},{},{},{:.4},{:.4},{:.4},{}\n",
+            "{},{},{},{},{},{:.4},{:.4},{:.4},{}\n",
             c.comm_radius,
             c.loss,
+            c.broadcast_loss,
             c.trials,
             c.delivered,
             c.success_rate,
@@ -149,38 +181,33 @@ pub fn write_results(
     cells: &[CommCell],
     radii: &[f64],
     losses: &[f64],
+    broadcast: &[bool],
     title: &str,
 ) -> Result<Vec<PathBuf>> {
     std::fs::create_dir_all(dir)?;
+    let rows = rows(radii, broadcast);
     let mut paths = vec![
-        write(dir, "table.md", &format!("# {title}\n\n{}", markdown(cells, radii, losses)))?,
+        write(dir, "table.md", &format!("# {title}\n\n{}", markdown(cells, radii, losses, broadcast)))?,
         write(dir, "cells.csv", &csv(cells))?,
         write(dir, "cells.json", &serde_json::to_string_pretty(cells)?)?,
     ];
     let map = HeatMap {
         title: title.to_string(),
-        rows: radii.iter().map(|r| format!("r_com {r} m")).collect(),
+        rows: rows.iter().map(|&(r, b)| format!("r_com {r} m{}", if b { " + broadcast" } else { "" })).collect(),
         columns: losses.iter().map(|l| format!("loss {l}")).collect(),
-        values: radii
+        values: rows
             .iter()
-            .map(|&r| {
-                losses
-                    .iter()
-                    .map(|&l| cells.iter().find(|c| c.comm_radius == r && c.loss == l).map(|c| c.success_rate))
-                    .collect()
-            })
+            .map(|&(r, b)| losses.iter().map(|&l| find(cells, r, l, b).map(|c| c.success_rate)).collect())
             .collect(),
-        annotations: radii
+        annotations: rows
             .iter()
-            .map(|&r| {
+            .map(|&(r, b)| {
                 losses
                     .iter()
                     .map(|&l| {
-                        cells.iter().find(|c| c.comm_radius == r && c.loss == l).map_or(String::new(), |c| {
-                            match c.paper_percent {
-                                Some(p) => format!("{:.0}% ({p:.0}%)", 100.0 * c.success_rate),
-                                None => format!("{:.0}%", 100.0 * c.success_rate),
-                            }
+                        find(cells, r, l, b).map_or(String::new(), |c| match c.paper_percent {
+                            Some(p) => format!("{:.0}% ({p:.0}%)", 100.0 * c.success_rate),
+                            None => format!("{:.0}%", 100.0 * c.success_rate),
                         })
                     })
                     .collect()
@@ -207,13 +234,16 @@ mod tests {
         let cell = CommCell {
             comm_radius: 4.0,
             loss: 0.2,
+            broadcast_loss: 0.0,
             trials: 10,
             delivered: 8,
             success_rate: 0.8,
             success_ci95: [0.5, 0.9],
             paper_percent: Some(73.0),
         };
-        let md = markdown(&[cell], &[4.0], &[0.2]);
+        let lossy = CommCell { broadcast_loss: 0.2, paper_percent: None, success_rate: 0.6, ..cell.clone() };
+        let md = markdown(&[cell, lossy], &[4.0], &[0.2], &[false, true]);
         assert!(md.contains("| 4 m | 80 % (paper 73 %) |"), "{md}");
+        assert!(md.contains("| 4 m, broadcast lost too | 60 % |"), "{md}");
     }
 }

@@ -14,7 +14,7 @@ use herding::world::WorldOptions;
 use herding_policy::evaluation::{OutcomeCounts, Z_95, run_trials, wilson_interval};
 use herding_policy::mission::MissionPlan;
 use herding_runtime::FaultSpec;
-use herding_runtime::fault::{LossModelKind, PacketLossSpec};
+use herding_runtime::fault::PacketLossSpec;
 use herding_services::constellation::{Constellation, TimingMode};
 use herding_services::launch::{launch, programs_next_to_current_exe};
 use herding_services::summary::MissionReport;
@@ -100,16 +100,7 @@ pub fn trial_constellation(plan: &CellPlan<'_>, seed: u64) -> Result<Constellati
     c.model = plan.model.map(Path::to_path_buf);
     c.perturb_estimates = (plan.perturb > 0.0).then_some(plan.perturb);
     c.timing.mode = TimingMode::Lockstep;
-    c.faults = vec![FaultSpec::PacketLoss(PacketLossSpec {
-        model: LossModelKind::Bernoulli,
-        p: plan.loss,
-        r: None,
-        loss_good: None,
-        loss_bad: None,
-        seed,
-        start_step: 0,
-        end_step: None,
-    })];
+    c.faults = vec![FaultSpec::PacketLoss(PacketLossSpec::bernoulli(plan.loss, seed))];
     c.validate("herd experiment comm --constellation")?;
     Ok(c)
 }
@@ -120,7 +111,7 @@ pub fn run(plan: &CellPlan<'_>) -> Result<CellComparison> {
     let mut twin = plan.base.clone();
     twin.scenario.model.comm_radius = plan.comm_radius;
     twin.options = WorldOptions { perturb_estimates: (plan.perturb > 0.0).then_some(plan.perturb), ..twin.options };
-    twin.links = lossy_links(plan.loss);
+    twin.links = lossy_links(plan.loss, 0.0);
     let reference = run_trials(&twin, plan.seed, plan.trials, 1, &|| {})?;
 
     let bar = progress_bar(plan.trials as u64, "constellation", plan.quiet);
