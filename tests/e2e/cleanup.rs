@@ -106,8 +106,9 @@ fn the_leftover_check_holds_beside_another_live_constellation_and_still_sees_lef
 
 /// A process killed between creating a service's dynamic config and sizing it leaves a
 /// zero-size segment, on which iceoryx2 0.10's `Service::list` waits without end: a soak's
-/// `herd run` hung four minutes in its shutdown on one that an early-killed run had left.
-/// Such segments are swept now: a run beside one ends, and the segment is gone.
+/// `herd run` hung in its shutdown on one that an early-killed run had left, until the
+/// file was removed by hand. Such segments are swept now: a run beside one ends, and the
+/// segment is gone.
 #[test]
 fn a_zero_size_segment_left_by_a_killed_process_does_not_hang_the_next_run() {
     use herding_runtime::{RunPrefix, RuntimeNode, Topic, TopicQos};

@@ -32,9 +32,9 @@ pub const ABANDONED_SEGMENT_AGE: std::time::Duration = std::time::Duration::from
 /// zero-size `/dev/shm/iox2_*.dynamic`. iceoryx2 0.10 then waits without end in every call
 /// that opens that config (it retries a zero-size mapping with no timeout):
 /// `Service::list`, and the removal of a dead node's resources. Seen: a `herd run` of a
-/// soak hung four minutes in its shutdown, in `Service::list`, on a segment that a
-/// `herd run` SIGKILLed 20 ms after its start had left; it went on the moment the file
-/// was removed. Nobody can use such a segment, whoever made it.
+/// soak hung in its shutdown, in `Service::list`, on a segment that a `herd run`
+/// SIGKILLed 20 ms after its start had left, until the file was removed by hand 2.5
+/// minutes later; it went on at once. Nobody can use such a segment, whoever made it.
 pub fn remove_abandoned_segments(min_age: std::time::Duration) -> Vec<PathBuf> {
     let now = std::time::SystemTime::now();
     let mut removed = Vec::new();
