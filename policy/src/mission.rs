@@ -15,7 +15,9 @@ use std::time::{Duration, Instant};
 
 use herding::Outcome;
 use herding::scenario::{HiddenSource, InitKind, InitialState, Scenario};
-use herding::world::{LinkDelivery, PerfectLinks, START_STREAM, StepRecord, World, WorldOptions, mission_rng};
+use herding::world::{
+    DefenderCrashes, LinkDelivery, PerfectLinks, START_STREAM, StepRecord, World, WorldOptions, mission_rng,
+};
 use thiserror::Error;
 
 use crate::choice::Strategy;
@@ -59,6 +61,9 @@ pub struct MissionPlan {
     pub options: WorldOptions,
     /// The defender-to-defender links (`None`: every message arrives).
     pub links: Option<LinkModel>,
+    /// Defender crashes to replay, as (defender, step) (`herding::world::crash`; the
+    /// constellation's kills of `defender-i`); none by default.
+    pub crashes: Vec<(usize, u32)>,
 }
 
 impl std::fmt::Debug for MissionPlan {
@@ -70,6 +75,7 @@ impl std::fmt::Debug for MissionPlan {
             .field("hidden", &self.hidden)
             .field("options", &self.options)
             .field("lossy_links", &self.links.is_some())
+            .field("crashes", &self.crashes)
             .finish()
     }
 }
@@ -97,7 +103,15 @@ impl MissionPlan {
     /// A plan on `scenario` with `strategy`, the scenario's starts, default options and
     /// perfect links.
     pub fn new(scenario: Scenario, strategy: Strategy) -> Self {
-        Self { scenario, strategy, init: None, hidden: None, options: WorldOptions::default(), links: None }
+        Self {
+            scenario,
+            strategy,
+            init: None,
+            hidden: None,
+            options: WorldOptions::default(),
+            links: None,
+            crashes: Vec::new(),
+        }
     }
 
     /// The start of the mission with `seed` (drawn from the START stream of `seed`).
@@ -122,6 +136,9 @@ impl MissionPlan {
     fn run_unguarded(&self, seed: u64, mut on_step: impl FnMut(&StepRecord)) -> MissionRun {
         let start = self.start(seed);
         let mut world = World::new(&self.scenario, start.clone(), seed, self.options);
+        if !self.crashes.is_empty() {
+            world.crashes = DefenderCrashes::new(world.defenders.len(), self.crashes.iter().copied());
+        }
         let mut strategy = self.strategy.instance();
         let mut links: Box<dyn LinkDelivery + Send> = match &self.links {
             Some(model) => model(seed),

@@ -327,12 +327,17 @@ impl Mission {
     /// writes this World's trajectory (the e2e equivalence tests).
     pub fn in_process_world(&self, seed: u64) -> World {
         let mut world = World::new(&self.scenario, self.start.clone(), seed, self.options);
+        world.crashes = DefenderCrashes::new(self.defenders(), self.defender_kills());
+        world
+    }
+
+    /// The kills of defender processes, as (defender, step).
+    pub fn defender_kills(&self) -> Vec<(usize, u32)> {
         let kills = self.faults.kills().iter().filter_map(|k| {
             let index = k.process.strip_prefix("defender-")?.parse::<usize>().ok()?;
             Some((index, u32::try_from(k.step).ok()?))
         });
-        world.crashes = DefenderCrashes::new(self.defenders(), kills);
-        world
+        kills.collect()
     }
 
     /// The radios of this mission's faults for the in-process World: packet loss,

@@ -70,5 +70,15 @@ fn lockstep_constellation_with_faults_reproduces_the_in_process_replay_exactly()
     assert_eq!(run.lines().count(), reference.lines().count());
     // Without the replay the World would not have written this trajectory.
     assert_ne!(run, in_process_trajectory(c.seed, steps));
+    // `herd sim --constellation` is the same replay from the command line (it runs the
+    // mission to its end; the run stopped at 150 steps).
+    let sim = dir.join("sim");
+    let output = herd_cli(&["sim", "--constellation", &file, "--out", &sim.display().to_string()]);
+    assert!(output.status.code().is_some_and(|c| c <= 1), "{}", String::from_utf8_lossy(&output.stderr));
+    let replayed = std::fs::read_to_string(sim.join("trajectory.csv")).unwrap();
+    assert!(replayed.lines().count() >= run.lines().count());
+    for (k, (a, b)) in run.lines().zip(replayed.lines()).enumerate() {
+        assert_eq!(a, b, "line {k} differs (constellation first, herd sim --constellation second)");
+    }
     assert_no_new_iceoryx2_files(&before);
 }

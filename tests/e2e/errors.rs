@@ -31,3 +31,18 @@ fn a_missing_stage_program_is_named_in_the_error() {
     let stderr = String::from_utf8_lossy(&output.stderr);
     assert!(stderr.contains("`plant`") && stderr.contains("missing"), "{stderr}");
 }
+
+#[test]
+fn herd_sim_of_a_constellation_names_a_bad_file_and_refuses_mission_flags_beside_it() {
+    let _guard = shared();
+    let out = out_dir("sim-constellation-errors");
+    let path = out.join("bad.toml");
+    std::fs::write(&path, "scenario = \"train\"\n[[fault]]\nlink_delay = { max_steps = 3, min_steps = 5 }\n").unwrap();
+    let bad = herd_cli(&["sim", "--constellation", &path.display().to_string(), "--out", &out.display().to_string()]);
+    assert_eq!(bad.status.code(), Some(2));
+    let stderr = String::from_utf8_lossy(&bad.stderr);
+    assert!(stderr.contains("bad.toml") && stderr.contains("link_delay"), "{stderr}");
+    let both = herd_cli(&["sim", "--constellation", &path.display().to_string(), "--seed", "3"]);
+    assert_eq!(both.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&both.stderr).contains("cannot be used with"));
+}

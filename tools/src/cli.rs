@@ -108,6 +108,15 @@ pub struct MissionArgs {
 pub struct SimArgs {
     #[command(flatten)]
     pub mission: MissionArgs,
+    /// Replays a constellation file in process instead: its scenario, seed, strategy,
+    /// start estimates and faults (defender kills, packet loss, broadcast loss, link delay,
+    /// sensor dropout), so that the trajectory is the one a lockstep `herd run FILE` writes.
+    #[arg(
+        long,
+        value_name = "FILE",
+        conflicts_with_all = ["scenario", "seed", "strategy", "init", "hidden", "overrides", "model", "no_negotiation"]
+    )]
+    pub constellation: Option<std::path::PathBuf>,
     /// Output folder (created if missing).
     #[arg(long, default_value = "out/sim", value_name = "DIR")]
     pub out: std::path::PathBuf,

@@ -17,8 +17,8 @@ pub use link_delay::LinkDelay;
 pub use link_loss::{BROADCAST_SENDER, LinkLoss, LossModel, StepWindow};
 pub use log::{FaultEvent, FaultLog, FaultRecord};
 pub use spec::{
-    DelaySpec, FaultPlan, FaultSpec, FaultSpecError, KillSpec, LinkDelaySpec, LossModelKind, PacketLossSpec,
-    SensorDropoutSpec,
+    DelaySpec, FaultPlan, FaultSpec, FaultSpecError, KillSpec, LinkDelaySpec, LossModelKind, MAX_LINK_DELAY_STEPS,
+    PacketLossSpec, SensorDropoutSpec,
 };
 
 #[cfg(test)]

@@ -1,29 +1,48 @@
 //! `herd sim`: one mission, written as summary.json and trajectory.csv (the schemas of
 //! `herd run`: `herding_services::summary` and `herding_services::trajectory`) and figures.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
 
 use anyhow::{Context, Result};
 use herding::Outcome;
-use herding::world::StepRecord;
+use herding::world::{LinkDelivery, StepRecord};
+use herding_policy::mission::MissionPlan;
+use herding_services::constellation::Constellation;
+use herding_services::links::LossyLinks;
 use herding_services::summary::MissionReport;
 use herding_services::trajectory;
 
 use super::{Verdict, print};
 use crate::cli::SimArgs;
 use crate::figures::{self, metrics::MetricsFigure, trajectory::TrajectoryFigure};
-use crate::mission::{plan_of, print_team_note};
+use crate::mission::{load_strategy, plan_of, print_team_note};
+
+/// The mission of a constellation file, replayed in process: its plan and seed.
+fn constellation_plan(path: &Path) -> Result<(MissionPlan, u64)> {
+    let c = Constellation::load(path)?;
+    let mission = c.mission()?;
+    let mut plan = MissionPlan::new(mission.scenario.clone(), load_strategy(c.strategy, c.model.as_deref())?);
+    plan.options = mission.options;
+    plan.crashes = mission.defender_kills();
+    let faults = mission.faults.clone();
+    let links = move |_seed: u64| -> Box<dyn LinkDelivery + Send> { Box::new(LossyLinks::of(&faults)) };
+    plan.links = Some(Arc::new(links));
+    Ok((plan, c.seed))
+}
 
 /// Runs `herd sim`.
 pub fn run(args: &SimArgs) -> Result<Verdict> {
-    let plan = plan_of(&args.mission)?;
+    let (plan, seed) = match &args.constellation {
+        Some(path) => constellation_plan(path)?,
+        None => (plan_of(&args.mission)?, args.mission.seed),
+    };
     print_team_note(&plan.strategy, &plan.scenario);
-    let seed = args.mission.seed;
     let dt = plan.scenario.model.dt;
     let mut records: Vec<StepRecord> = Vec::new();
     let run = plan.run(seed, |record| records.push(record.clone()))?;
     let mut summary =
-        MissionReport::new(&plan.scenario.name, args.mission.strategy, seed, run.start.init, run.world.summary(), dt);
+        MissionReport::new(&plan.scenario.name, plan.strategy.kind(), seed, run.start.init, run.world.summary(), dt);
     summary.step_time_us = Some(run.step_time_us());
 
     let out = &args.out;
