@@ -71,6 +71,8 @@ pub struct TrialResult {
     pub attacker_params: AttackerParams,
     /// Time spent inside `World::step`.
     pub stepping: Duration,
+    /// The part of it spent in `World::decide`.
+    pub deciding: Duration,
 }
 
 impl TrialResult {
@@ -106,6 +108,7 @@ pub fn run_trials(
             barrier_crossings: summary.barrier_crossings,
             attacker_params: summary.attacker_params,
             stepping: run.stepping,
+            deciding: run.deciding,
         })
     })
 }
@@ -370,6 +373,7 @@ mod tests {
             barrier_crossings: 1,
             attacker_params: AttackerParams::fixed(),
             stepping: Duration::from_micros(10 * u64::from(steps)),
+            deciding: Duration::from_micros(4 * u64::from(steps)),
         }
     }
 

@@ -90,6 +90,9 @@ pub struct MissionRun {
     pub outcome: Outcome,
     /// Time spent inside `World::step`, summed over the mission.
     pub stepping: Duration,
+    /// The part of it spent deciding (`World::decide`: the strategy, the negotiation, the
+    /// transfer and the slots), summed over the mission.
+    pub deciding: Duration,
 }
 
 impl MissionRun {
@@ -145,17 +148,21 @@ impl MissionPlan {
             None => Box::new(PerfectLinks),
         };
         strategy.reset(&world.context);
-        let mut stepping = Duration::ZERO;
+        let (mut stepping, mut deciding) = (Duration::ZERO, Duration::ZERO);
         let outcome = loop {
             if let Some(outcome) = world.outcome {
                 break outcome;
             }
             let clock = Instant::now();
-            let record = world.step(strategy.as_mut(), links.as_mut());
+            let observation = world.observe();
+            let decision_clock = Instant::now();
+            let decided = world.decide(&observation, strategy.as_mut(), links.as_mut());
+            deciding += decision_clock.elapsed();
+            let record = world.advance(&observation, decided);
             stepping += clock.elapsed();
             on_step(record);
         };
-        MissionRun { world, start, outcome, stepping }
+        MissionRun { world, start, outcome, stepping, deciding }
     }
 }
 

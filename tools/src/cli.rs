@@ -286,6 +286,39 @@ pub enum ExperimentCommand {
     /// four `herd train` runs with the same learner, seed and episodes; the learning
     /// curves in one figure and the final success rates beside the paper's.
     Rewards(RewardsArgs),
+    /// Table V: the four scale scenarios, the policy with both transfers and the scripted
+    /// strategy: steps, runtime per episode and per step (and its decision part), success
+    /// rate beside the paper's, and one trajectory and metrics figure per scale.
+    Scale(ScaleArgs),
+    /// Table IV: success rate over the barrier threshold coefficient λ_str × {no
+    /// correction, correction, correction + 2, + 4, + 6 defenders}, with a heat map.
+    Barrier(BarrierArgs),
+}
+
+/// `herd experiment scale`.
+#[derive(Debug, Clone, Args)]
+pub struct ScaleArgs {
+    #[command(flatten)]
+    pub common: ExperimentCommon,
+    /// The scenarios (rows); `--scenario` is not used here.
+    #[arg(long, value_delimiter = ',', default_values_t = crate::experiment::scale::SCALE_SCENARIOS.map(String::from).to_vec())]
+    pub scenarios: Vec<String>,
+    /// Leave out the scripted strategy's rows.
+    #[arg(long)]
+    pub no_scripted: bool,
+    /// The seed of the run drawn per scale (default: --seed).
+    #[arg(long)]
+    pub shown_seed: Option<u64>,
+}
+
+/// `herd experiment barrier`.
+#[derive(Debug, Clone, Args)]
+pub struct BarrierArgs {
+    #[command(flatten)]
+    pub common: ExperimentCommon,
+    /// Threshold coefficients λ_str (columns).
+    #[arg(long, value_delimiter = ',', default_values_t = crate::experiment::barrier::PAPER_LAMBDAS.to_vec())]
+    pub lambdas: Vec<f64>,
 }
 
 /// `herd experiment rewards`.

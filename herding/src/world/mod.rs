@@ -168,10 +168,14 @@ pub struct World {
 }
 
 /// One step's decisions: the slot targets and rates the controller and the record take.
-struct TeamDecisions {
-    slots: Vec<Vec2>,
-    slot_velocities: Vec<Vec2>,
-    rates: Vec<FormationRate>,
+#[derive(Clone, Debug, PartialEq)]
+pub struct TeamDecisions {
+    /// p_i*(k+1) per defender.
+    pub slots: Vec<Vec2>,
+    /// v_i* per defender.
+    pub slot_velocities: Vec<Vec2>,
+    /// a_i as executed, per defender.
+    pub rates: Vec<FormationRate>,
 }
 
 impl World {
@@ -212,8 +216,18 @@ impl World {
         &self.sensing.tracker
     }
 
-    /// One step in the order of SPEC.md §9; sets [`World::outcome`] when the mission ends.
+    /// One step in the order of SPEC.md §9 ([`observe`](Self::observe), then
+    /// [`decide`](Self::decide), then [`advance`](Self::advance)); sets
+    /// [`World::outcome`] when the mission ends.
     pub fn step(&mut self, strategy: &mut dyn DefenderStrategy, links: &mut dyn LinkDelivery) -> &StepRecord {
+        let observation = self.observe();
+        let decided = self.decide(&observation, strategy, links);
+        self.advance(&observation, decided)
+    }
+
+    /// Step k, first part: the navigation system's Observation(k) (measured, or predicted
+    /// during a sensor dropout) and the team phase.
+    pub fn observe(&mut self) -> Arc<Observation> {
         debug_assert!(self.outcome.is_none(), "stepping a finished mission");
         let ctx = &self.context;
         let dropout = self.options.sensor_dropout.is_some_and(|w| w.contains(self.step));
@@ -222,26 +236,41 @@ impl World {
             Some(observed) => observed,
             None => self.sensing.observe(self.step, &self.defenders, &self.attackers, ctx),
         };
+        Arc::new(observation)
+    }
 
+    /// Step k, second part, the decision: every defender's rate (the strategy), its
+    /// estimate sent and negotiated with what arrived, the transfer to this team and the
+    /// slot targets. What Table V times as the decision part of a step.
+    pub fn decide(
+        &mut self,
+        observation: &Arc<Observation>,
+        strategy: &mut dyn DefenderStrategy,
+        links: &mut dyn LinkDelivery,
+    ) -> TeamDecisions {
         let step = self.step;
-        let observation = Arc::new(observation);
         let n = self.defender_stages.len();
         // Who heard the broadcast; the others predict it. One with nothing to predict from
         // (none received yet) takes it as heard.
         let heard: Vec<bool> =
             (0..n).map(|i| self.received_observations[i].is_none() || links.broadcast_delivered(step, i)).collect();
         for (received, _) in self.received_observations.iter_mut().zip(&heard).filter(|(_, h)| **h) {
-            *received = Some(Arc::clone(&observation));
+            *received = Some(Arc::clone(observation));
         }
         let horizon = *self.delay_horizon.get_or_insert_with(|| {
             (0..n).flat_map(|i| (0..n).map(move |j| (i, j))).map(|(i, j)| links.delay_steps(i, j)).max().unwrap_or(0)
         });
-        let TeamDecisions { slots: slot_positions, slot_velocities, rates } =
-            if self.crashes.is_empty() && horizon == 0 && heard.iter().all(|&h| h) {
-                self.decide_as_one_team(&observation, strategy, links)
-            } else {
-                self.decide_with_faults(&observation, &heard, horizon, strategy, links)
-            };
+        if self.crashes.is_empty() && horizon == 0 && heard.iter().all(|&h| h) {
+            self.decide_as_one_team(observation, strategy, links)
+        } else {
+            self.decide_with_faults(observation, &heard, horizon, strategy, links)
+        }
+    }
+
+    /// Step k, last part: the controller's commands for the slot targets, the plant, the
+    /// outcome on the true state and the step's record.
+    pub fn advance(&mut self, observation: &Observation, decided: TeamDecisions) -> &StepRecord {
+        let TeamDecisions { slots: slot_positions, slot_velocities, rates } = decided;
         let ctx = &self.context;
 
         // Controller, then plant, then the outcome on the true state.
@@ -255,7 +284,7 @@ impl World {
         let record = StepRecord::measure(
             &StepInputs {
                 step: self.step,
-                observation: &observation,
+                observation,
                 defenders: &self.defenders,
                 attackers: &self.attackers,
                 estimates: &estimates,

@@ -1,8 +1,10 @@
-//! `herd experiment comm|ablation|rewards`: the paper's Table III, Fig. 7 and Fig. 6 on
+//! `herd experiment comm|ablation|rewards|scale|barrier`: the paper's Table III, Fig. 7,
+//! Fig. 6, Table V and Table IV on
 //! the shared harness (`herding_policy::mission` and `evaluation`: parallel trials,
 //! progress bar, results folder, `--trials`, `--quick`).
 
 use anyhow::{Result, bail};
+use herding::formation::transfer::TransferMode;
 use herding_policy::choice::{Strategy, StrategyKind};
 use herding_policy::herding_training::TrainingPlan;
 use herding_policy::mission::MissionPlan;
@@ -10,8 +12,8 @@ use herding_policy::reward::RewardVariant;
 use herding_policy::training::TrainingConfig;
 
 use super::{Verdict, print};
-use crate::cli::{AblationArgs, CommArgs, ExperimentCommand, ExperimentCommon, RewardsArgs};
-use crate::experiment::{ablation, comm, comm_constellation, rewards};
+use crate::cli::{AblationArgs, BarrierArgs, CommArgs, ExperimentCommand, ExperimentCommon, RewardsArgs, ScaleArgs};
+use crate::experiment::{ablation, barrier, comm, comm_constellation, rewards, scale};
 use crate::mission::{load_scenario, load_strategy, threads};
 
 fn trials(common: &ExperimentCommon, quick_trials: usize) -> usize {
@@ -30,9 +32,80 @@ fn base_plan(common: &ExperimentCommon) -> Result<MissionPlan> {
 pub fn run(command: &ExperimentCommand) -> Result<Verdict> {
     match command {
         ExperimentCommand::Comm(args) => run_comm(args),
+        ExperimentCommand::Scale(args) => run_scale(args),
+        ExperimentCommand::Barrier(args) => run_barrier(args),
         ExperimentCommand::Ablation(args) => run_ablation(args),
         ExperimentCommand::Rewards(args) => run_rewards(args),
     }
+}
+
+/// `herd experiment scale`: Table V.
+fn run_scale(args: &ScaleArgs) -> Result<Verdict> {
+    let common = &args.common;
+    if common.scenario != "train" {
+        bail!("herd experiment scale takes its scenarios from --scenarios, not --scenario");
+    }
+    let policy = load_strategy(StrategyKind::Policy, common.model.as_deref())?;
+    let mut deciders =
+        vec![scale::Decider::Policy(TransferMode::Paper), scale::Decider::Policy(TransferMode::Consistent)];
+    if !args.no_scripted {
+        deciders.push(scale::Decider::Scripted);
+    }
+    let trials = trials(common, 3);
+    let plan = scale::ScalePlan {
+        scenarios: args.scenarios.clone(),
+        overrides: &common.overrides,
+        policy,
+        deciders,
+        trials,
+        seed: common.seed,
+        threads: threads(common.threads),
+        quiet: common.quiet,
+        shown_seed: args.shown_seed.unwrap_or(common.seed),
+    };
+    let out = common.out.clone().unwrap_or_else(|| "out/experiment/scale".into());
+    let (rows, mut written) = scale::run(&plan, &out)?;
+    let title = format!("Table V: {trials} trials per row, seeds {}-{}", common.seed, common.seed + trials as u64 - 1);
+    written.splice(0..0, scale::write_results(&out, &rows, &title)?);
+    let mut report = scale::markdown(&rows);
+    for path in written {
+        report += &format!("wrote {}\n", path.display());
+    }
+    print(&report)?;
+    Ok(Verdict::Success)
+}
+
+/// `herd experiment barrier`: Table IV.
+fn run_barrier(args: &BarrierArgs) -> Result<Verdict> {
+    let common = &args.common;
+    let trials = trials(common, 3);
+    let variants = barrier::Variant::paper_rows();
+    let plan = barrier::BarrierPlan {
+        scenario: &common.scenario,
+        overrides: &common.overrides,
+        strategy: load_strategy(common.strategy, common.model.as_deref())?,
+        lambdas: args.lambdas.clone(),
+        variants: variants.clone(),
+        trials,
+        seed: common.seed,
+        threads: threads(common.threads),
+        quiet: common.quiet,
+    };
+    let cells = barrier::run(&plan)?;
+    let title = format!(
+        "Table IV: success rate, ours (paper): {}, {} trials per cell, {}",
+        common.strategy.name(),
+        trials,
+        common.scenario
+    );
+    let out = common.out.clone().unwrap_or_else(|| "out/experiment/barrier".into());
+    let written = barrier::write_results(&out, &cells, &variants, &args.lambdas, &title)?;
+    let mut report = barrier::markdown(&cells, &variants, &args.lambdas);
+    for path in written {
+        report += &format!("wrote {}\n", path.display());
+    }
+    print(&report)?;
+    Ok(Verdict::Success)
 }
 
 fn run_comm(args: &CommArgs) -> Result<Verdict> {

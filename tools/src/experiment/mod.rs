@@ -7,12 +7,16 @@
 //! - [`comm`]: Table III, communication radius × packet loss;
 //! - [`comm_constellation`]: one Table III cell through the real constellation;
 //! - [`ablation`]: Fig. 7, full method, without negotiation, without velocity observation;
-//! - [`rewards`]: Fig. 6, state-dependent against static reward (four training runs).
+//! - [`rewards`]: Fig. 6, state-dependent against static reward (four training runs);
+//! - [`scale`]: Table V, the four scale scenarios, runtimes and success;
+//! - [`barrier`]: Table IV, the barrier threshold coefficient × correction and extra defenders.
 
 pub mod ablation;
+pub mod barrier;
 pub mod comm;
 pub mod comm_constellation;
 pub mod rewards;
+pub mod scale;
 
 use std::path::Path;
 
