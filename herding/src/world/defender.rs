@@ -7,6 +7,8 @@
 //! received Estimate_j(k) --negotiate--> θ_i(k+1), slot p_i*(k+1), v_i*
 //! ```
 
+use std::collections::VecDeque;
+
 use crate::formation::{Deployment, Formation, FormationRate};
 use crate::math::Vec2;
 use crate::metrics::mean_formation;
@@ -138,6 +140,71 @@ pub fn received_by(
 pub fn rejoin_estimate(arrived: &[EstimateMessage], initial: Formation) -> Formation {
     let thetas: Vec<Formation> = arrived.iter().map(|m| m.theta).collect();
     if thetas.is_empty() { initial } else { mean_formation(&thetas) }
+}
+
+/// The estimates a defender has heard at its latest steps, kept as far back as its
+/// longest incoming link delay: on a link d steps late, step k hears the estimate its
+/// sender sent at step k − d. The in-process World keeps one for the whole team, a
+/// defender process one for itself, so that both pick the same estimates.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct EstimateHistory {
+    /// (step, the estimates of that step by sender), oldest first.
+    steps: VecDeque<(u32, Vec<EstimateMessage>)>,
+    /// The longest delay the history serves, steps.
+    horizon: u32,
+}
+
+impl EstimateHistory {
+    /// An empty history for links at most `horizon` steps late.
+    pub fn new(horizon: u32) -> Self {
+        Self { steps: VecDeque::new(), horizon }
+    }
+
+    /// Records the estimates of `step` (the newest) and forgets those older than the
+    /// horizon.
+    pub fn record(&mut self, step: u32, estimates: Vec<EstimateMessage>) {
+        self.steps.push_back((step, estimates));
+        while self.steps.front().is_some_and(|(s, _)| s + self.horizon < step) {
+            self.steps.pop_front();
+        }
+    }
+
+    /// The longest delay it serves, steps.
+    pub fn horizon(&self) -> u32 {
+        self.horizon
+    }
+
+    /// The steps held.
+    pub fn len(&self) -> usize {
+        self.steps.len()
+    }
+
+    /// Whether nothing is held.
+    pub fn is_empty(&self) -> bool {
+        self.steps.is_empty()
+    }
+
+    /// What `receiver` hears at `step` from each other defender of a team of `team_size`,
+    /// in sender order: the estimate sent at `step − delay(sender)`, if it was sent and
+    /// that step is not before `not_before` (the first step the receiver was there to
+    /// hear it).
+    pub fn due(
+        &self,
+        receiver: usize,
+        step: u32,
+        team_size: usize,
+        not_before: u32,
+        delay: impl Fn(usize) -> u32,
+    ) -> Vec<EstimateMessage> {
+        let sent_at = |s: u32, sender: usize| {
+            let (_, estimates) = self.steps.iter().find(|(at, _)| *at == s)?;
+            estimates.iter().find(|m| m.sender == sender).copied()
+        };
+        (0..team_size)
+            .filter(|&j| j != receiver)
+            .filter_map(|j| step.checked_sub(delay(j)).filter(|&s| s >= not_before).and_then(|s| sent_at(s, j)))
+            .collect()
+    }
 }
 
 #[cfg(test)]

@@ -102,7 +102,11 @@ fn on_late_links_a_step_hears_the_estimates_sent_that_many_steps_before() {
     let mut deaf = world();
     let first_deaf = records(&mut deaf, &mut Radios { lose_estimate: |k, _, _| k == 0, ..Radios::PERFECT }, 1);
     assert_eq!(first_late, first_deaf);
-    assert_eq!(late.sent_estimates.len(), 1, "one step of estimates kept for a one-step delay");
+    assert_eq!(
+        late.sent_estimates.as_ref().map(EstimateHistory::len),
+        Some(1),
+        "one step of estimates kept for a one-step delay"
+    );
     let on_time = records(&mut world(), &mut PerfectLinks, 30);
     let delayed = records(&mut world(), &mut Radios { delay: 2, ..Radios::PERFECT }, 30);
     assert_ne!(delayed, on_time);

@@ -17,7 +17,6 @@ pub mod stages;
 #[cfg(test)]
 mod fault_tests;
 
-use std::collections::VecDeque;
 use std::sync::Arc;
 
 use rand::{Rng, SeedableRng};
@@ -35,7 +34,7 @@ use crate::scenario::{InitialState, Scenario};
 use crate::sensing::SwarmEstimate;
 
 pub use crash::DefenderCrashes;
-pub use defender::{DefenderDecision, DefenderStage, received_by, rejoin_estimate};
+pub use defender::{DefenderDecision, DefenderStage, EstimateHistory, received_by, rejoin_estimate};
 pub use phase::{Phase, PhaseEvent, PhaseTracker};
 pub use record::{MissionSummary, MissionTally, StepInputs, StepRecord};
 pub use sensing_stage::SensingStage;
@@ -157,14 +156,13 @@ pub struct World {
     /// Per defender, the last navigation broadcast it received (None before the first
     /// and after a crash): what it predicts from when it misses one.
     pub received_observations: Vec<Option<Arc<Observation>>>,
-    /// The estimates sent at the latest steps, as (step, per sender; None: not sent),
-    /// oldest first, kept as far back as the longest link delay reaches.
-    pub sent_estimates: VecDeque<(u32, Vec<Option<EstimateMessage>>)>,
+    /// The estimates sent at the latest steps, as far back as the longest link delay
+    /// reaches (made at the first step, when the links are known; filled on the steps a
+    /// fault applies).
+    pub sent_estimates: Option<EstimateHistory>,
     /// Each defender's latest decision: what the controller holds for one that does not
     /// decide (None before its first).
     pub last_decisions: Vec<Option<DefenderDecision>>,
-    /// The longest link delay, steps (asked of the links at the first step).
-    delay_horizon: Option<u32>,
 }
 
 /// One step's decisions: the slot targets and rates the controller and the record take.
@@ -193,9 +191,8 @@ impl World {
             initial_estimates: estimates,
             crashes: DefenderCrashes::default(),
             received_observations: vec![None; n],
-            sent_estimates: VecDeque::new(),
+            sent_estimates: None,
             last_decisions: vec![None; n],
-            delay_horizon: None,
             graph: ProtectedGraph::default(),
             step: 0,
             outcome: None,
@@ -257,13 +254,14 @@ impl World {
         for (received, _) in self.received_observations.iter_mut().zip(&heard).filter(|(_, h)| **h) {
             *received = Some(Arc::clone(observation));
         }
-        let horizon = *self.delay_horizon.get_or_insert_with(|| {
-            (0..n).flat_map(|i| (0..n).map(move |j| (i, j))).map(|(i, j)| links.delay_steps(i, j)).max().unwrap_or(0)
+        let history = self.sent_estimates.get_or_insert_with(|| {
+            let pairs = (0..n).flat_map(|i| (0..n).map(move |j| (i, j)));
+            EstimateHistory::new(pairs.map(|(i, j)| links.delay_steps(i, j)).max().unwrap_or(0))
         });
-        if self.crashes.is_empty() && horizon == 0 && heard.iter().all(|&h| h) {
+        if self.crashes.is_empty() && history.horizon() == 0 && heard.iter().all(|&h| h) {
             self.decide_as_one_team(observation, strategy, links)
         } else {
-            self.decide_with_faults(observation, &heard, horizon, strategy, links)
+            self.decide_with_faults(observation, &heard, strategy, links)
         }
     }
 
@@ -357,7 +355,6 @@ impl World {
         &mut self,
         observation: &Arc<Observation>,
         heard: &[bool],
-        horizon: u32,
         strategy: &mut dyn DefenderStrategy,
         links: &mut dyn LinkDelivery,
     ) -> TeamDecisions {
@@ -399,24 +396,14 @@ impl World {
             slot_velocities: Vec::with_capacity(n),
             rates: Vec::with_capacity(n),
         };
+        let history = self.sent_estimates.get_or_insert_with(EstimateHistory::default);
+        history.record(k, sent.iter().flatten().copied().collect());
         for i in 0..n {
             let decision = if dies[i] {
                 self.last_decisions[i]
             } else {
-                let joined = self.crashes.joined_at(i);
-                let sent_at = |s: u32, j: usize| -> Option<EstimateMessage> {
-                    if s == k {
-                        return sent[j];
-                    }
-                    let (_, messages) = self.sent_estimates.iter().find(|(at, _)| *at == s)?;
-                    messages[j]
-                };
-                let candidates: Vec<EstimateMessage> = (0..n)
-                    .filter(|&j| j != i)
-                    .filter_map(|j| {
-                        k.checked_sub(links.delay_steps(j, i)).filter(|&s| s >= joined).and_then(|s| sent_at(s, j))
-                    })
-                    .collect();
+                let delay = |j: usize| links.delay_steps(j, i);
+                let candidates = history.due(i, k, n, self.crashes.joined_at(i), delay);
                 let received = received_by(i, &candidates, &views[i], r_com, |from| {
                     links.delivered(k - links.delay_steps(from, i), from, i)
                 });
@@ -440,12 +427,6 @@ impl World {
         for i in (0..n).filter(|&i| dies[i]) {
             self.crashes.restart(i, k);
             self.received_observations[i] = None;
-        }
-        if horizon > 0 {
-            self.sent_estimates.push_back((k, sent));
-            while self.sent_estimates.front().is_some_and(|(s, _)| s + horizon <= k) {
-                self.sent_estimates.pop_front();
-            }
         }
         team
     }

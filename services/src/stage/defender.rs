@@ -17,13 +17,14 @@
 //! A restarted defender rejoins at the first observation it sees: its θ_i is the mean of
 //! the estimates its neighbours sent at that step (θ_i(0) if none arrived).
 
-use std::collections::VecDeque;
 use std::time::Instant;
 
 use anyhow::{Context, Result, bail};
 use herding::negotiation::{EstimateMessage, neighbours_within};
 use herding::world::stages::estimate_message;
-use herding::world::{DefenderStage, DefenderStrategy, Observation, SensingStage, received_by, rejoin_estimate};
+use herding::world::{
+    DefenderStage, DefenderStrategy, EstimateHistory, Observation, SensingStage, received_by, rejoin_estimate,
+};
 use herding_policy::choice::Strategy;
 use herding_runtime::clock::MonotonicTime;
 use herding_runtime::{BROADCAST_SENDER, Connect, LinkLoss, LossModel, Receive, TopicSubscriber};
@@ -169,7 +170,7 @@ pub fn run(args: &StageArgs) -> Result<()> {
     // estimate is due).
     let horizon = (0..n).filter(|&j| j != i).map(|j| delay.steps(j, i)).max().unwrap_or(0);
     let everyone_else: Vec<u32> = (0..n as u32).filter(|&j| j as usize != i).collect();
-    let mut sent: VecDeque<(u64, Vec<EstimateMessage>)> = VecDeque::new();
+    let mut heard = EstimateHistory::new(horizon);
     let mut last_heard: Option<Observation> = None;
     let rejoining = p.child.restarts > 0;
     let mut stage = (!rejoining).then(|| DefenderStage::new(i, initial));
@@ -223,22 +224,10 @@ pub fn run(args: &StageArgs) -> Result<()> {
                 p.stats.link(j as usize, i).late += 1;
             }
         }
-        // The estimates due now: each sender's of step k − d on a link d steps late.
-        let due = if horizon == 0 {
-            arrived
-        } else {
-            sent.push_back((step, arrived));
-            while sent.front().is_some_and(|(s, _)| s + u64::from(horizon) < step) {
-                sent.pop_front();
-            }
-            let sent_at = |s: u64, j: usize| {
-                sent.iter().find(|(at, _)| *at == s).and_then(|(_, m)| m.iter().find(|m| m.sender == j)).copied()
-            };
-            (0..n)
-                .filter(|&j| j != i)
-                .filter_map(|j| step.checked_sub(u64::from(delay.steps(j, i))).and_then(|s| sent_at(s, j)))
-                .collect()
-        };
+        // The estimates due now: each sender's of step k − d on a link d steps late (this
+        // incarnation heard only what came since it started).
+        heard.record(step as u32, arrived);
+        let due = heard.due(i, step as u32, n, 0, |j| delay.steps(j, i));
         let stats = &mut p.stats;
         let received = received_by(i, &due, &observation, r_com, |from| {
             let delivered = link_loss.delivered(step - u64::from(delay.steps(from, i)), from, i);
