@@ -19,14 +19,16 @@
 //! output folder; every process reads that copy, so all of them agree on the mission.
 
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 use std::time::Duration;
 
 use herding::formation::Formation;
 use herding::scenario::{InitialState, MAX_ATTACKERS, MAX_DEFENDERS, Scenario, ScenarioError};
 use herding::world::{
-    DefenderCrashes, MissionContext, START_STREAM, StepRange, World, WorldOptions, initial_estimates, mission_rng,
+    LinkDelivery, MissionContext, START_STREAM, StepRange, WorldOptions, initial_estimates, mission_rng,
 };
-use herding_policy::choice::StrategyKind;
+use herding_policy::choice::{Strategy, StrategyKind};
+use herding_policy::mission::MissionPlan;
 use herding_runtime::fault::FaultSpecError;
 use herding_runtime::{FaultPlan, FaultSpec, KeepAwake, RestartPolicy, WaitMode};
 use serde::{Deserialize, Serialize};
@@ -321,29 +323,27 @@ impl Mission {
         initial_estimates(&self.start, seed, &self.options, &self.context)
     }
 
-    /// The in-process World of this mission with its seed, its faults replayed: the
-    /// defender kills as [`DefenderCrashes`] (kills of other processes are not replayed);
-    /// step it with [`Mission::in_process_links`]. A lockstep run of the constellation
-    /// writes this World's trajectory (the e2e equivalence tests).
-    pub fn in_process_world(&self, seed: u64) -> World {
-        let mut world = World::new(&self.scenario, self.start.clone(), seed, self.options);
-        world.crashes = DefenderCrashes::new(self.defenders(), self.defender_kills());
-        world
-    }
-
-    /// The kills of defender processes, as (defender, step).
-    pub fn defender_kills(&self) -> Vec<(usize, u32)> {
-        let kills = self.faults.kills().iter().filter_map(|k| {
-            let index = k.process.strip_prefix("defender-")?.parse::<usize>().ok()?;
-            Some((index, u32::try_from(k.step).ok()?))
-        });
-        kills.collect()
-    }
-
-    /// The radios of this mission's faults for the in-process World: packet loss,
-    /// broadcast loss and link delay.
-    pub fn in_process_links(&self) -> LossyLinks {
-        LossyLinks::of(&self.faults)
+    /// The in-process twin of this mission with `strategy`: its scenario, start, World
+    /// options and faults replayed (defender kills as `herding::world::crash`, packet
+    /// loss, broadcast loss and link delay; kills of other processes are not replayed).
+    /// Run with the constellation's seed, it writes the trajectory of a lockstep run of the
+    /// constellation (`herd sim --constellation`, the e2e equivalence tests).
+    pub fn in_process_plan(&self, strategy: Strategy) -> MissionPlan {
+        let mut plan = MissionPlan::new(self.scenario.clone(), strategy);
+        plan.options = self.options;
+        plan.crashes = self
+            .faults
+            .kills()
+            .iter()
+            .filter_map(|k| {
+                let index = k.process.strip_prefix("defender-")?.parse::<usize>().ok()?;
+                Some((index, u32::try_from(k.step).ok()?))
+            })
+            .collect();
+        let faults = self.faults.clone();
+        let links = move |_seed: u64| -> Box<dyn LinkDelivery + Send> { Box::new(LossyLinks::of(&faults)) };
+        plan.links = Some(Arc::new(links));
+        plan
     }
 }
 

@@ -144,16 +144,16 @@ pub fn in_process_trajectory(seed: u64, steps: u32) -> String {
 /// trajectory rows with the header, `steps` steps at most.
 pub fn in_process_trajectory_of(c: &Constellation, steps: u32) -> String {
     let mission = c.mission().unwrap();
-    let mut world = mission.in_process_world(c.seed);
-    let mut links = mission.in_process_links();
-    let mut strategy = Strategy::load(c.strategy, c.model.as_deref()).unwrap().instance();
-    strategy.reset(&world.context);
+    let plan = mission.in_process_plan(Strategy::load(c.strategy, c.model.as_deref()).unwrap());
     let dt = mission.context.model.dt;
     let mut text = header(mission.defenders(), mission.attackers()) + "\n";
-    while world.outcome.is_none() && world.step < steps {
-        text.push_str(&row(world.step(strategy.as_mut(), &mut links), dt));
-        text.push('\n');
-    }
+    plan.run(c.seed, |record| {
+        if record.step <= steps {
+            text.push_str(&row(record, dt));
+            text.push('\n');
+        }
+    })
+    .unwrap();
     text
 }
 

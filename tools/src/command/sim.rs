@@ -2,18 +2,16 @@
 //! `herd run`: `herding_services::summary` and `herding_services::trajectory`) and figures.
 
 use std::path::{Path, PathBuf};
-use std::sync::Arc;
 
 use anyhow::{Context, Result};
 use herding::Outcome;
-use herding::world::{LinkDelivery, StepRecord};
+use herding::world::StepRecord;
 use herding_policy::mission::MissionPlan;
 use herding_services::constellation::Constellation;
-use herding_services::links::LossyLinks;
 use herding_services::summary::MissionReport;
 use herding_services::trajectory;
 
-use super::{Verdict, print};
+use super::{Verdict, print, wrote};
 use crate::cli::SimArgs;
 use crate::figures::{self, metrics::MetricsFigure, trajectory::TrajectoryFigure};
 use crate::mission::{load_strategy, plan_of, print_team_note};
@@ -21,14 +19,8 @@ use crate::mission::{load_strategy, plan_of, print_team_note};
 /// The mission of a constellation file, replayed in process: its plan and seed.
 fn constellation_plan(path: &Path) -> Result<(MissionPlan, u64)> {
     let c = Constellation::load(path)?;
-    let mission = c.mission()?;
-    let mut plan = MissionPlan::new(mission.scenario.clone(), load_strategy(c.strategy, c.model.as_deref())?);
-    plan.options = mission.options;
-    plan.crashes = mission.defender_kills();
-    let faults = mission.faults.clone();
-    let links = move |_seed: u64| -> Box<dyn LinkDelivery + Send> { Box::new(LossyLinks::of(&faults)) };
-    plan.links = Some(Arc::new(links));
-    Ok((plan, c.seed))
+    let strategy = load_strategy(c.strategy, c.model.as_deref())?;
+    Ok((c.mission()?.in_process_plan(strategy), c.seed))
 }
 
 /// Runs `herd sim`.
@@ -77,9 +69,7 @@ pub fn run(args: &SimArgs) -> Result<Verdict> {
         mission.defending_steps,
         run.step_time_us()
     );
-    for path in &written {
-        report.push_str(&format!("wrote {}\n", path.display()));
-    }
+    report += &wrote(&written);
     print(&report)?;
     Ok(if run.outcome == Outcome::Delivered { Verdict::Success } else { Verdict::MissionFailed })
 }
