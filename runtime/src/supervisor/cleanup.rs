@@ -254,30 +254,9 @@ pub fn dead_node_pids(prefix: &RunPrefix) -> Vec<(String, i32)> {
 impl RunFootprint {
     /// The ids of every node (alive or dead) and service under `prefix` now.
     pub fn collect(prefix: &RunPrefix) -> Self {
-        quiet_iceoryx2_logs();
         let mut footprint = Self::default();
-        let _ = Node::<ipc::Service>::list(Config::global_config(), |state| {
-            let (name, id) = match &state {
-                NodeState::Alive(v) => (node_name_and_pid(v).0, v.id().value()),
-                NodeState::Dead(v) => (node_name_and_pid(v).0, v.id().value()),
-                _ => return CallbackProgression::Continue,
-            };
-            if prefix.owns(&name) {
-                footprint.node_ids.insert(id.to_string());
-                footprint.tokens.insert(id.to_string());
-            }
-            CallbackProgression::Continue
-        });
-        let _ = while_sweeping(|| {
-            ipc::Service::list(Config::global_config(), |details| {
-                let config = &details.static_details;
-                if prefix.owns(config.name().as_str()) {
-                    footprint.tokens.insert(config.service_hash().as_str().to_owned());
-                    footprint.tokens.insert(config.unique_service_id().value().to_string());
-                }
-                CallbackProgression::Continue
-            })
-        });
+        footprint.add_nodes(|name, _| prefix.owns(name));
+        footprint.add_services(|name| prefix.owns(name));
         footprint.add_port_ids();
         footprint
     }
@@ -289,31 +268,48 @@ impl RunFootprint {
     /// constellation, or beside any other user of iceoryx2, sees only files that belong
     /// to nothing alive.
     pub fn collect_live() -> Self {
-        quiet_iceoryx2_logs();
         let mut footprint = Self::default();
         let mut live_runs = BTreeSet::new();
+        footprint.add_nodes(|name, alive| {
+            if let Some(run) = run_id_of(name).filter(|_| alive) {
+                live_runs.insert(run.to_owned());
+            }
+            alive
+        });
+        footprint.add_services(|name| run_id_of(name).is_none_or(|run| live_runs.contains(run)));
+        footprint.add_port_ids();
+        footprint
+    }
+
+    /// Adds the nodes, alive or dead, for which `keep(name, alive)` holds.
+    fn add_nodes(&mut self, mut keep: impl FnMut(&str, bool) -> bool) {
+        quiet_iceoryx2_logs();
         let _ = Node::<ipc::Service>::list(Config::global_config(), |state| {
-            if let NodeState::Alive(v) = &state {
-                footprint.node_ids.insert(v.id().value().to_string());
-                footprint.tokens.insert(v.id().value().to_string());
-                if let Some(run) = run_id_of(&node_name_and_pid(v).0) {
-                    live_runs.insert(run.to_owned());
-                }
+            let (name, id, alive) = match &state {
+                NodeState::Alive(v) => (node_name_and_pid(v).0, v.id().value(), true),
+                NodeState::Dead(v) => (node_name_and_pid(v).0, v.id().value(), false),
+                _ => return CallbackProgression::Continue,
+            };
+            if keep(&name, alive) {
+                self.node_ids.insert(id.to_string());
+                self.tokens.insert(id.to_string());
             }
             CallbackProgression::Continue
         });
+    }
+
+    /// Adds the services whose name `keep` accepts.
+    fn add_services(&mut self, keep: impl Fn(&str) -> bool) {
         let _ = while_sweeping(|| {
             ipc::Service::list(Config::global_config(), |details| {
                 let config = &details.static_details;
-                if run_id_of(config.name().as_str()).is_none_or(|run| live_runs.contains(run)) {
-                    footprint.tokens.insert(config.service_hash().as_str().to_owned());
-                    footprint.tokens.insert(config.unique_service_id().value().to_string());
+                if keep(config.name().as_str()) {
+                    self.tokens.insert(config.service_hash().as_str().to_owned());
+                    self.tokens.insert(config.unique_service_id().value().to_string());
                 }
                 CallbackProgression::Continue
             })
         });
-        footprint.add_port_ids();
-        footprint
     }
 
     /// Port ids are recorded as `iox2_<port-id>.port_tag` in each node's folder.
