@@ -11,7 +11,7 @@ use herding_policy::mission::MissionPlan;
 use herding_policy::reward::RewardVariant;
 use herding_policy::training::TrainingConfig;
 
-use super::{Verdict, print};
+use super::{Verdict, print, wrote};
 use crate::cli::{AblationArgs, BarrierArgs, CommArgs, ExperimentCommand, ExperimentCommon, RewardsArgs, ScaleArgs};
 use crate::experiment::{ablation, barrier, comm, comm_constellation, rewards, scale};
 use crate::mission::{load_scenario, load_strategy, threads};
@@ -68,9 +68,7 @@ fn run_scale(args: &ScaleArgs) -> Result<Verdict> {
     let title = format!("Table V: {trials} trials per row, seeds {}-{}", common.seed, common.seed + trials as u64 - 1);
     written.splice(0..0, scale::write_results(&out, &rows, &title)?);
     let mut report = scale::markdown(&rows);
-    for path in written {
-        report += &format!("wrote {}\n", path.display());
-    }
+    report += &wrote(&written);
     print(&report)?;
     Ok(Verdict::Success)
 }
@@ -101,9 +99,7 @@ fn run_barrier(args: &BarrierArgs) -> Result<Verdict> {
     let out = common.out.clone().unwrap_or_else(|| "out/experiment/barrier".into());
     let written = barrier::write_results(&out, &cells, &variants, &args.lambdas, &title)?;
     let mut report = barrier::markdown(&cells, &variants, &args.lambdas);
-    for path in written {
-        report += &format!("wrote {}\n", path.display());
-    }
+    report += &wrote(&written);
     print(&report)?;
     Ok(Verdict::Success)
 }
@@ -139,9 +135,7 @@ fn run_comm(args: &CommArgs) -> Result<Verdict> {
     let rows = args.broadcast.rows();
     let written = comm::write_results(&out, &cells, &args.radii, &args.losses, &rows, &title)?;
     let mut report = comm::markdown(&cells, &args.radii, &args.losses, &rows);
-    for path in written {
-        report += &format!("wrote {}\n", path.display());
-    }
+    report += &wrote(&written);
     print(&report)?;
     Ok(Verdict::Success)
 }
@@ -177,9 +171,7 @@ fn run_comm_constellation(args: &CommArgs, base: &MissionPlan, trials: usize) ->
             report += "\n";
         }
     }
-    for path in written {
-        report += &format!("wrote {}\n", path.display());
-    }
+    report += &wrote(&written);
     print(&report)?;
     Ok(Verdict::Success)
 }
@@ -226,9 +218,7 @@ fn run_ablation(args: &AblationArgs) -> Result<Verdict> {
     let (results, written) =
         ablation::run(&variants, shown_seed, common.seed, trials, threads(common.threads), &out, common.quiet)?;
     let mut report = ablation::markdown(&results, shown_seed);
-    for path in written {
-        report += &format!("wrote {}\n", path.display());
-    }
+    report += &wrote(&written);
     print(&report)?;
     Ok(Verdict::Success)
 }
@@ -286,9 +276,7 @@ fn run_rewards(args: &RewardsArgs) -> Result<Verdict> {
     }
     let written = rewards::write_results(&out, &runs, &learner)?;
     let mut report = rewards::markdown(&runs, &learner);
-    for path in written {
-        report += &format!("wrote {}\n", path.display());
-    }
+    report += &wrote(&written);
     print(&report)?;
     Ok(Verdict::Success)
 }

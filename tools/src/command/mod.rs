@@ -24,6 +24,11 @@ pub enum Verdict {
     Interrupted,
 }
 
+/// One "wrote PATH" line per file, for the end of a command's report.
+pub fn wrote<'a>(paths: impl IntoIterator<Item = &'a std::path::PathBuf>) -> String {
+    paths.into_iter().map(|path| format!("wrote {}\n", path.display())).collect()
+}
+
 /// Writes `text` to stdout (a closed pipe surfaces as an `io::Error` for `main`).
 pub fn print(text: &str) -> std::io::Result<()> {
     let mut out = std::io::stdout().lock();

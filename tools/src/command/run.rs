@@ -20,7 +20,7 @@ use herding_services::launch::{LaunchError, launch, programs_next_to_current_exe
 use herding_services::stage::monitor::files;
 use herding_services::summary::MissionReport;
 
-use super::{Verdict, print};
+use super::{Verdict, print, wrote};
 use crate::figures::{self, latency::LatencyFigure, latency::read_percentiles};
 use crate::mission::{load_strategy, print_team_note};
 
@@ -234,9 +234,7 @@ pub fn run(args: &RunArgs) -> Result<Verdict> {
         report
             .push_str(&format!("warning: {} shared-memory file(s) of the run remain\n", run.cleanup.files_left.len()));
     }
-    for path in written.iter().filter(|p| p.exists()) {
-        report.push_str(&format!("wrote {}\n", path.display()));
-    }
+    report += &wrote(written.iter().filter(|p| p.exists()));
     let budget_missed = run.budget_required && run.budget_met != Some(true);
     if budget_missed {
         report.push_str(&format!(

@@ -12,7 +12,7 @@ use herding_policy::evaluation::{OutcomeCounts, run_trials};
 use herding_policy::mission::MissionPlan;
 use serde::Serialize;
 
-use super::{progress_bar, write};
+use super::{markdown_grid, percent_beside_paper, progress_bar, write};
 use crate::figures::heat_map::HeatMap;
 use crate::mission::load_scenario;
 
@@ -148,29 +148,17 @@ fn find<'a>(cells: &'a [BarrierCell], variant: &Variant, lambda: f64) -> Option<
 }
 
 fn annotation(c: &BarrierCell) -> String {
-    match c.paper_percent {
-        Some(p) => format!("{:.0} % (paper {p:.0} %)", 100.0 * c.success_rate),
-        None => format!("{:.0} %", 100.0 * c.success_rate),
-    }
+    percent_beside_paper(c.success_rate, c.paper_percent)
 }
 
 /// The Markdown table: rows the variants, columns λ_str, "ours (paper)" in %.
 pub fn markdown(cells: &[BarrierCell], variants: &[Variant], lambdas: &[f64]) -> String {
-    let mut s = String::from("| strategy \\ λ_str |");
-    for l in lambdas {
-        s += &format!(" {l:.2} |");
-    }
-    s += "\n|---|";
-    s += &"---|".repeat(lambdas.len());
-    s += "\n";
-    for v in variants {
-        s += &format!("| {} |", v.label());
-        for &l in lambdas {
-            s += &find(cells, v, l).map_or(" – |".to_string(), |c| format!(" {} |", annotation(c)));
-        }
-        s += "\n";
-    }
-    s
+    let columns: Vec<String> = lambdas.iter().map(|l| format!("{l:.2}")).collect();
+    let rows: Vec<(String, Vec<Option<String>>)> = variants
+        .iter()
+        .map(|v| (v.label(), lambdas.iter().map(|&l| find(cells, v, l).map(annotation)).collect()))
+        .collect();
+    markdown_grid("strategy \\ λ_str", &columns, &rows)
 }
 
 /// The cells as CSV.

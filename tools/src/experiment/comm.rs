@@ -18,7 +18,7 @@ use herding_policy::mission::{LinkModel, MissionPlan};
 use herding_services::links::LossyLinks;
 use serde::Serialize;
 
-use super::{progress_bar, write};
+use super::{markdown_grid, percent_beside_paper, progress_bar, write};
 use crate::figures::heat_map::HeatMap;
 
 /// The paper's Table III, success rate in %, rows r_com = 4, 5, 6 m, columns loss 0.2..0.8.
@@ -131,27 +131,18 @@ pub fn run(plan: &CommPlan) -> Result<Vec<CommCell>> {
 /// The Markdown table: rows r_com (and r_com with the broadcast lost too), columns loss,
 /// "ours (paper)" in %.
 pub fn markdown(cells: &[CommCell], radii: &[f64], losses: &[f64], broadcast: &[bool]) -> String {
-    let mut s = String::from("| r_com \\ loss |");
-    for l in losses {
-        s += &format!(" {l} |");
-    }
-    s += "\n|---|";
-    s += &"---|".repeat(losses.len());
-    s += "\n";
-    for (r, b) in rows(radii, broadcast) {
-        s += &format!("| {} |", row_label(r, b));
-        for &l in losses {
-            s += &match find(cells, r, l, b) {
-                Some(c) => match c.paper_percent {
-                    Some(p) => format!(" {:.0} % (paper {p:.0} %) |", 100.0 * c.success_rate),
-                    None => format!(" {:.0} % |", 100.0 * c.success_rate),
-                },
-                None => " – |".to_string(),
-            };
-        }
-        s += "\n";
-    }
-    s
+    let columns: Vec<String> = losses.iter().map(f64::to_string).collect();
+    let rows: Vec<(String, Vec<Option<String>>)> = rows(radii, broadcast)
+        .into_iter()
+        .map(|(r, b)| {
+            let texts = losses
+                .iter()
+                .map(|&l| find(cells, r, l, b).map(|c| percent_beside_paper(c.success_rate, c.paper_percent)))
+                .collect();
+            (row_label(r, b), texts)
+        })
+        .collect();
+    markdown_grid("r_com \\ loss", &columns, &rows)
 }
 
 /// The cells as CSV.

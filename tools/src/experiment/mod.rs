@@ -44,3 +44,31 @@ pub fn write(dir: &Path, name: &str, text: &str) -> Result<std::path::PathBuf> {
     std::fs::write(&path, text).with_context(|| format!("cannot write {}", path.display()))?;
     Ok(path)
 }
+
+/// A success rate in %, with the paper's beside it where it has one: "80 % (paper 73 %)".
+pub fn percent_beside_paper(success_rate: f64, paper_percent: Option<f64>) -> String {
+    match paper_percent {
+        Some(p) => format!("{:.0} % (paper {p:.0} %)", 100.0 * success_rate),
+        None => format!("{:.0} %", 100.0 * success_rate),
+    }
+}
+
+/// A Markdown table of a grid of cells: the corner and column headers, then one row per
+/// label with its cells' texts ("–" where a cell is missing).
+pub fn markdown_grid(corner: &str, columns: &[String], rows: &[(String, Vec<Option<String>>)]) -> String {
+    let mut s = format!("| {corner} |");
+    for c in columns {
+        s += &format!(" {c} |");
+    }
+    s += "\n|---|";
+    s += &"---|".repeat(columns.len());
+    s += "\n";
+    for (label, cells) in rows {
+        s += &format!("| {label} |");
+        for cell in cells {
+            s += &format!(" {} |", cell.as_deref().unwrap_or("–"));
+        }
+        s += "\n";
+    }
+    s
+}
