@@ -76,6 +76,9 @@ fn run_scale(args: &ScaleArgs) -> Result<Verdict> {
 /// `herd experiment barrier`: Table IV.
 fn run_barrier(args: &BarrierArgs) -> Result<Verdict> {
     let common = &args.common;
+    if let Some(bad) = args.lambdas.iter().find(|l| !(l.is_finite() && **l > 0.0)) {
+        bail!("--lambdas: {bad} is not a threshold coefficient (a finite number above 0)");
+    }
     let trials = trials(common, 3);
     let variants = barrier::Variant::paper_rows();
     let plan = barrier::BarrierPlan {

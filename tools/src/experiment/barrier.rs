@@ -59,7 +59,7 @@ impl Variant {
     /// scenario of `defenders` defenders.
     pub fn overrides(&self, lambda: f64, defenders: usize) -> Vec<String> {
         vec![
-            format!("model.barrier_coefficient={lambda}"),
+            format!("model.barrier_coefficient={lambda:?}"),
             format!("model.transfer.barrier_correction={}", self.correction),
             format!("defenders.count={}", defenders + self.extra_defenders),
         ]
