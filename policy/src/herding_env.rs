@@ -22,7 +22,7 @@
 
 use herding::Outcome;
 use herding::formation::{Formation, FormationRate};
-use herding::scenario::{HiddenSource, InitKind, Scenario};
+use herding::scenario::{HiddenSource, InitKind, InitialState, Scenario};
 use herding::scripted::ScriptedStrategy;
 use herding::world::{
     DefenderStrategy, MissionContext, Observation, PerfectLinks, START_STREAM, World, WorldOptions, mission_rng,
@@ -42,6 +42,18 @@ pub const FIXED_HIDDEN_EPISODES: usize = 2000;
 /// The training step cap (100 s; truncated, bootstrapped): shorter episodes, more starts.
 pub const TRAINING_STEP_CAP: u32 = 1000;
 
+/// What the defenders other than defender 0 execute on a learner step.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum TeamRule {
+    /// project(π(s_i) + (a − π(s_0))) with π the team actor ([`HerdingEnv::set_team_actor`]):
+    /// each defender adds the learner's deviation to its own policy action (`herd train`).
+    #[default]
+    PolicyOffset,
+    /// Every defender executes the learner's action a on its own estimate θ_i (no team actor:
+    /// the centralised view a Gymnasium agent has).
+    SameAction,
+}
+
 /// How the episodes of a [`HerdingEnv`] are drawn and scored.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct HerdingEnvConfig {
@@ -58,6 +70,8 @@ pub struct HerdingEnvConfig {
     /// Whether the state observes the swarm's relative velocity (false: the "without
     /// velocity observation" ablation of SPEC.md §8, trained so).
     pub velocity_observation: bool,
+    /// What the other defenders execute on a learner step.
+    pub team: TeamRule,
 }
 
 impl Default for HerdingEnvConfig {
@@ -69,6 +83,7 @@ impl Default for HerdingEnvConfig {
             step_cap: TRAINING_STEP_CAP,
             options: WorldOptions { end_on_surround: true, ..WorldOptions::default() },
             velocity_observation: true,
+            team: TeamRule::PolicyOffset,
         }
     }
 }
@@ -99,6 +114,9 @@ impl HerdingStepInfo {
 enum TeamMode {
     /// The learner's action for s_0; other states through the team actor plus the same offset.
     Learner { state0: [f32; STATE_FEATURES], action0: [f32; ACTION_COMPONENTS] },
+    /// Each defender i executes its own normalised action `actions[i]`, projected (the
+    /// multi-agent view: [`HerdingEnv::step_defenders`]).
+    PerDefender { actions: Vec<[f32; ACTION_COMPONENTS]> },
     /// The scripted strategy, each action perturbed by `noise`; defender 0's pair is recorded.
     Teacher {
         noise: [f32; ACTION_COMPONENTS],
@@ -114,6 +132,7 @@ struct TeamDecider {
     actions: ActionMap,
     script: ScriptedStrategy,
     mode: TeamMode,
+    rule: TeamRule,
 }
 
 impl TeamDecider {
@@ -129,6 +148,9 @@ impl TeamDecider {
         state0: &[f32; STATE_FEATURES],
         action0: &[f32; ACTION_COMPONENTS],
     ) -> Vec<FormationRate> {
+        if self.rule == TeamRule::SameAction {
+            return vec![self.actions.to_rate(action0.as_slice()); states.len()];
+        }
         let mut batch: Vec<f32> = states.concat();
         batch.extend_from_slice(state0);
         let actions = self.policy.normalised_actions(&batch);
@@ -156,6 +178,11 @@ impl DefenderStrategy for TeamDecider {
     }
 
     fn decide(&mut self, defender: usize, observation: &Observation, own: &Formation) -> FormationRate {
+        if let TeamMode::PerDefender { actions } = &self.mode {
+            let mut u = actions.get(defender).copied().unwrap_or([0.0; ACTION_COMPONENTS]);
+            self.actions.project(&mut u);
+            return self.actions.to_rate(&u);
+        }
         let state = self.state_of(observation, own);
         match &mut self.mode {
             TeamMode::Learner { state0, action0 } => {
@@ -171,6 +198,7 @@ impl DefenderStrategy for TeamDecider {
                 }
                 self.actions.to_rate(&executed)
             }
+            TeamMode::PerDefender { .. } => unreachable!("answered above"),
         }
     }
 
@@ -182,7 +210,7 @@ impl DefenderStrategy for TeamDecider {
                     own.iter().map(|theta| self.state_of(observation, theta)).collect();
                 self.learner_rates(&states, &state0, &action0)
             }
-            TeamMode::Teacher { .. } => {
+            TeamMode::Teacher { .. } | TeamMode::PerDefender { .. } => {
                 own.iter().enumerate().map(|(i, theta)| self.decide(i, observation, theta)).collect()
             }
         }
@@ -199,6 +227,23 @@ pub struct HerdingEnv {
     episodes_started: usize,
     start: InitKind,
     hidden_drawn: bool,
+    initial: Option<InitialState>,
+}
+
+/// What one multi-agent step ([`HerdingEnv::step_defenders`]) returns: one state and one
+/// reward per defender, the episode flags shared by the team.
+#[derive(Clone, Debug, PartialEq)]
+pub struct TeamStepOutcome {
+    /// s'_i per defender (its own estimate θ_i on the next observation).
+    pub states: Vec<[f32; STATE_FEATURES]>,
+    /// r_i per defender: the reward of SPEC.md §7 scored with θ_i (unscaled).
+    pub rewards: Vec<f64>,
+    /// Breach or surround (or delivery) ended the episode.
+    pub terminal: bool,
+    /// The World's time-out or the step cap cut the episode.
+    pub truncated: bool,
+    /// Defender 0's facts of the step.
+    pub info: HerdingStepInfo,
 }
 
 impl HerdingEnv {
@@ -215,6 +260,7 @@ impl HerdingEnv {
                 actions: ActionMap::new(scenario.model.action_bounds),
                 script: ScriptedStrategy::default(),
                 mode: TeamMode::Learner { state0: [0.0; STATE_FEATURES], action0: [0.0; ACTION_COMPONENTS] },
+                rule: config.team,
             },
             scenario,
             config,
@@ -223,6 +269,7 @@ impl HerdingEnv {
             episodes_started: 0,
             start: InitKind::Front,
             hidden_drawn: false,
+            initial: None,
         }
     }
 
@@ -269,6 +316,7 @@ impl HerdingEnv {
         let start = self.scenario.sample_start(&mut mission_rng(seed, START_STREAM), self.config.init, Some(hidden));
         self.start = start.init;
         self.hidden_drawn = hidden == HiddenSource::Drawn;
+        self.initial = Some(start.clone());
         let world = World::new(&self.scenario, start, seed, self.config.options);
         self.team.reset(&world.context);
         self.world = Some(world);
@@ -281,13 +329,52 @@ impl HerdingEnv {
         self.world.as_ref()
     }
 
+    /// The start of the running mission (for its trajectory figure), if any.
+    pub fn initial_state(&self) -> Option<&InitialState> {
+        self.initial.as_ref()
+    }
+
     /// Defender 0's state on the observation the next step will make (the sensing
     /// stage is cloned, so the mission is not disturbed).
     fn peek_state(&self) -> [f32; STATE_FEATURES] {
-        let Some(world) = &self.world else { return [0.0; STATE_FEATURES] };
+        self.peek_states(1).first().copied().unwrap_or([0.0; STATE_FEATURES])
+    }
+
+    /// The states of the first `count` defenders on the observation the next step will make.
+    fn peek_states(&self, count: usize) -> Vec<[f32; STATE_FEATURES]> {
+        let Some(world) = &self.world else { return vec![[0.0; STATE_FEATURES]; count] };
         let mut sensing = world.sensing.clone();
         let (observation, _) = sensing.observe(world.step, &world.defenders, &world.attackers, &world.context);
-        self.team.state_of(&observation, &world.defender_stages[0].theta)
+        world.defender_stages.iter().take(count).map(|stage| self.team.state_of(&observation, &stage.theta)).collect()
+    }
+
+    /// Every defender's state s_i (its own estimate θ_i on the observation the next step
+    /// will make): the observations of the multi-agent view.
+    pub fn defender_states(&self) -> Vec<[f32; STATE_FEATURES]> {
+        self.peek_states(self.world.as_ref().map_or(0, |w| w.defender_stages.len()))
+    }
+
+    /// One step in which each defender i executes its own normalised action `actions[i]`
+    /// (projected; a missing one is zero) on its own estimate, negotiation included; each
+    /// defender's reward is scored with its own θ_i.
+    pub fn step_defenders(&mut self, actions: &[[f32; ACTION_COMPONENTS]]) -> TeamStepOutcome {
+        self.team.mode = TeamMode::PerDefender { actions: actions.to_vec() };
+        let outcome = self.advance();
+        let rewards = match &self.world {
+            Some(world) => world
+                .defender_stages
+                .iter()
+                .map(|stage| step_reward(world, &stage.theta, self.config.reward).total)
+                .collect(),
+            None => Vec::new(),
+        };
+        TeamStepOutcome {
+            states: self.defender_states(),
+            rewards,
+            terminal: outcome.terminal,
+            truncated: outcome.truncated,
+            info: outcome.info,
+        }
     }
 
     /// Steps the World with the current team mode and scores the step.
@@ -299,34 +386,45 @@ impl HerdingEnv {
             return StepOutcome { state: self.state.to_vec(), reward: 0.0, terminal: true, truncated: false, info };
         };
         world.step(&mut self.team, &mut PerfectLinks);
-        let Some(record) = world.last.as_ref() else { unreachable!("World::step leaves its record") };
-        let event = if record.breach {
-            StepEvent::Breach
-        } else if record.surrounded {
-            StepEvent::Surrounded
-        } else {
-            StepEvent::Ongoing
-        };
-        let theta0 = world.defender_stages[0].theta;
-        let inputs = RewardInputs {
-            swarm_centre: record.true_swarm_centre,
-            protected_centre: world.context.protected.centre,
-            protected_radius: world.context.protected.radius,
-            formation_centroid: theta0.centroid,
-            formation_heading: theta0.heading,
-            non_escape_angle: record.non_escape_angle,
-            env_scale: world.context.model.env_scale,
-            event,
-        };
-        let terms = reward_terms(&inputs, reward);
+        let terms = step_reward(world, &world.defender_stages[0].theta, reward);
         let outcome = world.outcome;
         let step = world.step;
-        let terminal = matches!(outcome, Some(Outcome::Breach | Outcome::Surrounded | Outcome::Delivered));
-        let truncated = !terminal && (outcome.is_some() || step >= cap);
+        let (terminal, truncated) = episode_end(outcome, step, cap);
         self.state = self.peek_state();
         let info = HerdingStepInfo { outcome, terms, step, start, hidden_drawn };
         StepOutcome { state: self.state.to_vec(), reward: terms.total, terminal, truncated, info }
     }
+}
+
+/// The reward of the World's latest step scored for a defender whose estimate is `theta`
+/// (SPEC.md §7: the true post-step swarm, φ_nea of the step record, θ's centroid and heading).
+pub(crate) fn step_reward(world: &World, theta: &Formation, variant: RewardVariant) -> RewardTerms {
+    let Some(record) = world.last.as_ref() else { return RewardTerms::default() };
+    let event = if record.breach {
+        StepEvent::Breach
+    } else if record.surrounded {
+        StepEvent::Surrounded
+    } else {
+        StepEvent::Ongoing
+    };
+    let inputs = RewardInputs {
+        swarm_centre: record.true_swarm_centre,
+        protected_centre: world.context.protected.centre,
+        protected_radius: world.context.protected.radius,
+        formation_centroid: theta.centroid,
+        formation_heading: theta.heading,
+        non_escape_angle: record.non_escape_angle,
+        env_scale: world.context.model.env_scale,
+        event,
+    };
+    reward_terms(&inputs, variant)
+}
+
+/// (terminal, truncated) of a training episode after `step` steps: breach, surround and
+/// delivery are terminal; the World's time-out or the step cap `cap` truncate.
+pub(crate) fn episode_end(outcome: Option<Outcome>, step: u32, cap: u32) -> (bool, bool) {
+    let terminal = matches!(outcome, Some(Outcome::Breach | Outcome::Surrounded | Outcome::Delivered));
+    (terminal, !terminal && (outcome.is_some() || step >= cap))
 }
 
 impl Environment for HerdingEnv {
@@ -386,7 +484,7 @@ impl Demonstrator for HerdingEnv {
         let outcome = self.advance();
         let record = match &self.team.mode {
             TeamMode::Teacher { record, .. } => *record,
-            TeamMode::Learner { .. } => None,
+            TeamMode::Learner { .. } | TeamMode::PerDefender { .. } => None,
         };
         // Guiding steps (and a finished mission) do not consult the script: no label.
         let (label, executed) = match record {
@@ -481,6 +579,40 @@ mod tests {
             assert_eq!(outcome.reward, s.outcome.reward);
             assert_eq!(outcome.state, s.outcome.state);
         }
+    }
+
+    #[test]
+    fn the_multi_agent_step_gives_each_defender_its_own_state_and_reward() {
+        let mut team = env(TRAINING_STEP_CAP);
+        team.reset(4);
+        let n = team.world().unwrap().defenders.len();
+        let states = team.defender_states();
+        assert_eq!(states.len(), n);
+        assert_eq!(states[0].to_vec(), team.state.to_vec(), "defender 0's state is the single-agent one");
+        // Everyone executing the same action is the single-agent step with TeamRule::SameAction.
+        let mut same = HerdingEnv::new(
+            Scenario::builtin("train").unwrap(),
+            HerdingEnvConfig { team: TeamRule::SameAction, ..HerdingEnvConfig::default() },
+        );
+        same.reset(4);
+        let action = [0.4, -0.2, 0.1, 0.0, -0.3];
+        for _ in 0..40 {
+            let joint = team.step_defenders(&vec![action; n]);
+            let single = same.step(&action);
+            assert_eq!(joint.states[0].to_vec(), single.state);
+            assert_eq!(joint.rewards[0], single.reward);
+            assert_eq!((joint.terminal, joint.truncated), (single.terminal, single.truncated));
+        }
+        // Different actions per defender change the estimates, hence states and rewards.
+        let mut actions = vec![[0.0; ACTION_COMPONENTS]; n];
+        actions[1] = [1.0, 1.0, 1.0, 1.0, 1.0];
+        let mut last = team.step_defenders(&actions);
+        for _ in 0..5 {
+            last = team.step_defenders(&actions);
+        }
+        assert_eq!(last.rewards.len(), n);
+        assert_ne!(last.states[0], last.states[1], "defender 1 moved its own estimate");
+        assert!(last.rewards.iter().all(|r| r.is_finite()));
     }
 
     #[test]

@@ -25,7 +25,9 @@
 //! - [`choice`]: the scripted or the learned strategy by name, loaded once;
 //! - [`mission`]: one mission in process (scenario, strategy, options, links);
 //! - [`evaluation`]: many missions in parallel and their statistics;
-//! - [`herding_env`]: the herding task as an [`environment::Environment`] with its teacher;
+//! - [`herding_env`]: the herding task as an [`environment::Environment`] with its teacher,
+//!   and its multi-agent view (one state, action and reward per defender);
+//! - [`vector_env`]: many herding missions stepped together across threads, auto-reset;
 //! - [`herding_training`]: `herd train` as a library call (checkpoints, validation, evaluation).
 
 pub mod action_map;
@@ -49,3 +51,4 @@ pub mod state_encoding;
 pub mod strategy;
 pub mod toy;
 pub mod training;
+pub mod vector_env;

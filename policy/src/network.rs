@@ -95,6 +95,37 @@ fn soft_update_linear(target: Linear, online: &Linear, tau: f64) -> Linear {
     Linear { weight, bias }
 }
 
+/// One dense layer as plain numbers, for exchange with other frameworks (the Python
+/// package): `weight` row-major `[d_in, d_out]` so that y = x W + b, `bias` `[d_out]`.
+/// (A torch `nn.Linear` stores the transpose: its `weight` is `[d_out, d_in]`.)
+#[derive(Clone, Debug, PartialEq)]
+pub struct LayerValues {
+    /// Inputs of the layer.
+    pub d_in: usize,
+    /// Outputs of the layer.
+    pub d_out: usize,
+    /// W, `d_in × d_out` values, row-major.
+    pub weight: Vec<f32>,
+    /// b, `d_out` values.
+    pub bias: Vec<f32>,
+}
+
+impl LayerValues {
+    fn of(layer: &Linear) -> Self {
+        let [d_in, d_out] = layer.weight.val().dims();
+        let weight = tensor_values(layer.weight.val());
+        let bias = layer.bias.as_ref().map_or_else(|| vec![0.0; d_out], |b| tensor_values(b.val()));
+        Self { d_in, d_out, weight, bias }
+    }
+
+    fn linear(&self, device: &Device) -> Linear {
+        Linear {
+            weight: Param::from_data(TensorData::new(self.weight.clone(), [self.d_in, self.d_out]), device),
+            bias: Some(Param::from_data(TensorData::new(self.bias.clone(), [self.d_out]), device)),
+        }
+    }
+}
+
 /// The deterministic policy π(s): `state-hidden-hidden-action`, ReLU, ReLU, tanh.
 #[derive(Module, Debug)]
 pub struct Actor {
@@ -151,6 +182,50 @@ impl Actor {
     /// The device its weights live on.
     pub fn device(&self) -> Device {
         self.input.weight.val().device()
+    }
+
+    /// The weights and biases of the three layers, input first, as plain numbers.
+    pub fn layer_values(&self) -> [LayerValues; 3] {
+        self.layers().map(LayerValues::of)
+    }
+
+    /// An actor of three layers given as plain numbers, input first, on `device`. Says what
+    /// is wrong when a layer's sizes disagree with its values, the layers do not chain, or a
+    /// value is not finite.
+    pub fn from_layer_values(layers: &[LayerValues; 3], device: &Device) -> Result<Self, String> {
+        for (k, layer) in layers.iter().enumerate() {
+            if layer.weight.len() != layer.d_in * layer.d_out || layer.bias.len() != layer.d_out {
+                return Err(format!(
+                    "layer {k}: a [{}, {}] layer needs {} weights and {} biases, got {} and {}",
+                    layer.d_in,
+                    layer.d_out,
+                    layer.d_in * layer.d_out,
+                    layer.d_out,
+                    layer.weight.len(),
+                    layer.bias.len()
+                ));
+            }
+            if layer.weight.iter().chain(&layer.bias).any(|v| !v.is_finite()) {
+                return Err(format!("layer {k} holds a value that is not finite"));
+            }
+        }
+        for k in 0..2 {
+            if layers[k].d_out != layers[k + 1].d_in {
+                return Err(format!(
+                    "layer {k} gives {} outputs but layer {} takes {} inputs",
+                    layers[k].d_out,
+                    k + 1,
+                    layers[k + 1].d_in
+                ));
+            }
+        }
+        if layers[0].d_out != layers[1].d_out {
+            return Err(format!(
+                "both hidden layers must have one width, got {} and {}",
+                layers[0].d_out, layers[1].d_out
+            ));
+        }
+        Ok(Self::from_layers(layers[0].linear(device), layers[1].linear(device), layers[2].linear(device)))
     }
 }
 
@@ -251,6 +326,23 @@ pub fn matrix(values: Vec<f32>, rows: usize, cols: usize, device: &Device) -> Te
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn an_actor_rebuilt_from_its_layer_values_acts_identically() {
+        let device = ComputeBackend::default().device();
+        let actor = Actor::new(NetworkShape::default(), 5, &device);
+        let values = actor.layer_values();
+        assert_eq!((values[0].d_in, values[0].d_out, values[2].d_out), (12, 128, 5));
+        let copy = Actor::from_layer_values(&values, &device).unwrap();
+        let states = matrix((0..24).map(|k| k as f32 / 24.0 - 0.5).collect(), 2, 12, &device);
+        assert_eq!(tensor_values(actor.forward(states.clone())), tensor_values(copy.forward(states)));
+        let mut broken = values.clone();
+        broken[1].d_in = 64;
+        assert!(Actor::from_layer_values(&broken, &device).unwrap_err().contains("layer 1"));
+        let mut nan = values;
+        nan[2].bias[0] = f32::NAN;
+        assert!(Actor::from_layer_values(&nan, &device).unwrap_err().contains("not finite"));
+    }
 
     fn small() -> NetworkShape {
         NetworkShape { state_dim: 3, action_dim: 2, hidden: 8 }

@@ -8,7 +8,7 @@
 mod cli;
 mod command;
 mod experiment;
-mod figures;
+use herding_tools::figures;
 mod mission;
 
 use std::process::ExitCode;

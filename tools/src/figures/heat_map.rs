@@ -7,8 +7,11 @@ use super::Figure;
 
 /// A grid of success rates in [0, 1], one row per r_com, one column per loss.
 pub struct HeatMap {
+    /// The heading drawn above the grid.
     pub title: String,
+    /// The label of each row.
     pub rows: Vec<String>,
+    /// The label of each column.
     pub columns: Vec<String>,
     /// values[row][column]; None for a cell not run.
     pub values: Vec<Vec<Option<f64>>>,

@@ -21,6 +21,7 @@ struct Panel<'a> {
 /// The series of the figure, one value per step.
 #[derive(Clone, Debug)]
 pub struct MetricsFigure {
+    /// The heading drawn above the panels.
     pub title: String,
     /// Time of each step, s.
     pub times: Vec<f64>,

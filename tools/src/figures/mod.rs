@@ -57,6 +57,19 @@ pub fn save(figure: &impl Figure, dir: &Path, stem: &str) -> Result<Vec<PathBuf>
     Ok(vec![png, svg])
 }
 
+/// `figure` drawn into memory: (width, height, RGB bytes row by row, 3 per pixel), what a
+/// Gymnasium `render()` returns.
+pub fn rgb_pixels(figure: &impl Figure) -> Result<(u32, u32, Vec<u8>)> {
+    let (width, height) = figure.size();
+    let mut pixels = vec![0u8; width as usize * height as usize * 3];
+    {
+        let root = BitMapBackend::with_buffer(&mut pixels, (width, height)).into_drawing_area();
+        figure.draw(&root).map_err(|e| anyhow!("cannot draw the figure: {e}"))?;
+        root.present().map_err(|e| anyhow!("cannot finish the figure: {e}"))?;
+    }
+    Ok((width, height, pixels))
+}
+
 /// Draws the legend of `chart`'s labelled series at `position`, in the one style of
 /// every figure (a light box with a thin border).
 pub fn draw_legend<'a, DB: DrawingBackend + 'a, CT: CoordTranslate>(

@@ -23,6 +23,7 @@ pub type Band = (Vec<f64>, Vec<f64>);
 
 /// Lines over time in stacked panels, one panel per series group.
 pub struct PanelLines {
+    /// The heading drawn above the panels.
     pub title: String,
     /// The abscissa of each sample (time in s, or an episode index).
     pub times: Vec<f64>,

@@ -23,9 +23,13 @@ const STRING: RGBColor = RGBColor(40, 40, 40);
 /// The data of the figure; frame 0 is the start, frame k the state after step k.
 #[derive(Clone, Debug)]
 pub struct TrajectoryFigure {
+    /// The heading drawn above the scene.
     pub title: String,
+    /// The protected area.
     pub protected: Disk,
+    /// The safe area.
     pub safe: Disk,
+    /// The obstacles of the scene.
     pub obstacles: Vec<Disk>,
     /// `defenders[k][i]`: defender i at frame k.
     pub defenders: Vec<Vec<Vec2>>,
