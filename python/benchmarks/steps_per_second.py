@@ -8,7 +8,9 @@ DIR is a checkout of github.com/WZZ-Wangzhaozong/formation_decision_herding (not
 is part of this repository). Their environment imports torch only to wrap the state in a
 tensor; when torch is not installed a stand-in that returns a numpy array is used, so what
 is timed is their physics, state and reward: `update(a)`, `global_trans_to_local()` and
-`situation_calculation()`, one environment step as their training loop takes it.
+`situation_calculation()`, one environment step as their training loop takes it. Their
+scene modes 'ablation' (8 + 3) and '50vs20' set no attacker limits: those of their mode
+'30' (1.5 m/s, 10 m/s^2) are used.
 """
 
 import argparse
@@ -52,16 +54,27 @@ def ours_single(scenario, seconds):
     return steps / (time.perf_counter() - start)
 
 
+class _Tensor(np.ndarray):
+    """What the torch stand-in's `tensor` returns: an array that can be moved `to` a device."""
+
+    def to(self, device):
+        return self
+
+
 def load_authors(folder, mode):
     """Their `Herding_Env_1108` module with `Scene_para.mode` set to `mode`."""
     sys.path.insert(0, folder)
-    if importlib.util.find_spec("torch") is None:
+    if "torch" not in sys.modules and importlib.util.find_spec("torch") is None:
         stand_in = types.ModuleType("torch")
-        stand_in.tensor = lambda values, **_: np.asarray(values, dtype=np.float32)
+        stand_in.tensor = lambda values, **_: np.asarray(values, dtype=np.float32).view(_Tensor)
         stand_in.float32 = np.float32
+        stand_in.device = lambda name: name
+        stand_in.cuda = types.SimpleNamespace(is_available=lambda: False)
         sys.modules["torch"] = stand_in
     source = open(f"{folder}/Scene_para.py", encoding="utf-8").read()
-    source = source.replace("mode = '30'", f"mode = '{mode}'", 1)
+    # Their scene modes ('ablation', '50vs20') set no attacker speed limits; the limits of
+    # their training mode '30' (1.5 m/s, 10 m/s^2) stand in, set before the mode's own lines.
+    source = source.replace("mode = '30'", f"mode = '{mode}'\nmax_va = 1.5\nmax_ua = 10.0", 1)
     scene = types.ModuleType("Scene_para")
     scene.__file__ = f"{folder}/Scene_para.py"
     exec(compile(source, scene.__file__, "exec"), scene.__dict__)

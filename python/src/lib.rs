@@ -2,10 +2,10 @@
 //! a `herding-policy` type; the Gymnasium and PettingZoo classes of `python/herding/` wrap
 //! them (spaces, `render`, dictionaries of agents).
 //!
-//! - [`environment::Env`]: one mission as a single-agent task ([`HerdingEnv`]);
-//! - [`environment::TeamEnv`]: one mission, one agent per defender (the multi-agent view);
-//! - [`vector::VecEnv`]: many missions stepped in Rust across threads, auto-reset;
-//! - [`policy::Policy`]: a trained actor, the shipped one or a checkpoint, and the
+//! - `environment::Env`: one mission as a single-agent task (`herding_policy::herding_env::HerdingEnv`);
+//! - `environment::TeamEnv`: one mission, one agent per defender (the multi-agent view);
+//! - `vector::VecEnv`: many missions stepped in Rust across threads, auto-reset;
+//! - `policy::Policy`: a trained actor, the shipped one or a checkpoint, and the
 //!   exchange of its weights with other frameworks.
 //!
 //! Every array crosses as numpy: states `float32 [.., 12]`, actions `float32 [.., 5]`
