@@ -13,11 +13,12 @@
 
 use serde::{Deserialize, Serialize};
 
+use std::collections::HashMap;
 use std::f64::consts::PI;
 
 use crate::attackers::kernel_derivative;
 use crate::connectivity::cliques::maximal_cliques_containing;
-use crate::connectivity::fiedler::{clique_algebraic_connectivity_gradient, edge_weight};
+use crate::connectivity::fiedler::{CliqueConnectivity, edge_weight};
 use crate::connectivity::{ProtectedGraph, barrier_derivative};
 use crate::dynamics::Robot;
 use crate::geometry::Disk;
@@ -105,12 +106,32 @@ pub struct ControlInputs<'a> {
 
 /// u_f, u_a and u_c for defender `i`.
 pub fn control_terms(i: usize, inputs: &ControlInputs<'_>, gains: &ControlGains) -> ControlTerms {
+    terms_with(i, inputs, gains, &mut CliqueSolutions::default())
+}
+
+/// u_f, u_a and u_c for every defender, in index order: what [`control_terms`] gives for
+/// each, with each clique's eigen-problem solved once for all its members.
+pub fn team_control_terms(inputs: &ControlInputs<'_>, gains: &ControlGains) -> Vec<ControlTerms> {
+    let mut solutions = CliqueSolutions::default();
+    (0..inputs.defenders.len()).map(|i| terms_with(i, inputs, gains, &mut solutions)).collect()
+}
+
+/// The cliques of one step already solved, by their member bitset: None for one whose λ2
+/// provably reaches δ2 (it contributes zero).
+type CliqueSolutions = HashMap<u64, Option<CliqueConnectivity>>;
+
+fn terms_with(
+    i: usize,
+    inputs: &ControlInputs<'_>,
+    gains: &ControlGains,
+    solutions: &mut CliqueSolutions,
+) -> ControlTerms {
     let me = &inputs.defenders[i];
     let formation = gains.k_p * (inputs.slots[i] - me.position) + gains.k_v * (inputs.slot_velocities[i] - me.velocity);
     ControlTerms {
         formation,
         avoidance: clip_norm(avoidance_term(i, inputs, gains), inputs.max_command),
-        connectivity: clip_norm(connectivity_term(i, inputs, gains), inputs.max_command),
+        connectivity: clip_norm(connectivity_term(i, inputs, gains, solutions), inputs.max_command),
     }
 }
 
@@ -144,33 +165,35 @@ fn avoidance_term(i: usize, inputs: &ControlInputs<'_>, gains: &ControlGains) ->
 }
 
 /// u_c before saturation.
-fn connectivity_term(i: usize, inputs: &ControlInputs<'_>, gains: &ControlGains) -> Vec2 {
+fn connectivity_term(
+    i: usize,
+    inputs: &ControlInputs<'_>,
+    gains: &ControlGains,
+    solutions: &mut CliqueSolutions,
+) -> Vec2 {
     if gains.k_c == 0.0 || i >= inputs.graph.adjacency.len() {
         return Vec2::zeros();
     }
     let mut total = Vec2::zeros();
-    let mut points: Vec<Vec2> = Vec::new();
     for clique in maximal_cliques_containing(i, &inputs.graph.adjacency) {
         if clique.count_ones() < 2 {
             continue;
         }
-        points.clear();
-        let mut local = 0;
-        let mut bits = clique;
-        while bits != 0 {
-            let j = bits.trailing_zeros() as usize;
-            if j == i {
-                local = points.len();
+        // The members in index order, so i's place is the number of members below it.
+        let local = (clique & ((1u64 << i) - 1)).count_ones() as usize;
+        let solution = solutions.entry(clique).or_insert_with(|| {
+            let mut points = Vec::with_capacity(clique.count_ones() as usize);
+            let mut bits = clique;
+            while bits != 0 {
+                points.push(inputs.defenders[bits.trailing_zeros() as usize].position);
+                bits &= bits - 1;
             }
-            points.push(inputs.defenders[j].position);
-            bits &= bits - 1;
-        }
-        if lambda2_lower_bound(&points, inputs.comm_radius) >= gains.connectivity_ceiling {
-            continue;
-        }
-        let (lambda2, gradient) = clique_algebraic_connectivity_gradient(&points, inputs.comm_radius, local);
-        let slope = barrier_derivative(lambda2, gains.connectivity_floor, gains.connectivity_ceiling);
-        total -= gains.k_c * slope * gradient;
+            (lambda2_lower_bound(&points, inputs.comm_radius) < gains.connectivity_ceiling)
+                .then(|| CliqueConnectivity::of(points, inputs.comm_radius))
+        });
+        let Some(solution) = solution else { continue };
+        let slope = barrier_derivative(solution.lambda2(), gains.connectivity_floor, gains.connectivity_ceiling);
+        total -= gains.k_c * slope * solution.gradient(local);
     }
     total
 }
@@ -234,6 +257,39 @@ mod tests {
             };
             control_terms(i, &inputs, &ControlGains::default())
         }
+    }
+
+    #[test]
+    fn the_team_terms_are_each_defenders_own_to_the_last_bit() {
+        // Packed teams (many overlapping cliques near the barrier) and spread ones.
+        let mut rng = ChaCha8Rng::seed_from_u64(31);
+        let mut weak_cliques = 0;
+        for (n, spread) in [(8, 4.0), (20, 6.0), (50, 14.0), (50, 30.0)] {
+            let positions: Vec<Vec2> =
+                (0..n).map(|_| vec2(rng.random_range(-spread..spread), rng.random_range(-spread..spread))).collect();
+            // The graph is kept from the packed start while the team spreads out 22 %, as the
+            // protected graph's hysteresis keeps edges up to r_com: weak cliques appear.
+            let mut team = Team::at(&positions);
+            for robot in &mut team.robots {
+                robot.position *= 1.22;
+            }
+            let inputs = ControlInputs {
+                defenders: &team.robots,
+                slots: &team.slots,
+                slot_velocities: &team.slot_velocities,
+                obstacles: &team.obstacles,
+                graph: &team.graph,
+                comm_radius: R_COM,
+                max_command: 20.0,
+            };
+            let together = team_control_terms(&inputs, &ControlGains::default());
+            assert_eq!(together.len(), n);
+            for (i, terms) in together.iter().enumerate() {
+                assert_eq!(*terms, team.terms(i, 20.0), "defender {i} of {n}");
+            }
+            weak_cliques += together.iter().filter(|t| t.connectivity != Vec2::zeros()).count();
+        }
+        assert!(weak_cliques > 0, "some clique is weak, so the shared solutions are used");
     }
 
     /// |g'(0.6; 0.4, 0.8)|: x = 0.2, a x = π/2, so (π/2 + 1)/0.04.

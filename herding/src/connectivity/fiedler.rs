@@ -73,38 +73,78 @@ pub fn clique_algebraic_connectivity_gradient(points: &[Vec2], comm_radius: Real
     if n < 2 || local >= n {
         return (clique_algebraic_connectivity(points, comm_radius), Vec2::zeros());
     }
-    if n == 2 {
-        let offset = points[local] - points[1 - local];
-        let r = offset.norm();
-        let lambda2 = 2.0 * edge_weight(r, comm_radius);
-        if r < COINCIDENT {
-            return (lambda2, Vec2::zeros());
+    let clique = CliqueConnectivity::of(points.to_vec(), comm_radius);
+    (clique.lambda2(), clique.gradient(local))
+}
+
+/// One clique's λ2 with what dλ2/dp of any of its members needs: the eigen-decomposition
+/// is made once and serves every member (the controller asks it for each member in turn).
+/// [`gradient`](Self::gradient) computes exactly what
+/// [`clique_algebraic_connectivity_gradient`] gives for that member.
+#[derive(Clone, Debug)]
+pub struct CliqueConnectivity {
+    points: Vec<Vec2>,
+    comm_radius: Real,
+    lambda2: Real,
+    /// The eigen-decomposition of the shifted Laplacian (three or more points) with the
+    /// width of the λ2 cluster.
+    eigen: Option<(SymmetricEigen<Real, nalgebra::Dyn>, Real)>,
+}
+
+impl CliqueConnectivity {
+    /// Solves the clique on `points` (two or more).
+    pub fn of(points: Vec<Vec2>, comm_radius: Real) -> Self {
+        if points.len() < 3 {
+            let lambda2 = clique_algebraic_connectivity(&points, comm_radius);
+            return Self { points, comm_radius, lambda2, eigen: None };
         }
-        return (lambda2, offset * (2.0 * edge_weight_derivative(r, comm_radius) / r));
+        let eigen = SymmetricEigen::new(shifted_laplacian(&points, comm_radius));
+        let lambda2 = eigen.eigenvalues.min();
+        let scale = eigen.eigenvalues.iter().fold(lambda2.abs(), |m, &e| m.max(e.abs()));
+        let tolerance = REPEATED_TOLERANCE * scale.max(Real::MIN_POSITIVE);
+        Self { points, comm_radius, lambda2, eigen: Some((eigen, tolerance)) }
     }
-    let eigen = SymmetricEigen::new(shifted_laplacian(points, comm_radius));
-    let lambda2 = eigen.eigenvalues.min();
-    let scale = eigen.eigenvalues.iter().fold(lambda2.abs(), |m, &e| m.max(e.abs()));
-    let tolerance = REPEATED_TOLERANCE * scale.max(Real::MIN_POSITIVE);
-    let mut gradient = Vec2::zeros();
-    let mut multiplicity = 0usize;
-    for (index, &value) in eigen.eigenvalues.iter().enumerate() {
-        if value - lambda2 > tolerance {
-            continue;
+
+    /// λ2 of the clique.
+    pub fn lambda2(&self) -> Real {
+        self.lambda2
+    }
+
+    /// dλ2/dp of `points[local]` (zero outside the clique or for fewer than two points).
+    pub fn gradient(&self, local: usize) -> Vec2 {
+        let (points, comm_radius) = (&self.points, self.comm_radius);
+        let n = points.len();
+        if n < 2 || local >= n {
+            return Vec2::zeros();
         }
-        let v = eigen.eigenvectors.column(index);
-        for j in (0..n).filter(|&j| j != local) {
-            let offset = points[local] - points[j];
+        let Some((eigen, tolerance)) = &self.eigen else {
+            let offset = points[local] - points[1 - local];
             let r = offset.norm();
             if r < COINCIDENT {
+                return Vec2::zeros();
+            }
+            return offset * (2.0 * edge_weight_derivative(r, comm_radius) / r);
+        };
+        let mut gradient = Vec2::zeros();
+        let mut multiplicity = 0usize;
+        for (index, &value) in eigen.eigenvalues.iter().enumerate() {
+            if value - self.lambda2 > *tolerance {
                 continue;
             }
-            let difference = v[local] - v[j];
-            gradient += offset * (difference * difference * edge_weight_derivative(r, comm_radius) / r);
+            let v = eigen.eigenvectors.column(index);
+            for j in (0..n).filter(|&j| j != local) {
+                let offset = points[local] - points[j];
+                let r = offset.norm();
+                if r < COINCIDENT {
+                    continue;
+                }
+                let difference = v[local] - v[j];
+                gradient += offset * (difference * difference * edge_weight_derivative(r, comm_radius) / r);
+            }
+            multiplicity += 1;
         }
-        multiplicity += 1;
+        gradient / multiplicity as Real
     }
-    (lambda2, gradient / multiplicity as Real)
 }
 
 /// L + s·11ᵀ/n with s above every eigenvalue of L: the constant vector (L's 0-mode)

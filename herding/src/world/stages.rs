@@ -14,7 +14,7 @@ use std::f64::consts::PI;
 
 use crate::attackers::{AttackerInputs, AttackerParams, attacker_commands};
 use crate::connectivity::ProtectedGraph;
-use crate::control::{ControlInputs, ControlTerms, control_terms};
+use crate::control::{ControlInputs, ControlTerms, team_control_terms};
 use crate::dynamics::{Limits, Robot, integrate_all};
 use crate::formation::slots::{layer_offset, slot};
 use crate::formation::transfer::deploy;
@@ -246,7 +246,7 @@ pub fn control_commands(
         comm_radius: m.comm_radius,
         max_command: ctx.defender_limits.u_max,
     };
-    (0..defenders.len()).map(|i| control_terms(i, &inputs, &m.control)).collect()
+    team_control_terms(&inputs, &m.control)
 }
 
 /// What the plant reports about one step.
