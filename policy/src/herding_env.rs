@@ -1,5 +1,6 @@
 //! The herding task as an [`Environment`] (SPEC.md §6–§9): one training episode is one
-//! mission of the train scenario, ended on the first true "surrounded"
+//! mission of the train scenario (or of one of its variants, drawn by the episode's seed:
+//! [`HerdingEnv::with_variants`]), ended on the first true "surrounded"
 //! (`WorldOptions::end_on_surround`), its teacher the scripted strategy ([`Demonstrator`]).
 //!
 //! ```text
@@ -27,6 +28,7 @@ use herding::scripted::ScriptedStrategy;
 use herding::world::{
     DefenderStrategy, MissionContext, Observation, PerfectLinks, START_STREAM, World, WorldOptions, mission_rng,
 };
+use rand::Rng;
 
 use crate::action_map::{ACTION_COMPONENTS, ActionMap};
 use crate::demonstrations::{Demonstrator, TeacherStep};
@@ -39,6 +41,9 @@ use crate::strategy::PolicyStrategy;
 
 /// Number of episodes with the fixed attacker set before they are drawn (SPEC.md §8).
 pub const FIXED_HIDDEN_EPISODES: usize = 2000;
+/// The generator stream of `mission_rng` that picks an episode's scenario variant (beside
+/// the World's start, sensing and perturbation streams 0-2).
+pub const VARIANT_STREAM: u64 = 7;
 /// The training step cap (100 s; truncated, bootstrapped): shorter episodes, more starts.
 pub const TRAINING_STEP_CAP: u32 = 1000;
 
@@ -219,7 +224,10 @@ impl DefenderStrategy for TeamDecider {
 
 /// The herding training task (see the module documentation).
 pub struct HerdingEnv {
+    /// The scenario of the running episode: one of `variants`.
     scenario: Scenario,
+    /// The scenarios episodes are drawn from, by seed (one: always the same).
+    variants: Vec<Scenario>,
     config: HerdingEnvConfig,
     team: TeamDecider,
     world: Option<World>,
@@ -262,6 +270,7 @@ impl HerdingEnv {
                 mode: TeamMode::Learner { state0: [0.0; STATE_FEATURES], action0: [0.0; ACTION_COMPONENTS] },
                 rule: config.team,
             },
+            variants: vec![scenario.clone()],
             scenario,
             config,
             world: None,
@@ -271,6 +280,30 @@ impl HerdingEnv {
             hidden_drawn: false,
             initial: None,
         }
+    }
+
+    /// An environment whose every episode draws its scenario from `variants` by its seed
+    /// (`mission_rng(seed, VARIANT_STREAM)`): a curriculum over, e.g., sensing noise or team
+    /// size. The variants must share the action box (the policy's action scale) and dt; the
+    /// first is the one reported before any episode. Says which differs otherwise.
+    pub fn with_variants(variants: Vec<Scenario>, config: HerdingEnvConfig) -> Result<Self, String> {
+        let Some(first) = variants.first() else { return Err("no scenario variants given".into()) };
+        for (k, variant) in variants.iter().enumerate() {
+            if variant.model.action_bounds != first.model.action_bounds {
+                return Err(format!("variant {k} has another action box than variant 0"));
+            }
+            if variant.model.dt != first.model.dt {
+                return Err(format!("variant {k} has dt {} s, variant 0 {} s", variant.model.dt, first.model.dt));
+            }
+        }
+        let mut env = Self::new(first.clone(), config);
+        env.variants = variants;
+        Ok(env)
+    }
+
+    /// The scenarios episodes are drawn from.
+    pub fn variants(&self) -> &[Scenario] {
+        &self.variants
     }
 
     /// The settings.
@@ -313,6 +346,10 @@ impl HerdingEnv {
 
     /// Starts the mission of `seed` with the fixed or drawn attacker set; returns s_0.
     fn start(&mut self, seed: u64, hidden: HiddenSource) -> Vec<f32> {
+        if self.variants.len() > 1 {
+            let pick = mission_rng(seed, VARIANT_STREAM).random_range(0..self.variants.len());
+            self.scenario = self.variants[pick].clone();
+        }
         let start = self.scenario.sample_start(&mut mission_rng(seed, START_STREAM), self.config.init, Some(hidden));
         self.start = start.init;
         self.hidden_drawn = hidden == HiddenSource::Drawn;
@@ -613,6 +650,36 @@ mod tests {
         assert_eq!(last.rewards.len(), n);
         assert_ne!(last.states[0], last.states[1], "defender 1 moved its own estimate");
         assert!(last.rewards.iter().all(|r| r.is_finite()));
+    }
+
+    #[test]
+    fn episodes_draw_their_scenario_variant_by_seed() {
+        let base = Scenario::builtin("train").unwrap();
+        let slope = Scenario::builtin_with("train", &["model.sensing.profile=\"slope\"".into()]).unwrap();
+        let variants = vec![base.clone(), slope.clone()];
+        let config = HerdingEnvConfig { step_cap: 5, ..HerdingEnvConfig::default() };
+        let mut env = HerdingEnv::with_variants(variants.clone(), config).unwrap();
+        let picks: Vec<bool> = (0..40)
+            .map(|seed| {
+                env.reset(seed);
+                env.scenario() == &slope
+            })
+            .collect();
+        assert!(picks.iter().filter(|&&p| p).count() > 10 && picks.iter().filter(|&&p| !p).count() > 10, "{picks:?}");
+        // The same seed, the same variant and the same start, in a second environment.
+        let mut again = HerdingEnv::with_variants(variants, config).unwrap();
+        for seed in [3, 17, 29] {
+            assert_eq!(again.reset(seed), env.reset(seed));
+            assert_eq!(again.scenario(), env.scenario());
+        }
+        // One variant is the plain environment.
+        let mut plain = HerdingEnv::new(base.clone(), config);
+        let mut single = HerdingEnv::with_variants(vec![base.clone()], config).unwrap();
+        assert_eq!(plain.reset(9), single.reset(9));
+        let mut other_box = base;
+        other_box.model.dt = 0.05;
+        let refused = HerdingEnv::with_variants(vec![slope, other_box], config).err().expect("another dt is refused");
+        assert!(refused.contains("dt"), "{refused}");
     }
 
     #[test]

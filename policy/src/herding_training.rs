@@ -80,13 +80,20 @@ pub enum TrainingError {
     /// An evaluation mission failed.
     #[error(transparent)]
     Mission(#[from] MissionError),
+    /// The scenario variants cannot be trained on together.
+    #[error("the training scenario variants do not fit together: {0}")]
+    Variants(String),
 }
 
 /// Everything a training run needs (the flags of `herd train`).
 #[derive(Clone, Debug)]
 pub struct TrainingPlan {
-    /// The scenario of the training episodes (normally the builtin `train`).
+    /// The scenario of the training episodes (normally the builtin `train`); validation
+    /// and the final evaluation run on it.
     pub scenario: Scenario,
+    /// More scenarios the training episodes are drawn from beside `scenario`, each episode
+    /// by its seed (a curriculum over noise or team size; empty: `scenario` only).
+    pub variants: Vec<Scenario>,
     /// Where the episodes start.
     pub init: InitKind,
     /// The reward form (SPEC.md §7).
@@ -128,6 +135,7 @@ impl TrainingPlan {
     pub fn new(scenario: Scenario, training: TrainingConfig, out: PathBuf) -> Self {
         Self {
             scenario,
+            variants: Vec::new(),
             init: InitKind::Mixed,
             reward: RewardVariant::StateDependent,
             velocity_observation: true,
@@ -480,7 +488,8 @@ fn prepare(plan: &TrainingPlan) -> Result<(TrainingRun<HerdingEnv>, CheckpointMe
         velocity_observation: plan.velocity_observation,
         ..HerdingEnvConfig::default()
     };
-    let env = HerdingEnv::new(plan.scenario.clone(), env_config);
+    let scenarios = std::iter::once(plan.scenario.clone()).chain(plan.variants.iter().cloned()).collect();
+    let env = HerdingEnv::with_variants(scenarios, env_config).map_err(TrainingError::Variants)?;
     let config = plan.training;
     let base = CheckpointMetadata {
         format_version: CHECKPOINT_FORMAT_VERSION,

@@ -134,3 +134,21 @@ fn a_missing_model_is_a_one_line_error() {
     let stderr = String::from_utf8_lossy(&output.stderr);
     assert!(stderr.contains("metadata.json"), "{stderr}");
 }
+
+#[test]
+fn training_variants_run_and_a_bad_variant_is_a_one_line_error() {
+    let _guard = shared();
+    let dir = temp_dir("variants");
+    let out = dir.to_str().unwrap();
+    let output =
+        tiny_train(out, &["--variant", "model.sensing.profile=\"slope\"", "--variant", "model.sensing.kalman=false"]);
+    assert_eq!(output.status.code(), Some(0), "{}", String::from_utf8_lossy(&output.stderr));
+    assert!(dir.join("model/actor.bpk").is_file());
+
+    let output = tiny_train(out, &["--variant", "model.sensing.kalman=false; model.no_such_key=1"]);
+    assert_eq!(output.status.code(), Some(2));
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert!(stderr.contains("training variant") && stderr.contains("no_such_key"), "{stderr}");
+    assert_eq!(stderr.trim().lines().count(), 1, "{stderr}");
+    let _ = std::fs::remove_dir_all(&dir);
+}

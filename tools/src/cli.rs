@@ -236,6 +236,12 @@ pub struct TrainArgs {
     /// Overrides one scenario key, e.g. `--set model.sensing.profile=off`; may be repeated.
     #[arg(long = "set", value_name = "KEY.PATH=VALUE")]
     pub overrides: Vec<String>,
+    /// One more scenario variant the training episodes are drawn from, each episode by its
+    /// seed: overrides on top of the scenario and `--set`, `;`-separated, e.g.
+    /// `--variant 'model.sensing.profile="slope"'` (a curriculum over noise or team size);
+    /// may be repeated. Validation and the final evaluation stay on the scenario itself.
+    #[arg(long = "variant", value_name = "KEY.PATH=VALUE[;...]")]
+    pub variants: Vec<String>,
 }
 
 #[cfg(test)]

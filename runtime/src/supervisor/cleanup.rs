@@ -25,8 +25,14 @@ use crate::node::{RunPrefix, quiet_iceoryx2_logs, run_id_of};
 /// after it creates it, so its creator died in between.
 pub const ABANDONED_SEGMENT_AGE: std::time::Duration = std::time::Duration::from_secs(1);
 
-/// Removes the zero-size iceoryx2 segments in `/dev/shm` older than `min_age`, and
-/// returns them.
+/// An iceoryx2 segment still write-only this long after it was made is abandoned: iceoryx2
+/// creates a dynamic storage with the owner's write permission alone and makes it readable
+/// once it is initialised, microseconds later, so its creator died in between.
+pub const UNINITIALISED_SEGMENT_AGE: std::time::Duration = std::time::Duration::from_secs(5);
+
+/// Removes the abandoned iceoryx2 segments in `/dev/shm`, and returns them: the zero-size
+/// ones older than `min_age`, and those still write-only (never initialised) older than
+/// `min_age` and `UNINITIALISED_SEGMENT_AGE` (5 s).
 ///
 /// A process killed between creating a service's dynamic config and sizing it leaves a
 /// zero-size `/dev/shm/iox2_*.dynamic`. iceoryx2 0.10 then waits without end in every call
@@ -35,15 +41,24 @@ pub const ABANDONED_SEGMENT_AGE: std::time::Duration = std::time::Duration::from
 /// soak hung in its shutdown, in `Service::list`, on a segment that a `herd run`
 /// SIGKILLed 20 ms after its start had left, until the file was removed by hand 2.5
 /// minutes later; it went on at once. Nobody can use such a segment, whoever made it.
+///
+/// A process killed between sizing a segment and initialising it leaves it write-only
+/// (seen: a 71-byte `iox2_*.event_mgmt` of mode 0200 after the early-kill test, on a
+/// machine loaded by a training run and a build); nobody can open it either, and no node
+/// record names it.
 pub fn remove_abandoned_segments(min_age: std::time::Duration) -> Vec<PathBuf> {
+    use std::os::unix::fs::PermissionsExt;
     let now = std::time::SystemTime::now();
+    let uninitialised_age = min_age.max(UNINITIALISED_SEGMENT_AGE);
     let mut removed = Vec::new();
     for entry in std::fs::read_dir(SHM_DIR).into_iter().flatten().flatten() {
         let path = entry.path();
         let ours = path.file_name().and_then(|n| n.to_str()).is_some_and(|n| n.starts_with("iox2_"));
         let Ok(meta) = entry.metadata() else { continue };
-        let old = meta.modified().is_ok_and(|t| now.duration_since(t).is_ok_and(|age| age >= min_age));
-        if ours && meta.is_file() && meta.len() == 0 && old && std::fs::remove_file(&path).is_ok() {
+        let age = meta.modified().ok().and_then(|t| now.duration_since(t).ok()).unwrap_or_default();
+        let unreadable = meta.permissions().mode() & 0o400 == 0;
+        let abandoned = (meta.len() == 0 && age >= min_age) || (unreadable && age >= uninitialised_age);
+        if ours && meta.is_file() && abandoned && std::fs::remove_file(&path).is_ok() {
             removed.push(path);
         }
     }
@@ -433,22 +448,34 @@ mod tests {
     }
 
     #[test]
-    fn only_old_zero_size_iceoryx2_segments_count_as_abandoned() {
+    fn only_old_zero_size_or_never_initialised_iceoryx2_segments_count_as_abandoned() {
+        use std::os::unix::fs::PermissionsExt;
         let name = |what: &str| PathBuf::from(format!("{SHM_DIR}/iox2_unit_{}_{what}.dynamic", std::process::id()));
         let (old_empty, new_empty, old_full) = (name("old-empty"), name("new-empty"), name("old-full"));
+        let (old_write_only, new_write_only) = (name("old-write-only"), name("new-write-only"));
         let an_hour_ago = std::time::SystemTime::now() - std::time::Duration::from_secs(3600);
-        for (path, bytes, age) in [(&old_empty, 0, true), (&new_empty, 0, false), (&old_full, 8, true)] {
+        for (path, bytes, age, mode) in [
+            (&old_empty, 0, true, 0o600),
+            (&new_empty, 0, false, 0o600),
+            (&old_full, 8, true, 0o600),
+            (&old_write_only, 71, true, 0o200),
+            (&new_write_only, 71, false, 0o200),
+        ] {
             let file = std::fs::File::create(path).unwrap();
             file.set_len(bytes).unwrap();
             if age {
                 file.set_modified(an_hour_ago).unwrap();
             }
+            file.set_permissions(std::fs::Permissions::from_mode(mode)).unwrap();
         }
         let removed = remove_abandoned_segments(std::time::Duration::from_secs(60));
-        let kept = (new_empty.exists(), old_full.exists());
-        let _ = (std::fs::remove_file(&new_empty), std::fs::remove_file(&old_full));
+        let kept = (new_empty.exists(), old_full.exists(), new_write_only.exists());
+        for path in [&new_empty, &old_full, &new_write_only] {
+            let _ = std::fs::remove_file(path);
+        }
         assert!(removed.contains(&old_empty) && !old_empty.exists());
-        assert_eq!(kept, (true, true), "a fresh one may be in creation; a sized one is in use");
+        assert!(removed.contains(&old_write_only) && !old_write_only.exists(), "never initialised, its maker died");
+        assert_eq!(kept, (true, true, true), "a fresh one may be in creation; a sized readable one is in use");
     }
 
     #[test]

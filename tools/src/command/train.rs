@@ -8,7 +8,7 @@
 //! the paper's Fig. 6). `--minutes` stops cleanly after the episode that crosses the
 //! budget; everything above is still written.
 
-use anyhow::{Result, anyhow};
+use anyhow::{Context, Result, anyhow};
 use herding_policy::herding_training::{RunningWindow, TrainRow, TrainingObserver, TrainingPlan, train};
 use herding_policy::training::TrainingConfig;
 use indicatif::{ProgressBar, ProgressStyle};
@@ -51,6 +51,17 @@ pub fn plan_of(args: &TrainArgs) -> Result<TrainingPlan> {
     }
     training.exploration_sigma = args.exploration_sigma;
     let mut plan = TrainingPlan::new(scenario, training, args.out.clone());
+    for variant in &args.variants {
+        let overrides: Vec<String> = args
+            .overrides
+            .iter()
+            .cloned()
+            .chain(variant.split(';').map(str::trim).filter(|o| !o.is_empty()).map(String::from))
+            .collect();
+        let scenario =
+            load_scenario(&args.scenario, &overrides).with_context(|| format!("training variant {variant:?}"))?;
+        plan.variants.push(scenario);
+    }
     plan.init = args.init;
     plan.reward = args.reward;
     plan.velocity_observation = !args.no_velocity_observation;
