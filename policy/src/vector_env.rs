@@ -113,7 +113,7 @@ impl VectorHerdingEnv {
 
     /// The seed of environment `k`'s episode `episode` after a reset with `seed`.
     pub fn episode_seed(&self, k: usize, episode: u64) -> u64 {
-        self.seed.wrapping_add(k as u64).wrapping_add((self.envs.len() as u64).wrapping_mul(episode))
+        episode_seed(self.seed, k, self.envs.len(), episode)
     }
 
     /// Starts every environment's episode 0; returns the states, `[num_envs, 12]`.
@@ -159,8 +159,7 @@ impl VectorHerdingEnv {
                     row.state = row.final_state;
                     if outcome.terminal || outcome.truncated {
                         *episode += 1;
-                        let next = seed.wrapping_add(k as u64).wrapping_add((n as u64).wrapping_mul(*episode));
-                        row.state.copy_from_slice(&env.reset(next)[..STATE_FEATURES]);
+                        row.state.copy_from_slice(&env.reset(episode_seed(seed, k, n, *episode))[..STATE_FEATURES]);
                     }
                     row
                 })
@@ -186,6 +185,11 @@ impl VectorHerdingEnv {
         }
         Ok(out)
     }
+}
+
+/// seed + k + num_envs · episode: environment `k`'s episode after a reset with `seed`.
+fn episode_seed(seed: u64, k: usize, num_envs: usize, episode: u64) -> u64 {
+    seed.wrapping_add(k as u64).wrapping_add((num_envs as u64).wrapping_mul(episode))
 }
 
 /// One environment's part of a [`VectorStep`].

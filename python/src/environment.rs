@@ -2,7 +2,7 @@
 //! [`TeamEnv`], the multi-agent view (one state, action and reward per defender). Both keep
 //! the mission's step records when asked, for the trajectory figure of `render()`.
 
-use std::sync::{Mutex, MutexGuard, OnceLock};
+use std::sync::{Mutex, OnceLock};
 
 use herding::world::StepRecord;
 use herding_policy::action_map::ACTION_COMPONENTS;
@@ -16,7 +16,7 @@ use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-use crate::options::EnvOptions;
+use crate::options::{EnvOptions, lock};
 
 /// (defenders `[N, 2]`, attackers `[M, 2]`), m.
 type Positions<'py> = (Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<f64>>);
@@ -134,10 +134,6 @@ fn values_of<const LEN: usize>(values: &[f32], what: &str) -> PyResult<[f32; LEN
         return Err(PyValueError::new_err(format!("{what} holds NaN")));
     }
     Ok(array)
-}
-
-fn lock(mission: &Mutex<Box<Mission>>) -> PyResult<MutexGuard<'_, Box<Mission>>> {
-    mission.lock().map_err(|_| PyRuntimeError::new_err("the environment was poisoned by an earlier failure"))
 }
 
 /// One mission as a single-agent task: the state of SPEC.md §8 (defender 0's), one

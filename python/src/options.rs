@@ -9,7 +9,7 @@ use herding_policy::herding_env::{HerdingEnv, HerdingEnvConfig, TeamRule};
 use herding_policy::inference::ActorInference;
 use herding_policy::network::ComputeBackend;
 use herding_policy::reward::RewardVariant;
-use pyo3::exceptions::{PyFileNotFoundError, PyValueError};
+use pyo3::exceptions::{PyFileNotFoundError, PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 
 /// The settings shared by `Env`, `TeamEnv` and `VecEnv`: a dictionary with these keys, made
@@ -97,6 +97,11 @@ pub fn checkpoint_error(error: CheckpointError) -> PyErr {
         CheckpointError::Missing { .. } => PyFileNotFoundError::new_err(error.to_string()),
         other => PyValueError::new_err(other.to_string()),
     }
+}
+
+/// The environment behind `mutex`, or a `RuntimeError` if an earlier call panicked holding it.
+pub fn lock<T>(mutex: &std::sync::Mutex<T>) -> PyResult<std::sync::MutexGuard<'_, T>> {
+    mutex.lock().map_err(|_| PyRuntimeError::new_err("the environment was poisoned by an earlier failure"))
 }
 
 /// The names of the builtin scenarios.

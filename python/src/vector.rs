@@ -1,7 +1,7 @@
 //! Many missions stepped in Rust across threads, with the interpreter released while they
 //! run ([`VectorHerdingEnv`]): numpy arrays in and out, no Python work per environment.
 
-use std::sync::{Mutex, MutexGuard};
+use std::sync::Mutex;
 
 use herding_policy::action_map::ACTION_COMPONENTS;
 use herding_policy::state_encoding::STATE_FEATURES;
@@ -10,7 +10,7 @@ use numpy::{PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray2, PyUntypedArray
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 
-use crate::options::EnvOptions;
+use crate::options::{EnvOptions, lock};
 
 /// `num_envs` missions with automatic reset (see `herding_policy::vector_env`).
 #[pyclass(module = "herding._native")]
@@ -32,10 +32,6 @@ type StepArrays<'py> = (
     Bound<'py, PyArray1<bool>>,
     Bound<'py, PyArray1<u32>>,
 );
-
-fn lock<T>(mutex: &Mutex<T>) -> PyResult<MutexGuard<'_, T>> {
-    mutex.lock().map_err(|_| PyRuntimeError::new_err("the environment was poisoned by an earlier failure"))
-}
 
 #[pymethods]
 impl VecEnv {
