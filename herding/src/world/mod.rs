@@ -268,26 +268,60 @@ impl World {
     /// Step k, last part: the controller's commands for the slot targets, the plant, the
     /// outcome on the true state and the step's record.
     pub fn advance(&mut self, observation: &Observation, decided: TeamDecisions) -> &StepRecord {
-        let TeamDecisions { slots: slot_positions, slot_velocities, rates } = decided;
-        let ctx = &self.context;
-
-        // Controller, then plant, then the outcome on the true state.
-        let terms = stages::control_commands(&self.defenders, &slot_positions, &slot_velocities, &mut self.graph, ctx);
+        let TeamDecisions { slots, slot_velocities, rates } = decided;
+        let terms = stages::control_commands(&self.defenders, &slots, &slot_velocities, &mut self.graph, &self.context);
         let commands: Vec<Vec2> = terms.iter().map(|t| t.total()).collect();
-        let report =
-            stages::plant_step(&mut self.defenders, &mut self.attackers, &commands, &self.attacker_params, ctx);
+        self.finish_step(observation, &commands, &slots, &rates, None)
+    }
+
+    /// Step k's last part for a strategy that commands every defender's acceleration
+    /// itself from the true state, and decides its own phase: the comparison's baselines
+    /// (crate `herding-baselines`). `commands` are its accelerations (the plant saturates
+    /// them), `slots` the targets it tracks (for the record's tracking error, the defenders'
+    /// own positions when it has none) and `tracker` its phase, which replaces the
+    /// navigation system's in the record and the summary. The outcome (notes/baselines.md
+    /// §1): a breach; delivered when guiding with D_S = 0 (the true swarm centre inside
+    /// the safe area; the baselines' groups need not form the team's one closed loop);
+    /// the time limits on the tracker's defending steps.
+    pub fn advance_commanded(
+        &mut self,
+        observation: &Observation,
+        commands: &[Vec2],
+        slots: &[Vec2],
+        tracker: PhaseTracker,
+    ) -> &StepRecord {
+        debug_assert_eq!(commands.len(), self.defenders.len());
+        self.sensing.tracker = tracker;
+        let rates = vec![FormationRate::default(); self.defenders.len()];
+        self.finish_step(observation, commands, slots, &rates, Some(tracker.phase))
+    }
+
+    /// The plant, the outcome check, the record and the totals of one step with the
+    /// defenders' `commands`; `commanded_phase` is the phase of a strategy that commands the
+    /// defenders itself ([`advance_commanded`](Self::advance_commanded)), `None` for the
+    /// formation's.
+    fn finish_step(
+        &mut self,
+        observation: &Observation,
+        commands: &[Vec2],
+        slots: &[Vec2],
+        rates: &[FormationRate],
+        commanded_phase: Option<Phase>,
+    ) -> &StepRecord {
+        let ctx = &self.context;
+        let report = stages::plant_step(&mut self.defenders, &mut self.attackers, commands, &self.attacker_params, ctx);
         let truth = stages::check_outcome(&self.defenders, &self.attackers, ctx);
         self.step += 1;
         let estimates = self.estimates();
-        let record = StepRecord::measure(
+        let mut record = StepRecord::measure(
             &StepInputs {
                 step: self.step,
                 observation,
                 defenders: &self.defenders,
                 attackers: &self.attackers,
                 estimates: &estimates,
-                rates: &rates,
-                slots: &slot_positions,
+                rates,
+                slots,
                 report: &report,
                 truth: &truth,
             },
@@ -295,15 +329,21 @@ impl World {
         );
         self.totals.add(&record, &report, self.context.model.comm_radius);
         let tracker = self.sensing.tracker;
-        self.outcome = stages::decide_outcome(
-            &truth,
-            tracker.phase,
-            tracker.defending_steps,
-            self.step,
-            record.true_swarm_centre,
-            self.options.end_on_surround,
-            &self.context,
-        );
+        self.outcome = match commanded_phase {
+            None => stages::decide_outcome(
+                &truth,
+                tracker.phase,
+                tracker.defending_steps,
+                self.step,
+                record.true_swarm_centre,
+                self.options.end_on_surround,
+                &self.context,
+            ),
+            Some(phase) => {
+                record.phase = phase;
+                stages::decide_commanded_outcome(&truth, &tracker, self.step, record.distance_to_safe, &self.context)
+            }
+        };
         self.last = Some(record);
         self.last.as_ref().expect("just set")
     }

@@ -343,6 +343,31 @@ pub fn decide_outcome(
     }
 }
 
+/// The outcome of a step of a strategy that commands the defenders itself (the
+/// comparison's baselines, [`World::advance_commanded`](super::World::advance_commanded)):
+/// a breach wins; delivered when its phase is guiding and D_S = 0 (`distance_to_safe`, the
+/// paper's success for the comparison: notes/baselines.md §1); then the time limits, on
+/// its own tracker's defending steps.
+pub fn decide_commanded_outcome(
+    truth: &TrueOutcome,
+    tracker: &super::PhaseTracker,
+    step: u32,
+    distance_to_safe: Real,
+    ctx: &MissionContext,
+) -> Option<super::Outcome> {
+    use super::Outcome;
+    let model = &ctx.model;
+    if truth.breach {
+        Some(Outcome::Breach)
+    } else if tracker.phase == Phase::Guiding && distance_to_safe <= 0.0 {
+        Some(Outcome::Delivered)
+    } else if tracker.defending_steps >= model.defending_limit || step >= model.mission_limit {
+        Some(Outcome::Timeout)
+    } else {
+        None
+    }
+}
+
 /// The true swarm centre (mean attacker position).
 pub fn swarm_centre(attackers: &[Robot]) -> Vec2 {
     if attackers.is_empty() {
