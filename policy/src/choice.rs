@@ -1,5 +1,8 @@
 //! Which strategy the defenders run, chosen by name on a command line or in a
-//! constellation file, and built the same way by `herd` and by the defender processes.
+//! constellation file, and built the same way by `herd` and by the defender processes:
+//! a formation strategy (the learned policy, the script), or one of the comparison's
+//! baselines (`herding-baselines`, which command the defenders directly and run in
+//! process only).
 //!
 //! A [`Strategy`] is loaded once (the policy's checkpoint is read and checked there) and
 //! then gives each mission, trial or process its own [`Strategy::instance`] (strategies
@@ -10,13 +13,15 @@ use std::path::Path;
 use herding::params::ModelParams;
 use herding::scripted::ScriptedStrategy;
 use herding::world::DefenderStrategy;
+use herding_baselines::{BaselineConfig, BaselineKind};
 use serde::{Deserialize, Serialize};
 
 use crate::checkpoint::{CheckpointError, load_model};
 use crate::network::ComputeBackend;
 use crate::strategy::PolicyStrategy;
 
-/// `scripted` (the hand-written reference) or `policy` (a trained actor).
+/// `policy` (a trained actor), `scripted` (the hand-written reference), or a baseline of
+/// the comparison: `voronoi`, `satellite`, `mpc`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 #[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
@@ -26,6 +31,12 @@ pub enum StrategyKind {
     Policy,
     /// The hand-written formation script (the non-learned reference).
     Scripted,
+    /// Baseline: Voronoi pursuit with a guard per attacker (Deng & Kong 2020).
+    Voronoi,
+    /// Baseline: satellite-style orbits around each attacker (Chen et al. 2024, T-ASE).
+    Satellite,
+    /// Baseline: a polygon per attacker by model-predictive control (Chen et al. 2024, RA-L).
+    Mpc,
 }
 
 impl StrategyKind {
@@ -34,6 +45,28 @@ impl StrategyKind {
         match self {
             StrategyKind::Policy => "policy",
             StrategyKind::Scripted => "scripted",
+            StrategyKind::Voronoi => "voronoi",
+            StrategyKind::Satellite => "satellite",
+            StrategyKind::Mpc => "mpc",
+        }
+    }
+
+    /// The baseline of this kind (None for the formation strategies).
+    pub fn baseline(self) -> Option<BaselineKind> {
+        match self {
+            StrategyKind::Policy | StrategyKind::Scripted => None,
+            StrategyKind::Voronoi => Some(BaselineKind::Voronoi),
+            StrategyKind::Satellite => Some(BaselineKind::Satellite),
+            StrategyKind::Mpc => Some(BaselineKind::Mpc),
+        }
+    }
+
+    /// The strategy kind of a baseline.
+    pub fn of_baseline(kind: BaselineKind) -> Self {
+        match kind {
+            BaselineKind::Voronoi => StrategyKind::Voronoi,
+            BaselineKind::Satellite => StrategyKind::Satellite,
+            BaselineKind::Mpc => StrategyKind::Mpc,
         }
     }
 }
@@ -45,6 +78,9 @@ pub enum Strategy {
     Scripted,
     /// A trained actor with its encoding.
     Policy(Box<PolicyStrategy>),
+    /// A baseline of the comparison with its parameters: it commands the defenders on
+    /// the true state and decides no formation.
+    Baseline(BaselineKind, Box<BaselineConfig>),
 }
 
 impl Strategy {
@@ -57,6 +93,10 @@ impl Strategy {
                 let checkpoint = load_model(model, ComputeBackend::default())?;
                 Strategy::Policy(Box::new(PolicyStrategy::from_checkpoint(&checkpoint)?))
             }
+            StrategyKind::Voronoi | StrategyKind::Satellite | StrategyKind::Mpc => {
+                let baseline = kind.baseline().expect("a baseline kind");
+                Strategy::Baseline(baseline, Box::default())
+            }
         })
     }
 
@@ -65,6 +105,7 @@ impl Strategy {
         match self {
             Strategy::Scripted => StrategyKind::Scripted,
             Strategy::Policy(_) => StrategyKind::Policy,
+            Strategy::Baseline(kind, _) => StrategyKind::of_baseline(*kind),
         }
     }
 
@@ -96,11 +137,23 @@ impl Strategy {
         })
     }
 
-    /// A fresh instance for one mission (reset it with the mission's context).
-    pub fn instance(&self) -> Box<dyn DefenderStrategy + Send> {
+    /// A fresh formation strategy for one mission (reset it with the mission's context);
+    /// `None` for a baseline, which decides no formation (it runs through
+    /// `herding_baselines::BaselineDriver`).
+    pub fn instance(&self) -> Option<Box<dyn DefenderStrategy + Send>> {
         match self {
-            Strategy::Scripted => Box::new(ScriptedStrategy::default()),
-            Strategy::Policy(policy) => Box::new(policy.as_ref().clone()),
+            Strategy::Scripted => Some(Box::new(ScriptedStrategy::default())),
+            Strategy::Policy(policy) => Some(Box::new(policy.as_ref().clone())),
+            Strategy::Baseline(..) => None,
+        }
+    }
+
+    /// Whether this strategy can run a mission of N `defenders` against M `attackers`:
+    /// the baselines need enough defenders per attacker; the error says why not.
+    pub fn check_team(&self, defenders: usize, attackers: usize) -> Result<(), herding_baselines::BaselineError> {
+        match self {
+            Strategy::Baseline(kind, _) => kind.check_team(defenders, attackers),
+            Strategy::Scripted | Strategy::Policy(_) => Ok(()),
         }
     }
 }

@@ -20,6 +20,8 @@ use herding::world::{
 };
 use thiserror::Error;
 
+use herding_baselines::{BaselineConfig, BaselineDriver, BaselineKind};
+
 use crate::choice::Strategy;
 
 /// The links of the mission with a given seed (e.g. the runtime's seeded packet loss).
@@ -36,6 +38,9 @@ pub enum MissionError {
         /// The panic's message.
         message: String,
     },
+    /// The strategy does not suit the mission's team (a baseline with too few defenders).
+    #[error("{0}")]
+    Unsuited(#[from] herding_baselines::BaselineError),
     /// The worker threads of an evaluation could not be started.
     #[error("cannot start {threads} worker threads: {reason}")]
     Threads {
@@ -126,6 +131,7 @@ impl MissionPlan {
     /// only the `World::step` calls are timed. A panic inside the model becomes an error
     /// that names the seed, so that it can be reproduced.
     pub fn run(&self, seed: u64, on_step: impl FnMut(&StepRecord)) -> Result<MissionRun, MissionError> {
+        self.strategy.check_team(self.scenario.defender_count, self.scenario.attacker_count)?;
         catch_unwind(AssertUnwindSafe(|| self.run_unguarded(seed, on_step))).map_err(|payload| {
             let message = payload
                 .downcast_ref::<&str>()
@@ -136,34 +142,82 @@ impl MissionPlan {
         })
     }
 
-    fn run_unguarded(&self, seed: u64, mut on_step: impl FnMut(&StepRecord)) -> MissionRun {
+    fn run_unguarded(&self, seed: u64, on_step: impl FnMut(&StepRecord)) -> MissionRun {
         let start = self.start(seed);
         let mut world = World::new(&self.scenario, start.clone(), seed, self.options);
         if !self.crashes.is_empty() {
             world.crashes = DefenderCrashes::new(world.defenders.len(), self.crashes.iter().copied());
         }
-        let mut strategy = self.strategy.instance();
+        if let Strategy::Baseline(kind, config) = &self.strategy {
+            return run_baseline(world, start, *kind, config.as_ref(), on_step);
+        }
+        let mut strategy = self.strategy.instance().expect("a formation strategy");
         let mut links: Box<dyn LinkDelivery + Send> = match &self.links {
             Some(model) => model(seed),
             None => Box::new(PerfectLinks),
         };
         strategy.reset(&world.context);
-        let (mut stepping, mut deciding) = (Duration::ZERO, Duration::ZERO);
-        let outcome = loop {
-            if let Some(outcome) = world.outcome {
-                break outcome;
-            }
-            let clock = Instant::now();
-            let observation = world.observe();
-            let decision_clock = Instant::now();
-            let decided = world.decide(&observation, strategy.as_mut(), links.as_mut());
-            deciding += decision_clock.elapsed();
-            let record = world.advance(&observation, decided);
-            stepping += clock.elapsed();
-            on_step(record);
-        };
+        let (outcome, stepping, deciding) = run_to_end(
+            &mut world,
+            |world| {
+                let observation = world.observe();
+                let decision_clock = Instant::now();
+                let decided = world.decide(&observation, strategy.as_mut(), links.as_mut());
+                let deciding = decision_clock.elapsed();
+                world.advance(&observation, decided);
+                deciding
+            },
+            on_step,
+        );
         MissionRun { world, start, outcome, stepping, deciding }
     }
+}
+
+/// A baseline's mission (the comparison's protocol: it reads the true state, the faults and
+/// the link model do not apply): [`BaselineDriver`] steps the world; its decision is timed
+/// as `deciding`.
+fn run_baseline(
+    mut world: World,
+    start: InitialState,
+    kind: BaselineKind,
+    config: &BaselineConfig,
+    on_step: impl FnMut(&StepRecord),
+) -> MissionRun {
+    let mut driver = BaselineDriver::new(kind, config, &world).expect("checked by MissionPlan::run");
+    let (outcome, stepping, deciding) = run_to_end(
+        &mut world,
+        |world| {
+            let observation = world.observe();
+            let decision_clock = Instant::now();
+            let decided = driver.decide(world);
+            let deciding = decision_clock.elapsed();
+            driver.advance(world, &observation, decided);
+            deciding
+        },
+        on_step,
+    );
+    MissionRun { world, start, outcome, stepping, deciding }
+}
+
+/// Steps `world` with `one_step` (which returns the time it spent deciding) until the
+/// mission ends, handing each step's record to `on_step`; returns the outcome, the time
+/// inside the steps and the part of it spent deciding.
+fn run_to_end(
+    world: &mut World,
+    mut one_step: impl FnMut(&mut World) -> Duration,
+    mut on_step: impl FnMut(&StepRecord),
+) -> (Outcome, Duration, Duration) {
+    let (mut stepping, mut deciding) = (Duration::ZERO, Duration::ZERO);
+    let outcome = loop {
+        if let Some(outcome) = world.outcome {
+            break outcome;
+        }
+        let clock = Instant::now();
+        deciding += one_step(world);
+        stepping += clock.elapsed();
+        on_step(world.last.as_ref().expect("a step was taken"));
+    };
+    (outcome, stepping, deciding)
 }
 
 #[cfg(test)]

@@ -410,6 +410,14 @@ impl Constellation {
             return Err(invalid("timing.soak needs timing.steps (how long to keep stepping)".into()));
         }
         self.restart.validate().map_err(invalid)?;
+        if self.strategy.baseline().is_some() {
+            return Err(invalid(format!(
+                "strategy = \"{}\" is a baseline of the comparison, which commands the defenders on the true state \
+                 in process only (herd sim, herd eval, herd experiment compare); a constellation runs \"policy\" or \
+                 \"scripted\"",
+                self.strategy.name()
+            )));
+        }
         self.mission_at(origin).map(|_| ())
     }
 

@@ -46,3 +46,24 @@ fn herd_sim_of_a_constellation_names_a_bad_file_and_refuses_mission_flags_beside
     assert_eq!(both.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&both.stderr).contains("cannot be used with"));
 }
+
+#[test]
+fn a_baseline_on_a_team_too_small_or_in_a_constellation_is_a_clear_error() {
+    let _guard = shared();
+    let out = out_dir("baseline-errors");
+    // The MPC builds a triangle per attacker: 8 defenders cannot hold 3.
+    let small = herd_cli(&["sim", "--strategy", "mpc", "--out", &out.display().to_string()]);
+    assert_eq!(small.status.code(), Some(2));
+    let stderr = String::from_utf8_lossy(&small.stderr);
+    assert!(
+        stderr.contains("mpc baseline needs at least 3 defenders per attacker") && stderr.contains("has 8"),
+        "{stderr}"
+    );
+    // The baselines command the defenders on the true state, in process only.
+    let path = out.join("mpc.toml");
+    std::fs::write(&path, "scenario = \"compare-c1\"\nstrategy = \"mpc\"\n").unwrap();
+    let run = herd(&[&path.display().to_string(), "--out", &out.display().to_string()]);
+    assert_eq!(run.status.code(), Some(2));
+    let stderr = String::from_utf8_lossy(&run.stderr);
+    assert!(stderr.contains("mpc.toml") && stderr.contains("in process only"), "{stderr}");
+}

@@ -101,6 +101,11 @@ pub struct MissionArgs {
     /// by +-10 % of each parameter's range.
     #[arg(long)]
     pub no_negotiation: bool,
+    /// How a baseline (`--strategy voronoi|satellite|mpc`) guides after its capture:
+    /// `escort` (each group keeps around its attacker, pushing it to the safe area) or
+    /// `rigid` (the notes' hand-over: the captured configuration translated rigidly).
+    #[arg(long, value_enum, default_value_t = herding_baselines::GuidingMode::Escort)]
+    pub baseline_guiding: herding_baselines::GuidingMode,
 }
 
 /// `herd sim`.
@@ -114,7 +119,7 @@ pub struct SimArgs {
     #[arg(
         long,
         value_name = "FILE",
-        conflicts_with_all = ["scenario", "seed", "strategy", "init", "hidden", "overrides", "model", "no_negotiation"]
+        conflicts_with_all = ["scenario", "seed", "strategy", "init", "hidden", "overrides", "model", "no_negotiation", "baseline_guiding"]
     )]
     pub constellation: Option<std::path::PathBuf>,
     /// Output folder (created if missing).
@@ -299,6 +304,27 @@ pub enum ExperimentCommand {
     /// Table IV: success rate over the barrier threshold coefficient λ_str × {no
     /// correction, correction, correction + 2, + 4, + 6 defenders}, with a heat map.
     Barrier(BarrierArgs),
+    /// Fig. 8: the formation method (`--strategy`, on noisy estimates) against the
+    /// Voronoi, satellite and MPC baselines (on the true state) under condition 1
+    /// (compare-c1) and condition 2 (compare-c2): success rates with intervals, D_S and
+    /// D_P over time, decision time per step, one shown run per method.
+    Compare(CompareArgs),
+}
+
+/// `herd experiment compare`.
+#[derive(Debug, Clone, Args)]
+pub struct CompareArgs {
+    #[command(flatten)]
+    pub common: ExperimentCommon,
+    /// The conditions' scenarios (columns); `--scenario` is not used here.
+    #[arg(long, value_delimiter = ',', default_values_t = crate::experiment::compare::CONDITIONS.map(|(_, s)| s.to_string()).to_vec())]
+    pub scenarios: Vec<String>,
+    /// The baselines (rows after ours).
+    #[arg(long, value_enum, value_delimiter = ',', default_values_t = herding_baselines::BaselineKind::ALL.to_vec())]
+    pub baselines: Vec<herding_baselines::BaselineKind>,
+    /// The seed of the run drawn per method and condition (default: --seed).
+    #[arg(long)]
+    pub shown_seed: Option<u64>,
 }
 
 /// `herd experiment scale`.

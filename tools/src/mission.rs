@@ -38,6 +38,9 @@ pub fn plan_of(args: &MissionArgs) -> Result<MissionPlan> {
     if args.no_negotiation {
         without_negotiation(&mut plan.scenario, &mut plan.options);
     }
+    if let Strategy::Baseline(_, config) = &mut plan.strategy {
+        config.guiding = args.baseline_guiding;
+    }
     plan.init = args.init;
     plan.hidden = args.hidden;
     Ok(plan)

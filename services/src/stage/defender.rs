@@ -140,9 +140,12 @@ pub fn run(args: &StageArgs) -> Result<()> {
     }
     let c = &p.constellation;
     let model = c.model.as_deref();
-    let mut strategy = Strategy::load(c.strategy, model)
+    let Some(mut strategy) = Strategy::load(c.strategy, model)
         .with_context(|| format!("cannot build the {} strategy", c.strategy.name()))?
-        .instance();
+        .instance()
+    else {
+        bail!("the {} baseline runs in process only (herd sim, herd eval, herd experiment compare)", c.strategy.name())
+    };
     let mut observations = p.ports.observation.subscriber()?;
     let mut inbox = EstimateInbox::open(&p)?;
     let estimate_out = p.ports.estimate.publisher(i as u32)?;

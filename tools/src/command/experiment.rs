@@ -12,8 +12,10 @@ use herding_policy::reward::RewardVariant;
 use herding_policy::training::TrainingConfig;
 
 use super::{Verdict, print, wrote};
-use crate::cli::{AblationArgs, BarrierArgs, CommArgs, ExperimentCommand, ExperimentCommon, RewardsArgs, ScaleArgs};
-use crate::experiment::{ablation, barrier, comm, comm_constellation, rewards, scale};
+use crate::cli::{
+    AblationArgs, BarrierArgs, CommArgs, CompareArgs, ExperimentCommand, ExperimentCommon, RewardsArgs, ScaleArgs,
+};
+use crate::experiment::{ablation, barrier, comm, comm_constellation, compare, rewards, scale};
 use crate::mission::{load_scenario, load_strategy, threads};
 
 fn trials(common: &ExperimentCommon, quick_trials: usize) -> usize {
@@ -36,7 +38,57 @@ pub fn run(command: &ExperimentCommand) -> Result<Verdict> {
         ExperimentCommand::Barrier(args) => run_barrier(args),
         ExperimentCommand::Ablation(args) => run_ablation(args),
         ExperimentCommand::Rewards(args) => run_rewards(args),
+        ExperimentCommand::Compare(args) => run_compare(args),
     }
+}
+
+/// `herd experiment compare`: Fig. 8.
+fn run_compare(args: &CompareArgs) -> Result<Verdict> {
+    let common = &args.common;
+    if common.scenario != "train" {
+        bail!("herd experiment compare takes its conditions from --scenarios, not --scenario");
+    }
+    if common.strategy.baseline().is_some() {
+        bail!(
+            "--strategy {} is a baseline: --strategy names the formation method compared (policy or scripted), \
+             --baselines the baselines",
+            common.strategy.name()
+        );
+    }
+    let ours = load_strategy(common.strategy, common.model.as_deref())?;
+    let labels = ["condition 1", "condition 2"];
+    let mut cells = Vec::new();
+    for (k, name) in args.scenarios.iter().enumerate() {
+        let scenario = load_scenario(name, &common.overrides)?;
+        let condition = labels.get(k).map_or_else(|| format!("condition {}", k + 1), |l| l.to_string());
+        let mut methods = vec![(common.strategy.name().to_string(), ours.clone())];
+        for &b in &args.baselines {
+            let strategy = Strategy::Baseline(b, Box::default());
+            strategy
+                .check_team(scenario.defender_count, scenario.attacker_count)
+                .map_err(|e| anyhow::anyhow!("scenario {name}: {e}"))?;
+            methods.push((b.name().to_string(), strategy));
+        }
+        for (method, strategy) in methods {
+            cells.push(compare::Cell {
+                condition: condition.clone(),
+                method,
+                plan: MissionPlan::new(scenario.clone(), strategy),
+            });
+        }
+    }
+    let trials = trials(common, 3);
+    let out = common.out.clone().unwrap_or_else(|| "out/experiment/compare".into());
+    let shown_seed = args.shown_seed.unwrap_or(common.seed);
+    let (results, mut written) =
+        compare::run(&cells, shown_seed, common.seed, trials, threads(common.threads), &out, common.quiet)?;
+    let mut report =
+        format!("Fig. 8: {trials} trials per cell, seeds {}-{}\n\n", common.seed, common.seed + trials as u64 - 1);
+    report += &compare::markdown(&results);
+    written.sort();
+    report += &wrote(&written);
+    print(&report)?;
+    Ok(Verdict::Success)
 }
 
 /// `herd experiment scale`: Table V.
@@ -189,6 +241,11 @@ fn no_velocity_strategy(args: &AblationArgs, full: &Strategy) -> Result<Strategy
             "the velocity ablation needs --strategy policy: the scripted strategy does not observe the swarm's \
              velocity, so its \"without velocity observation\" variant would be the full method again"
         ),
+        (StrategyKind::Voronoi | StrategyKind::Satellite | StrategyKind::Mpc, _) => bail!(
+            "the ablation takes the formation method apart (negotiation, velocity observation): --strategy {} is a \
+             baseline of the comparison, which has neither; run `herd experiment compare` for the baselines",
+            common.strategy.name()
+        ),
         (StrategyKind::Policy, Some(dir)) => {
             let strategy = load_strategy(StrategyKind::Policy, Some(dir))?;
             let Strategy::Policy(policy) = &strategy else { unreachable!("a policy was loaded") };
@@ -205,7 +262,7 @@ fn no_velocity_strategy(args: &AblationArgs, full: &Strategy) -> Result<Strategy
             Strategy::Policy(policy) => {
                 Ok(Strategy::Policy(Box::new(policy.as_ref().clone().without_velocity_observation())))
             }
-            Strategy::Scripted => unreachable!("--strategy policy loads a policy"),
+            Strategy::Scripted | Strategy::Baseline(..) => unreachable!("--strategy policy loads a policy"),
         },
     }
 }

@@ -9,12 +9,14 @@
 //! - [`ablation`]: Fig. 7, full method, without negotiation, without velocity observation;
 //! - [`rewards`]: Fig. 6, state-dependent against static reward (four training runs);
 //! - [`scale`]: Table V, the four scale scenarios, runtimes and success;
-//! - [`barrier`]: Table IV, the barrier threshold coefficient × correction and extra defenders.
+//! - [`barrier`]: Table IV, the barrier threshold coefficient × correction and extra defenders;
+//! - [`compare`]: Fig. 8, the formation method against the three baselines, conditions 1 and 2.
 
 pub mod ablation;
 pub mod barrier;
 pub mod comm;
 pub mod comm_constellation;
+pub mod compare;
 pub mod rewards;
 pub mod scale;
 
