@@ -13,13 +13,16 @@
 //!
 //! Each is a defending-phase controller on the **true** attacker states (the paper's
 //! protocol; the formation method sees the noisy estimates). When its own capture or
-//! encirclement condition holds, the [`driver`] hands over to the same guiding phase the
-//! formation method uses ([`handover`]), so the comparison isolates the defending phase.
-//! Every parameter sits in one config struct per method ([`BaselineConfig`]).
+//! encirclement condition holds, the [`driver`] hands over to a guiding phase
+//! ([`handover`]): by default each group escorts its attacker to the safe area
+//! ([`handover::EscortGuiding`]); the notes' rigid translation of the captured
+//! configuration ([`handover::RigidGuiding`]) loses the attackers in this world (RESULTS.md
+//! §9). Every parameter sits in one config struct per method ([`BaselineConfig`]).
 //!
 //! ```text
-//! driver.step(world):  observe -> captured? (phase tracker) -> defend: baseline's u_i
-//!                                                           -> guiding: rigid loop to p_s
+//! driver.step(world):  observe -> captured? / holds? (phase tracker)
+//!                      -> defending: the baseline's u_i
+//!                      -> guiding:   escort (or rigid) to p_s, the formation's controller
 //!                      -> world.advance_commanded(u, targets, phase)
 //! ```
 
