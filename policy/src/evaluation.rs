@@ -150,10 +150,15 @@ pub struct OutcomeCounts {
 impl OutcomeCounts {
     /// The counts of `results`.
     pub fn of<'a>(results: impl IntoIterator<Item = &'a TrialResult>) -> Self {
+        Self::of_outcomes(results.into_iter().map(|r| r.outcome))
+    }
+
+    /// The counts of the trials that ended as `outcomes`.
+    pub fn of_outcomes(outcomes: impl IntoIterator<Item = Outcome>) -> Self {
         let (mut trials, mut delivered, mut surrounded, mut breach, mut timeout) = (0, 0, 0, 0, 0);
-        for r in results {
+        for outcome in outcomes {
             trials += 1;
-            match r.outcome {
+            match outcome {
                 Outcome::Delivered => delivered += 1,
                 Outcome::Surrounded => surrounded += 1,
                 Outcome::Breach => breach += 1,

@@ -271,7 +271,7 @@ impl World {
         let TeamDecisions { slots, slot_velocities, rates } = decided;
         let terms = stages::control_commands(&self.defenders, &slots, &slot_velocities, &mut self.graph, &self.context);
         let commands: Vec<Vec2> = terms.iter().map(|t| t.total()).collect();
-        self.finish_step(observation, &commands, &slots, &rates, None)
+        self.finish_step(observation, &commands, &slots, &rates, false)
     }
 
     /// Step k's last part for a strategy that commands every defender's acceleration
@@ -293,20 +293,20 @@ impl World {
         debug_assert_eq!(commands.len(), self.defenders.len());
         self.sensing.tracker = tracker;
         let rates = vec![FormationRate::default(); self.defenders.len()];
-        self.finish_step(observation, commands, slots, &rates, Some(tracker.phase))
+        self.finish_step(observation, commands, slots, &rates, true)
     }
 
     /// The plant, the outcome check, the record and the totals of one step with the
-    /// defenders' `commands`; `commanded_phase` is the phase of a strategy that commands the
-    /// defenders itself ([`advance_commanded`](Self::advance_commanded)), `None` for the
-    /// formation's.
+    /// defenders' `commands`; `commanded`: a strategy that commands the defenders itself
+    /// ([`advance_commanded`](Self::advance_commanded)) set the phase tracker, and its
+    /// outcome rule applies.
     fn finish_step(
         &mut self,
         observation: &Observation,
         commands: &[Vec2],
         slots: &[Vec2],
         rates: &[FormationRate],
-        commanded_phase: Option<Phase>,
+        commanded: bool,
     ) -> &StepRecord {
         let ctx = &self.context;
         let report = stages::plant_step(&mut self.defenders, &mut self.attackers, commands, &self.attacker_params, ctx);
@@ -329,8 +329,11 @@ impl World {
         );
         self.totals.add(&record, &report, self.context.model.comm_radius);
         let tracker = self.sensing.tracker;
-        self.outcome = match commanded_phase {
-            None => stages::decide_outcome(
+        self.outcome = if commanded {
+            record.phase = tracker.phase;
+            stages::decide_commanded_outcome(&truth, &tracker, self.step, record.distance_to_safe, &self.context)
+        } else {
+            stages::decide_outcome(
                 &truth,
                 tracker.phase,
                 tracker.defending_steps,
@@ -338,11 +341,7 @@ impl World {
                 record.true_swarm_centre,
                 self.options.end_on_surround,
                 &self.context,
-            ),
-            Some(phase) => {
-                record.phase = phase;
-                stages::decide_commanded_outcome(&truth, &tracker, self.step, record.distance_to_safe, &self.context)
-            }
+            )
         };
         self.last = Some(record);
         self.last.as_ref().expect("just set")

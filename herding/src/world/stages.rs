@@ -336,11 +336,16 @@ pub fn decide_outcome(
         && (true_swarm_centre - ctx.safe.centre).norm() <= ctx.safe.radius
     {
         Some(Outcome::Delivered)
-    } else if defending_steps >= model.defending_limit || step >= model.mission_limit {
+    } else if timed_out(defending_steps, step, model) {
         Some(Outcome::Timeout)
     } else {
         None
     }
+}
+
+/// The time limits of SPEC.md §6: T_def defending steps or T_max steps.
+fn timed_out(defending_steps: u32, step: u32, model: &ModelParams) -> bool {
+    defending_steps >= model.defending_limit || step >= model.mission_limit
 }
 
 /// The outcome of a step of a strategy that commands the defenders itself (the
@@ -356,12 +361,11 @@ pub fn decide_commanded_outcome(
     ctx: &MissionContext,
 ) -> Option<super::Outcome> {
     use super::Outcome;
-    let model = &ctx.model;
     if truth.breach {
         Some(Outcome::Breach)
     } else if tracker.phase == Phase::Guiding && distance_to_safe <= 0.0 {
         Some(Outcome::Delivered)
-    } else if tracker.defending_steps >= model.defending_limit || step >= model.mission_limit {
+    } else if timed_out(tracker.defending_steps, step, &ctx.model) {
         Some(Outcome::Timeout)
     } else {
         None

@@ -16,7 +16,7 @@ use std::path::{Path, PathBuf};
 
 use anyhow::Result;
 use herding::world::StepRecord;
-use herding_policy::evaluation::{parallel_map, wilson_interval};
+use herding_policy::evaluation::{OutcomeCounts, parallel_map};
 use herding_policy::mission::MissionPlan;
 use serde::Serialize;
 
@@ -57,18 +57,9 @@ pub struct CellResult {
     pub scenario: String,
     /// The method.
     pub method: String,
-    /// Trials.
-    pub trials: u64,
-    /// Successes (delivered).
-    pub delivered: u64,
-    /// Breaches.
-    pub breach: u64,
-    /// Time-outs.
-    pub timeout: u64,
-    /// delivered / trials.
-    pub success_rate: f64,
-    /// The Wilson 95 % interval.
-    pub success_ci95: [f64; 2],
+    /// How its trials ended, the success rate (delivered / trials) and its Wilson interval.
+    #[serde(flatten)]
+    pub counts: OutcomeCounts,
     /// Mean steps per mission.
     pub mean_steps: f64,
     /// Mean decision time per step, µs (the strategy's part of a step).
@@ -145,13 +136,13 @@ pub fn run(
             r.condition,
             r.scenario,
             r.method,
-            r.trials,
-            r.delivered,
-            r.breach,
-            r.timeout,
-            r.success_rate,
-            r.success_ci95[0],
-            r.success_ci95[1],
+            r.counts.trials,
+            r.counts.delivered,
+            r.counts.breach,
+            r.counts.timeout,
+            r.counts.success_rate,
+            r.counts.success_ci95[0],
+            r.counts.success_ci95[1],
             r.mean_steps,
             r.decision_us_per_step
         );
@@ -164,8 +155,6 @@ pub fn run(
 /// The counts, interval, mean steps, decision time and distance bands of a cell.
 fn summarise(cell: &Cell, runs: &[Trial], shown_outcome: &str) -> CellResult {
     let n = runs.len() as u64;
-    let count = |o: herding::Outcome| runs.iter().filter(|t| t.outcome == o).count() as u64;
-    let delivered = count(herding::Outcome::Delivered);
     let total_steps: u64 = runs.iter().map(|t| u64::from(t.steps)).sum();
     let decision = if total_steps == 0 {
         0.0
@@ -177,12 +166,7 @@ fn summarise(cell: &Cell, runs: &[Trial], shown_outcome: &str) -> CellResult {
         condition: cell.condition.clone(),
         scenario: cell.plan.scenario.name.clone(),
         method: cell.method.clone(),
-        trials: n,
-        delivered,
-        breach: count(herding::Outcome::Breach),
-        timeout: count(herding::Outcome::Timeout),
-        success_rate: if n == 0 { 0.0 } else { delivered as f64 / n as f64 },
-        success_ci95: wilson_interval(delivered, n, 1.96),
+        counts: OutcomeCounts::of_outcomes(runs.iter().map(|t| t.outcome)),
         mean_steps: if n == 0 { 0.0 } else { total_steps as f64 / n as f64 },
         decision_us_per_step: decision,
         shown_run_outcome: shown_outcome.to_string(),
@@ -270,13 +254,13 @@ pub fn markdown(results: &[CellResult]) -> String {
             r.map_or("–".to_string(), |r| {
                 format!(
                     "{}/{} = {:.0} % [{:.0}, {:.0}] (breach {}, time-out {})",
-                    r.delivered,
-                    r.trials,
-                    100.0 * r.success_rate,
-                    100.0 * r.success_ci95[0],
-                    100.0 * r.success_ci95[1],
-                    r.breach,
-                    r.timeout
+                    r.counts.delivered,
+                    r.counts.trials,
+                    100.0 * r.counts.success_rate,
+                    100.0 * r.counts.success_ci95[0],
+                    100.0 * r.counts.success_ci95[1],
+                    r.counts.breach,
+                    r.counts.timeout
                 )
             })
         };
