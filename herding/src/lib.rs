@@ -8,13 +8,13 @@
 //! a seeded generator passed in.
 //!
 //! - [`math`], [`geometry`]: vectors, angles, segments, polygons, circular intervals;
-//! - [`dynamics`]: the double integrator (SPEC §2);
+//! - [`dynamics`], [`plant`]: the double integrator (SPEC §2) and the unicycle (§10);
 //! - [`attackers`]: the swarm's strategy and hidden parameters (§3);
 //! - [`sensing`]: noise, the Kalman filter, swarm descriptors (§4);
 //! - [`formation`]: θ, bounds, slots, arc, scale transfer (§5, §9);
 //! - [`strings`], [`outcome`], [`non_escape`], [`metrics`]: barriers, outcomes, φ_nea and metrics (§5, §6);
 //! - [`negotiation`], [`connectivity`], [`control`], [`guiding`]: distributed deployment (§9);
-//! - [`params`], [`scenario`]: model constants and scenarios (§1, §11);
+//! - [`params`], [`scenario`], [`lab`]: model constants, scenarios and the lab's units (§1, §10, §11);
 //! - [`world`]: one step in the order of §9, driven by a [`world::DefenderStrategy`];
 //! - [`scripted`]: a hand-written formation strategy, the non-learned reference.
 
@@ -25,12 +25,14 @@ pub mod dynamics;
 pub mod formation;
 pub mod geometry;
 pub mod guiding;
+pub mod lab;
 pub mod math;
 pub mod metrics;
 pub mod negotiation;
 pub mod non_escape;
 pub mod outcome;
 pub mod params;
+pub mod plant;
 pub mod scenario;
 pub mod scripted;
 pub mod sensing;

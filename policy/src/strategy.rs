@@ -195,6 +195,7 @@ mod tests {
             model: ModelParams::default(),
             defender_limits: Limits { v_max: 2.0, u_max: 15.0 },
             attacker_limits: Limits { v_max: 2.5, u_max: 20.0 },
+            plant: herding::plant::PlantModel::DoubleIntegrator,
         }
     }
 

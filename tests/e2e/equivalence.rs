@@ -34,6 +34,27 @@ fn lockstep_constellation_reproduces_the_in_process_trajectory_exactly() {
     }
 }
 
+/// The lab scene (issue 15.4): unicycle robots whose headings the plant process keeps;
+/// `herd run --scenario lab-6v2` in lockstep writes the in-process trajectory bit for bit.
+#[test]
+fn lockstep_lab_scene_with_unicycles_reproduces_the_in_process_trajectory_exactly() {
+    let _guard = exclusive();
+    let before = iceoryx2_files();
+    let out = out_dir("equivalence-lab-6v2");
+    let steps = 300;
+    let summary = herd_summary(&["--scenario", "lab-6v2", "--steps", &steps.to_string()], &out, 0);
+    let mut c = herding_services::constellation::Constellation::default_embedded();
+    c.scenario = "lab-6v2".into();
+    let reference = in_process_trajectory_of(&c, steps);
+    let run = std::fs::read_to_string(out.join("trajectory.csv")).unwrap();
+    assert_eq!(summary["steps"].as_u64(), Some(steps as u64));
+    assert_eq!(run.lines().count(), steps as usize + 1);
+    for (k, (a, b)) in run.lines().zip(reference.lines()).enumerate() {
+        assert_eq!(a, b, "line {k} differs (constellation first, in-process second)");
+    }
+    assert_no_new_iceoryx2_files(&before);
+}
+
 /// Lockstep stays exact with faults (issue 19.3): a defender killed at step 10 and
 /// restarted, bursty packet loss, a lost navigation broadcast, links up to two steps late
 /// and a stalled sensing stage; the in-process World replays the same faults and the run

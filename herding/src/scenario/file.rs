@@ -8,6 +8,7 @@ use super::{HiddenSource, InitKind};
 use crate::attackers::{AttackerParams, HiddenRanges};
 use crate::math::Real;
 use crate::params::ModelParams;
+use crate::plant::UnicycleLimits;
 
 /// The whole file.
 #[derive(Clone, Debug, Deserialize)]
@@ -28,6 +29,38 @@ pub(super) struct ScenarioFile {
     pub obstacles: Vec<ObstacleFile>,
     #[serde(default)]
     pub model: ModelParams,
+    #[serde(default)]
+    pub plant: Option<PlantFile>,
+    #[serde(default)]
+    pub lab: Option<LabFile>,
+}
+
+/// `[plant]`: how the robots move (default: the double integrator).
+#[derive(Clone, Copy, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct PlantFile {
+    pub kind: PlantKindFile,
+    /// The unicycle bounds, in lab units when `[lab]` is given.
+    pub defenders: Option<UnicycleLimits>,
+    pub attackers: Option<UnicycleLimits>,
+}
+
+/// `[plant] kind`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub(super) enum PlantKindFile {
+    DoubleIntegrator,
+    Unicycle,
+}
+
+/// `[lab]`: the lab's units (SPEC.md §10).
+#[derive(Clone, Copy, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct LabFile {
+    /// s_L, lab metres per simulation metre.
+    pub length_scale: Real,
+    /// The lab's control period, s (1/15).
+    pub dt: Real,
 }
 
 /// `[defenders]`.
@@ -180,6 +213,10 @@ pub(super) struct StartFile {
     pub bearing_deg: [Real; 2],
     pub swarm_distance: [Real; 2],
     pub swarm_square_side: Real,
+    pub swarm_shape: SwarmShapeFile,
+    pub vee_spacing: Real,
+    pub vee_half_angle_deg: Real,
+    pub vee_jitter: Real,
     pub front_distance: [Real; 2],
     pub behind_distance: [Real; 2],
     pub lateral: Real,
@@ -199,6 +236,10 @@ impl Default for StartFile {
             bearing_deg: [0.0, 360.0],
             swarm_distance: [25.0, 30.0],
             swarm_square_side: 2.5,
+            swarm_shape: SwarmShapeFile::Square,
+            vee_spacing: 2.0,
+            vee_half_angle_deg: 35.0,
+            vee_jitter: 0.25,
             front_distance: [3.0, 8.0],
             behind_distance: [3.0, 6.0],
             lateral: 3.0,
@@ -211,6 +252,14 @@ impl Default for StartFile {
             explicit: None,
         }
     }
+}
+
+/// `[start] swarm_shape`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub(super) enum SwarmShapeFile {
+    Square,
+    Vee,
 }
 
 /// `[start.explicit]`: θ as [x, y, φ, ζ, β] (rad, policy scale) and one row per robot,

@@ -34,8 +34,10 @@ use crate::attackers::{AttackerParams, HiddenRanges};
 use crate::dynamics::{Limits, Robot};
 use crate::formation::Formation;
 use crate::geometry::Disk;
+use crate::lab::LabScale;
 use crate::math::{Real, Vec2};
 use crate::params::ModelParams;
+use crate::plant::PlantModel;
 
 pub use sample::barrier_can_block;
 
@@ -139,6 +141,8 @@ pub struct StartDistribution {
     pub swarm_distance: [Real; 2],
     /// Side of the axis-aligned square the attackers are uniform in (2.5; 2.5 sqrt(M/3) at scale).
     pub swarm_square_side: Real,
+    /// How the attackers are laid out about the swarm centre (the square, or a V).
+    pub swarm_shape: SwarmShape,
     /// Front: p_c this far from p_p toward the swarm, U[3, 8].
     pub front_distance: [Real; 2],
     /// Behind: p_c this far from p_p away from the swarm, U[3, 6].
@@ -158,6 +162,26 @@ pub struct StartDistribution {
     pub defender_separation: Real,
     /// Draws before giving up on the kinematic check and placement (1000).
     pub max_attempts: usize,
+}
+
+/// How a sampled swarm is laid out about its centre.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum SwarmShape {
+    /// Each attacker uniform in the square of side `swarm_square_side` (SPEC.md §11 train).
+    Square,
+    /// A V pointing at the protected area (pattern-v, paper Fig. 10 (a)): one attacker at
+    /// the apex, the others in turn on the two arms, `spacing` apart along each arm, the
+    /// arms `half_angle` either side of the bearing away from p_p; each attacker then
+    /// moved uniformly within ± `jitter` per axis, and the whole V placed so that its
+    /// mean is the drawn swarm centre.
+    Vee {
+        /// Distance between neighbours along an arm, m.
+        spacing: Real,
+        /// Angle of each arm from the line p_p → swarm centre, rad.
+        half_angle: Real,
+        /// Uniform per-axis jitter of each attacker, m.
+        jitter: Real,
+    },
 }
 
 /// Where the safe area goes.
@@ -253,6 +277,10 @@ pub struct Scenario {
     pub obstacles: Vec<ObstacleSpec>,
     /// A fixed start replacing the distributions, if given.
     pub explicit: Option<ExplicitStart>,
+    /// How the robots move (`[plant]`; the double integrator by default).
+    pub plant: PlantModel,
+    /// The lab's units when the scene is a lab scene (`[lab]`, SPEC.md §10).
+    pub lab: Option<LabScale>,
 }
 
 /// One sampled start: everything a World needs to begin an episode.
@@ -275,7 +303,7 @@ pub struct InitialState {
 }
 
 /// The embedded scenarios, by name.
-const BUILTIN: [(&str, &str); 7] = [
+const BUILTIN: [(&str, &str); 10] = [
     ("train", include_str!("../../../scenarios/train.toml")),
     ("compare-c1", include_str!("../../../scenarios/compare-c1.toml")),
     ("compare-c2", include_str!("../../../scenarios/compare-c2.toml")),
@@ -283,6 +311,9 @@ const BUILTIN: [(&str, &str); 7] = [
     ("scale-30v15", include_str!("../../../scenarios/scale-30v15.toml")),
     ("scale-40v15", include_str!("../../../scenarios/scale-40v15.toml")),
     ("scale-50v20", include_str!("../../../scenarios/scale-50v20.toml")),
+    ("pattern-v", include_str!("../../../scenarios/pattern-v.toml")),
+    ("lab-6v2", include_str!("../../../scenarios/lab-6v2.toml")),
+    ("lab-7v3", include_str!("../../../scenarios/lab-7v3.toml")),
 ];
 
 impl Scenario {

@@ -15,7 +15,9 @@
 use std::f64::consts::PI;
 
 use super::assignment::min_cost_assignment;
-use super::{ExplicitStart, HiddenSource, InitKind, InitialState, ObstaclePlacement, SafePlacement, Scenario};
+use super::{
+    ExplicitStart, HiddenSource, InitKind, InitialState, ObstaclePlacement, SafePlacement, Scenario, SwarmShape,
+};
 use crate::attackers::AttackerParams;
 use crate::dynamics::Robot;
 use crate::formation::Formation;
@@ -116,14 +118,7 @@ fn draw(s: &Scenario, rng: &mut impl rand::Rng, init: Option<InitKind>, attacker
     let psi = uniform(rng, st.bearing);
     let (ahead, side) = (heading_vector(psi), heading_vector(psi + PI / 2.0));
     let swarm_centre = p_p + ahead * uniform(rng, st.swarm_distance);
-    let half = st.swarm_square_side / 2.0;
-    let attackers: Vec<Robot> = (0..s.attacker_count)
-        .map(|_| {
-            let x = uniform(rng, [-half, half]);
-            let y = uniform(rng, [-half, half]);
-            Robot::at_rest(swarm_centre + vec2(x, y))
-        })
-        .collect();
+    let attackers = place_swarm(s, rng, swarm_centre, psi);
     let coin: Real = rng.random();
     let kind = match init.unwrap_or(s.init) {
         InitKind::Mixed if coin < 0.5 => InitKind::Front,
@@ -151,6 +146,46 @@ fn draw(s: &Scenario, rng: &mut impl rand::Rng, init: Option<InitKind>, attacker
         .collect();
     let state = InitialState { formation, defenders, attackers, attacker_params, safe, obstacles, init: kind };
     Attempt { state, swarm_centre }
+}
+
+/// The attackers about the swarm centre `centre`, attacked from bearing `psi`, as the
+/// scenario's [`SwarmShape`] lays them out, at rest.
+fn place_swarm(s: &Scenario, rng: &mut impl rand::Rng, centre: Vec2, psi: Real) -> Vec<Robot> {
+    let m = s.attacker_count;
+    match s.start.swarm_shape {
+        SwarmShape::Square => {
+            let half = s.start.swarm_square_side / 2.0;
+            (0..m)
+                .map(|_| {
+                    let x = uniform(rng, [-half, half]);
+                    let y = uniform(rng, [-half, half]);
+                    Robot::at_rest(centre + vec2(x, y))
+                })
+                .collect()
+        }
+        SwarmShape::Vee { spacing, half_angle, jitter } => {
+            // Attacker 0 at the apex; then left arm, right arm, left, ... one spacing further each pair.
+            let offsets: Vec<Vec2> = (0..m)
+                .map(|j| {
+                    if j == 0 {
+                        return Vec2::zeros();
+                    }
+                    let side = if j % 2 == 1 { 1.0 } else { -1.0 };
+                    let rank = j.div_ceil(2) as Real;
+                    heading_vector(psi + side * half_angle) * (rank * spacing)
+                })
+                .collect();
+            let mean = offsets.iter().sum::<Vec2>() / m as Real;
+            offsets
+                .iter()
+                .map(|&q| {
+                    let x = uniform(rng, [-jitter, jitter]);
+                    let y = uniform(rng, [-jitter, jitter]);
+                    Robot::at_rest(centre + q - mean + vec2(x, y))
+                })
+                .collect()
+        }
+    }
 }
 
 /// lo + (hi − lo) t.
@@ -343,7 +378,9 @@ mod tests {
             v.iter().cloned().fold(Real::NEG_INFINITY, Real::max) - v.iter().cloned().fold(Real::INFINITY, Real::min)
         };
         let side = st.swarm_square_side;
-        assert!(span(xs.collect()) <= side + 1e-9 && span(ys.collect()) <= side + 1e-9);
+        if st.swarm_shape == SwarmShape::Square {
+            assert!(span(xs.collect()) <= side + 1e-9 && span(ys.collect()) <= side + 1e-9);
+        }
         assert!(start.attackers.iter().all(|a| a.velocity == Vec2::zeros()));
         let mean = SwarmEstimate::exact(&start.attackers).centre;
         let half_diagonal = side / 2f64.sqrt();

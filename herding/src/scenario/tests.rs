@@ -29,12 +29,93 @@ fn invalid_field(result: Result<Scenario, ScenarioError>) -> String {
 #[test]
 fn every_builtin_parses_and_validates() {
     let names = Scenario::builtin_names();
-    assert_eq!(names.len(), 7);
+    assert_eq!(names.len(), 10);
     for name in names {
         let s = Scenario::builtin(name).unwrap_or_else(|e| panic!("{e}"));
         assert_eq!(s.name, name);
         assert!(!s.description.is_empty());
-        assert_eq!(s.model, ModelParams::default(), "{name} keeps the model defaults");
+        if s.lab.is_none() {
+            assert_eq!(s.model, ModelParams::default(), "{name} keeps the model defaults");
+            assert_eq!(s.plant, PlantModel::DoubleIntegrator, "{name}");
+        } else {
+            // A lab scene keeps the SPEC's times in seconds: its step is shorter.
+            let (d, m) = (ModelParams::default(), &s.model);
+            let seconds = |steps: u32, dt: Real| f64::from(steps) * dt;
+            assert!((seconds(m.defending_limit, m.dt) - seconds(d.defending_limit, d.dt)).abs() < 1e-3, "{name}");
+            assert!((seconds(m.mission_limit, m.dt) - seconds(d.mission_limit, d.dt)).abs() < 1e-3, "{name}");
+            let rest = ModelParams {
+                dt: d.dt,
+                defending_limit: d.defending_limit,
+                mission_limit: d.mission_limit,
+                ..m.clone()
+            };
+            assert_eq!(rest, d, "{name}: the other constants at their defaults");
+        }
+    }
+}
+
+fn lab_text() -> &'static str {
+    Scenario::builtin_text("lab-6v2").unwrap()
+}
+
+fn lab_with(overrides: &[&str]) -> Result<Scenario, ScenarioError> {
+    let owned: Vec<String> = overrides.iter().map(|s| s.to_string()).collect();
+    Scenario::parse(lab_text(), "lab-6v2", &owned)
+}
+
+#[test]
+fn the_lab_scenes_are_unicycles_at_turtlebot_limits_read_at_a_tenth_of_the_length() {
+    for (name, n, m, obstacles) in [("lab-6v2", 6, 2, 2), ("lab-7v3", 7, 3, 0)] {
+        let s = Scenario::builtin(name).unwrap();
+        assert_eq!((s.defender_count, s.attacker_count, s.obstacles.len()), (n, m, obstacles), "{name}");
+        let lab = s.lab.unwrap();
+        let PlantModel::Unicycle { defenders, attackers } = s.plant else { panic!("{name}: not a unicycle") };
+        // In the lab's units: the TurtleBot3 limits of SPEC.md §10.
+        assert!((lab.speed_in_lab(defenders.v_max) - 0.15).abs() < 1e-9);
+        assert!((lab.speed_in_lab(attackers.v_max) - 0.2).abs() < 1e-6);
+        assert!((defenders.omega_max / lab.time() - 0.8).abs() < 1e-9);
+        assert!((attackers.omega_max / lab.time() - 1.5).abs() < 1e-9);
+        assert!((lab.length_in_lab(s.protected.radius) - 0.2).abs() < 1e-12);
+        assert!((lab.seconds_in_lab(s.model.dt) - 1.0 / 15.0).abs() < 1e-9, "15 Hz");
+    }
+}
+
+#[test]
+fn a_lab_scene_names_what_is_inconsistent() {
+    let field = |r: Result<Scenario, ScenarioError>| match r {
+        Err(ScenarioError::Invalid { field, .. }) => field,
+        other => panic!("expected Invalid, got {other:?}"),
+    };
+    assert_eq!(field(lab_with(&["attackers.v_max=2.5"])), "attackers.v_max", "not the plant's 0.2 m/s");
+    assert_eq!(field(lab_with(&["model.dt=0.05"])), "model.dt", "the lab's period sets the step");
+    assert_eq!(field(lab_with(&["plant.kind=\"double-integrator\""])), "lab");
+    assert_eq!(field(lab_with(&["lab.length_scale=0"])), "lab.length_scale");
+    assert_eq!(field(lab_with(&["plant.defenders.omega_max=-1"])), "plant.defenders.omega_max");
+    let bare = lab_text().replace("defenders = { v_max = 0.15, omega_max = 0.8 }", "");
+    assert_eq!(field(Scenario::parse(&bare, "lab-6v2", &[])), "plant.defenders");
+    assert!(matches!(
+        with(&["plant.kind=\"tank\""]),
+        Err(ScenarioError::Override { .. } | ScenarioError::Parse { .. })
+    ));
+}
+
+#[test]
+fn a_vee_swarm_points_at_the_protected_area() {
+    let s = Scenario::builtin("pattern-v").unwrap();
+    assert_eq!((s.defender_count, s.attacker_count), (9, 5));
+    let SwarmShape::Vee { spacing, .. } = s.start.swarm_shape else { panic!("not a V") };
+    let mut rng = ChaCha8Rng::seed_from_u64(4);
+    for _ in 0..20 {
+        let start = s.sample_start(&mut rng, None, None);
+        let positions: Vec<Vec2> = start.attackers.iter().map(|a| a.position).collect();
+        let centre = positions.iter().sum::<Vec2>() / 5.0;
+        let distance = |p: &Vec2| (p - s.protected.centre).norm();
+        // The apex (attacker 0) is the nearest to p_p; the arms' tips the farthest.
+        assert!(positions[1..].iter().all(|p| distance(p) > distance(&positions[0])));
+        assert!(distance(&positions[3]) > distance(&positions[1]) && distance(&positions[4]) > distance(&positions[2]));
+        let spread = positions.iter().map(|p| (p - centre).norm()).fold(0.0, f64::max);
+        assert!(spread > spacing, "the V spreads the swarm: {spread}");
+        assert!((25.0 - 1.0..=30.0 + 1.0).contains(&distance(&centre)), "its mean at the drawn distance");
     }
 }
 

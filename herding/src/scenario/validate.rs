@@ -4,17 +4,22 @@
 
 use std::fmt::Debug;
 
-use super::file::{ExplicitFile, ObstacleFile, PlacementFile, SafeFile, ScenarioFile, StartFile};
+use super::file::{
+    ExplicitFile, LabFile, ObstacleFile, PlacementFile, PlantFile, PlantKindFile, SafeFile, ScenarioFile, StartFile,
+    SwarmShapeFile,
+};
 use super::{
     ExplicitStart, MAX_ATTACKERS, MAX_DEFENDERS, ObstaclePlacement, ObstacleSpec, SafePlacement, Scenario,
-    ScenarioError, StartDistribution,
+    ScenarioError, StartDistribution, SwarmShape,
 };
 use crate::attackers::{AttackerParams, HiddenRanges};
 use crate::dynamics::{Limits, Robot};
 use crate::formation::Formation;
 use crate::geometry::Disk;
+use crate::lab::LabScale;
 use crate::math::{Real, Vec2, vec2};
 use crate::params::ModelParams;
+use crate::plant::{PlantModel, UnicycleLimits};
 
 /// The kernel needs r2 above the plateau's start 1.01 r1 (SPEC.md §3).
 const PLATEAU_FACTOR: Real = 1.01;
@@ -53,7 +58,18 @@ pub(super) fn validate(file: ScenarioFile, origin: &str) -> Result<Scenario, Sce
         None => None,
     };
     let obstacles = file.obstacles.iter().enumerate().map(|(i, o)| c.obstacle(i, o)).collect::<Result<_, _>>()?;
-    let model = c.model(file.model)?;
+    let mut model = c.model(file.model)?;
+    let (plant, lab) = c.plant(file.plant.as_ref(), file.lab.as_ref(), &defender_limits, &attacker_limits)?;
+    if let Some(lab) = &lab {
+        if model.dt != ModelParams::default().dt {
+            return Err(c.invalid(
+                "model.dt",
+                model.dt,
+                "a lab scene's step follows from its control period: set lab.dt (lab seconds) instead",
+            ));
+        }
+        model.dt = lab.seconds_simulated(file.lab.as_ref().expect("lab given").dt);
+    }
     Ok(Scenario {
         name: file.name,
         description: file.description,
@@ -71,6 +87,8 @@ pub(super) fn validate(file: ScenarioFile, origin: &str) -> Result<Scenario, Sce
         safe,
         obstacles,
         explicit,
+        plant,
+        lab,
     })
 }
 
@@ -202,6 +220,14 @@ impl Checker<'_> {
             bearing: [bearing[0].to_radians(), bearing[1].to_radians()],
             swarm_distance: self.non_negative_range("start.swarm_distance", s.swarm_distance)?,
             swarm_square_side: self.non_negative("start.swarm_square_side", s.swarm_square_side)?,
+            swarm_shape: match s.swarm_shape {
+                SwarmShapeFile::Square => SwarmShape::Square,
+                SwarmShapeFile::Vee => SwarmShape::Vee {
+                    spacing: self.positive("start.vee_spacing", s.vee_spacing)?,
+                    half_angle: self.angle_below_right("start.vee_half_angle_deg", s.vee_half_angle_deg)?,
+                    jitter: self.non_negative("start.vee_jitter", s.vee_jitter)?,
+                },
+            },
             front_distance: self.non_negative_range("start.front_distance", s.front_distance)?,
             behind_distance: self.non_negative_range("start.behind_distance", s.behind_distance)?,
             lateral: self.non_negative("start.lateral", s.lateral)?,
@@ -212,6 +238,79 @@ impl Checker<'_> {
             defender_separation: self.non_negative("start.defender_separation", s.defender_separation)?,
             max_attempts: s.max_attempts,
         })
+    }
+
+    /// An angle in degrees strictly between 0 and 90, in radians.
+    fn angle_below_right(&self, field: &str, degrees: Real) -> Result<Real, ScenarioError> {
+        if self.positive(field, degrees)? < 90.0 {
+            Ok(degrees.to_radians())
+        } else {
+            Err(self.invalid(field, degrees, "must lie below 90 degrees"))
+        }
+    }
+
+    /// `[plant]` and `[lab]`: the plant model in simulation units (a lab's bounds converted
+    /// from lab units) and the lab's scale; the unicycles' speeds must be the teams'
+    /// `v_max`, which the guiding speed and the policy's state use.
+    fn plant(
+        &self,
+        plant: Option<&PlantFile>,
+        lab: Option<&LabFile>,
+        defender_limits: &Limits,
+        attacker_limits: &Limits,
+    ) -> Result<(PlantModel, Option<LabScale>), ScenarioError> {
+        let kind = plant.map_or(PlantKindFile::DoubleIntegrator, |p| p.kind);
+        if kind == PlantKindFile::DoubleIntegrator {
+            if lab.is_some() {
+                return Err(self.invalid("lab", "[lab]", "a lab scene needs `[plant] kind = \"unicycle\"`"));
+            }
+            if plant.is_some_and(|p| p.defenders.is_some() || p.attackers.is_some()) {
+                return Err(self.invalid(
+                    "plant",
+                    "bounds",
+                    "unicycle bounds are for `kind = \"unicycle\"`; the double integrator uses [defenders] and \
+                     [attackers]",
+                ));
+            }
+            return Ok((PlantModel::DoubleIntegrator, None));
+        }
+        let p = plant.expect("a unicycle was asked for");
+        let given = |field: &str, limits: Option<UnicycleLimits>| -> Result<UnicycleLimits, ScenarioError> {
+            let l =
+                limits.ok_or_else(|| self.invalid(field, "missing", "a unicycle plant needs v_max and omega_max"))?;
+            self.positive(&format!("{field}.v_max"), l.v_max)?;
+            self.positive(&format!("{field}.omega_max"), l.omega_max)?;
+            Ok(l)
+        };
+        let mut defenders = given("plant.defenders", p.defenders)?;
+        let mut attackers = given("plant.attackers", p.attackers)?;
+        let scale = match lab {
+            None => None,
+            Some(l) => {
+                let length = self.positive("lab.length_scale", l.length_scale)?;
+                self.positive("lab.dt", l.dt)?;
+                let scale = LabScale { length, speed: defenders.v_max / defender_limits.v_max };
+                defenders = scale.unicycle_simulated(&defenders);
+                attackers = scale.unicycle_simulated(&attackers);
+                Some(scale)
+            }
+        };
+        for (field, unicycle, team) in
+            [("attackers.v_max", &attackers, attacker_limits), ("defenders.v_max", &defenders, defender_limits)]
+        {
+            if (unicycle.v_max - team.v_max).abs() > 1e-6 * team.v_max {
+                return Err(self.invalid(
+                    field,
+                    team.v_max,
+                    &format!(
+                        "must be the unicycle's speed in simulation units, {:.7} (the plant's bound{})",
+                        unicycle.v_max,
+                        if scale.is_some() { " divided by the lab's speed scale" } else { "" }
+                    ),
+                ));
+            }
+        }
+        Ok((PlantModel::Unicycle { defenders, attackers }, scale))
     }
 
     fn explicit(&self, e: &ExplicitFile, n: usize, m: usize) -> Result<ExplicitStart, ScenarioError> {

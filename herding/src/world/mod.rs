@@ -30,6 +30,7 @@ use crate::formation::{Formation, FormationRate};
 use crate::geometry::Disk;
 use crate::math::Vec2;
 use crate::negotiation::{EstimateMessage, neighbours_within};
+use crate::plant::Headings;
 use crate::scenario::{InitialState, Scenario};
 use crate::sensing::SwarmEstimate;
 
@@ -132,6 +133,8 @@ pub struct World {
     pub defenders: Vec<Robot>,
     /// True attacker states.
     pub attackers: Vec<Robot>,
+    /// Every robot's heading when the plant is unicycles (empty otherwise).
+    pub headings: Headings,
     /// Each defender's decision state (θ_i, guiding shape).
     pub defender_stages: Vec<DefenderStage>,
     /// The navigation system and the team phase.
@@ -182,7 +185,10 @@ impl World {
         let context = MissionContext::of(scenario, &start);
         let estimates = initial_estimates(&start, seed, &options, &context);
         let n = start.defenders.len();
+        let headings =
+            Headings::at_start(&context.plant, n, start.formation.heading, &start.attackers, context.protected.centre);
         Self {
+            headings,
             sensing: SensingStage::new(&context, start.attackers.len(), seed),
             attacker_params: start.attacker_params,
             defenders: start.defenders,
@@ -309,7 +315,14 @@ impl World {
         commanded: bool,
     ) -> &StepRecord {
         let ctx = &self.context;
-        let report = stages::plant_step(&mut self.defenders, &mut self.attackers, commands, &self.attacker_params, ctx);
+        let report = stages::plant_step(
+            &mut self.defenders,
+            &mut self.attackers,
+            &mut self.headings,
+            commands,
+            &self.attacker_params,
+            ctx,
+        );
         let truth = stages::check_outcome(&self.defenders, &self.attackers, ctx);
         self.step += 1;
         let estimates = self.estimates();
@@ -525,6 +538,7 @@ impl MissionContext {
             model: scenario.model.clone(),
             defender_limits: scenario.defender_limits,
             attacker_limits: scenario.attacker_limits,
+            plant: scenario.plant,
         }
     }
 }

@@ -15,7 +15,7 @@ use std::f64::consts::PI;
 use crate::attackers::{AttackerInputs, AttackerParams, attacker_commands};
 use crate::connectivity::ProtectedGraph;
 use crate::control::{ControlInputs, ControlTerms, team_control_terms};
-use crate::dynamics::{Limits, Robot, integrate_all};
+use crate::dynamics::{Limits, Robot};
 use crate::formation::slots::{layer_offset, slot};
 use crate::formation::transfer::deploy;
 use crate::formation::{Deployment, Formation, FormationRate};
@@ -25,6 +25,7 @@ use crate::math::{Real, Vec2, clip_norm, rotate};
 use crate::negotiation::{EstimateMessage, negotiate, neighbours_within};
 use crate::outcome::{breached, surrounded};
 use crate::params::ModelParams;
+use crate::plant::{Headings, PlantModel, move_robots};
 use crate::sensing::SwarmEstimate;
 use crate::strings::Strings;
 
@@ -78,6 +79,8 @@ pub struct MissionContext {
     pub defender_limits: Limits,
     /// The attackers' speed and acceleration bounds (v_a, u_a).
     pub attacker_limits: Limits,
+    /// How the robots move: the double integrator, or unicycles (SPEC.md §10).
+    pub plant: PlantModel,
 }
 
 /// What the defenders decide: per defender, from the shared observation and its own
@@ -261,16 +264,19 @@ pub struct PlantReport {
 }
 
 /// The plant stage: defenders move with their commands, then the attackers react to the
-/// new defender positions and strings (SPEC.md §9).
+/// new defender positions and strings (SPEC.md §9), each side by the scenario's plant
+/// model (the unicycles turn `headings`, empty for the double integrator).
 pub fn plant_step(
     defenders: &mut [Robot],
     attackers: &mut [Robot],
+    headings: &mut Headings,
     commands: &[Vec2],
     attacker_params: &AttackerParams,
     ctx: &MissionContext,
 ) -> PlantReport {
     let m = &ctx.model;
-    integrate_all(&ctx.defender_limits, m.dt, defenders, commands);
+    let plant = &ctx.plant;
+    move_robots(plant.defender_unicycle(), &ctx.defender_limits, m.dt, defenders, &mut headings.defenders, commands);
     let positions: Vec<Vec2> = defenders.iter().map(|d| d.position).collect();
     let strings = Strings::of(&positions, m.effective_barrier());
     let inputs = AttackerInputs {
@@ -283,7 +289,7 @@ pub fn plant_step(
     };
     let attacker_u = attacker_commands(&inputs, attacker_params);
     let before: Vec<Vec2> = attackers.iter().map(|a| a.position).collect();
-    integrate_all(&ctx.attacker_limits, m.dt, attackers, &attacker_u);
+    move_robots(plant.attacker_unicycle(), &ctx.attacker_limits, m.dt, attackers, &mut headings.attackers, &attacker_u);
     let mut barrier_crossings = 0;
     for (a, from) in attackers.iter().zip(&before) {
         if strings.segments(&positions).any(|(p, q)| segments_intersect(*from, a.position, p, q)) {
@@ -443,7 +449,14 @@ mod tests {
         let mut defenders = vec![still(10.0, -1.0), still(10.0, 1.0)];
         let mut attackers = vec![still(30.0, 0.0)];
         let commands = vec![vec2(1.0, 0.0), vec2(0.0, 0.0)];
-        let report = plant_step(&mut defenders, &mut attackers, &commands, &AttackerParams::fixed(), &ctx);
+        let report = plant_step(
+            &mut defenders,
+            &mut attackers,
+            &mut Headings::default(),
+            &commands,
+            &AttackerParams::fixed(),
+            &ctx,
+        );
         assert!((defenders[0].velocity - vec2(0.1, 0.0)).norm() < 1e-12, "u dt added to v");
         assert_eq!(defenders[1].position, vec2(10.0, 1.0));
         assert!(attackers[0].position.x < 30.0, "the attacker heads for p_p");

@@ -19,6 +19,7 @@ use herding::attackers::AttackerParams;
 use herding::dynamics::Robot;
 use herding::formation::{Formation, FormationRate};
 use herding::math::Vec2;
+use herding::plant::Headings;
 use herding::world::stages::{TrueOutcome, check_outcome, decide_outcome, plant_step};
 use herding::world::{MissionContext, MissionSummary, MissionTally, Observation, StepInputs, StepRecord};
 use herding_runtime::clock::MonotonicTime;
@@ -111,6 +112,8 @@ struct PlantState {
     ctx: MissionContext,
     defenders: Vec<Robot>,
     attackers: Vec<Robot>,
+    /// The unicycles' headings (empty for the double integrator).
+    headings: Headings,
     /// The swarm's hidden parameters.
     params: AttackerParams,
     /// θ_i(k+1), p_i*(k+1) and a_i of the latest decision of each defender.
@@ -145,6 +148,13 @@ impl PlantState {
             rates: vec![FormationRate::default(); start.defenders.len()],
             defenders: start.defenders.clone(),
             attackers: start.attackers.clone(),
+            headings: Headings::at_start(
+                &mission.context.plant,
+                start.defenders.len(),
+                start.formation.heading,
+                &start.attackers,
+                mission.context.protected.centre,
+            ),
             params: start.attacker_params,
             held_command: HoldLast::new(),
             held_observation: HoldLast::new(),
@@ -195,7 +205,14 @@ impl PlantState {
     /// Moves the world with the step's command and measures it as the World does.
     fn advance(&mut self, k: u64, inputs: &StepInputsReceived) -> Result<StepRecord> {
         let seen: Observation = inputs.observation.to_observation()?;
-        let report = plant_step(&mut self.defenders, &mut self.attackers, &inputs.command, &self.params, &self.ctx);
+        let report = plant_step(
+            &mut self.defenders,
+            &mut self.attackers,
+            &mut self.headings,
+            &inputs.command,
+            &self.params,
+            &self.ctx,
+        );
         let truth = check_outcome(&self.defenders, &self.attackers, &self.ctx);
         let record = StepRecord::measure(
             &StepInputs {
