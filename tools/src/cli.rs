@@ -301,6 +301,10 @@ pub enum ExperimentCommand {
     /// strategy: steps, runtime per episode and per step (and its decision part), success
     /// rate beside the paper's, and one trajectory and metrics figure per scale.
     Scale(ScaleArgs),
+    /// Figs. 10 and 11: the attack patterns (pattern-v) and the lab scenes of unicycle
+    /// robots (lab-6v2, lab-7v3), 50 trials each: success rates against their targets and
+    /// a trajectory and metrics figure per scene (the lab's in lab metres).
+    Patterns(PatternsArgs),
     /// Table IV: success rate over the barrier threshold coefficient λ_str × {no
     /// correction, correction, correction + 2, + 4, + 6 defenders}, with a heat map.
     Barrier(BarrierArgs),
@@ -339,6 +343,19 @@ pub struct ScaleArgs {
     #[arg(long)]
     pub no_scripted: bool,
     /// The seed of the run drawn per scale (default: --seed).
+    #[arg(long)]
+    pub shown_seed: Option<u64>,
+}
+
+/// `herd experiment patterns`.
+#[derive(Debug, Clone, Args)]
+pub struct PatternsArgs {
+    #[command(flatten)]
+    pub common: ExperimentCommon,
+    /// The scenes (rows); `--scenario` is not used here.
+    #[arg(long, value_delimiter = ',', default_values_t = crate::experiment::patterns::PATTERN_SCENES.map(String::from).to_vec())]
+    pub scenes: Vec<String>,
+    /// The seed of the run drawn per scene (default: --seed).
     #[arg(long)]
     pub shown_seed: Option<u64>,
 }

@@ -1,5 +1,5 @@
-//! `herd experiment comm|ablation|rewards|scale|barrier`: the paper's Table III, Fig. 7,
-//! Fig. 6, Table V and Table IV on
+//! `herd experiment comm|ablation|rewards|scale|barrier|compare|patterns`: the paper's
+//! Table III, Fig. 7, Fig. 6, Table V, Table IV, Fig. 8 and Figs. 10-11 on
 //! the shared harness (`herding_policy::mission` and `evaluation`: parallel trials,
 //! progress bar, results folder, `--trials`, `--quick`).
 
@@ -13,9 +13,10 @@ use herding_policy::training::TrainingConfig;
 
 use super::{Verdict, print, wrote};
 use crate::cli::{
-    AblationArgs, BarrierArgs, CommArgs, CompareArgs, ExperimentCommand, ExperimentCommon, RewardsArgs, ScaleArgs,
+    AblationArgs, BarrierArgs, CommArgs, CompareArgs, ExperimentCommand, ExperimentCommon, PatternsArgs, RewardsArgs,
+    ScaleArgs,
 };
-use crate::experiment::{ablation, barrier, comm, comm_constellation, compare, rewards, scale};
+use crate::experiment::{ablation, barrier, comm, comm_constellation, compare, patterns, rewards, scale};
 use crate::mission::{load_scenario, load_strategy, threads};
 
 fn trials(common: &ExperimentCommon, quick_trials: usize) -> usize {
@@ -39,7 +40,39 @@ pub fn run(command: &ExperimentCommand) -> Result<Verdict> {
         ExperimentCommand::Ablation(args) => run_ablation(args),
         ExperimentCommand::Rewards(args) => run_rewards(args),
         ExperimentCommand::Compare(args) => run_compare(args),
+        ExperimentCommand::Patterns(args) => run_patterns(args),
     }
+}
+
+/// `herd experiment patterns`: Figs. 10 and 11.
+fn run_patterns(args: &PatternsArgs) -> Result<Verdict> {
+    let common = &args.common;
+    if common.scenario != "train" {
+        bail!("herd experiment patterns takes its scenes from --scenes, not --scenario");
+    }
+    let trials = common.trials.map_or(if common.quick { 2 } else { 50 }, |t| t as usize);
+    let plan = patterns::PatternsPlan {
+        scenes: args.scenes.clone(),
+        overrides: &common.overrides,
+        strategy: load_strategy(common.strategy, common.model.as_deref())?,
+        trials,
+        seed: common.seed,
+        threads: threads(common.threads),
+        quiet: common.quiet,
+        shown_seed: args.shown_seed.unwrap_or(common.seed),
+    };
+    let out = common.out.clone().unwrap_or_else(|| "out/experiment/patterns".into());
+    let (rows, mut written) = patterns::run(&plan, &out)?;
+    let title = format!(
+        "Attack patterns and lab scenes: {trials} trials per scene, seeds {}-{}",
+        common.seed,
+        common.seed + trials as u64 - 1
+    );
+    written.splice(0..0, patterns::write_results(&out, &rows, &title)?);
+    let mut report = patterns::markdown(&rows);
+    report += &wrote(&written);
+    print(&report)?;
+    Ok(Verdict::Success)
 }
 
 /// `herd experiment compare`: Fig. 8.

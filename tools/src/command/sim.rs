@@ -13,7 +13,7 @@ use herding_services::trajectory;
 
 use super::{Verdict, print, wrote};
 use crate::cli::SimArgs;
-use crate::figures::{self, metrics::MetricsFigure, trajectory::TrajectoryFigure};
+use crate::figures::{self, metrics::MetricsFigure, scene_view::SceneView, trajectory::TrajectoryFigure};
 use crate::mission::{load_strategy, plan_of, print_team_note};
 
 /// The mission of a constellation file, replayed in process: its plan and seed.
@@ -50,14 +50,23 @@ pub fn run(args: &SimArgs) -> Result<Verdict> {
     written.push(path);
 
     let mission = &summary.mission;
+    // A lab scene's figures are in the lab's metres and seconds (trajectory.csv stays at
+    // simulation scale, what the policy saw).
+    let view = SceneView::of(&plan.scenario, &run.start, records);
     let title = format!(
-        "{} ({} + {}, seed {seed}, {}): {} after {:.1} s",
-        summary.scenario, mission.defenders, mission.attackers, summary.init, mission.outcome, summary.duration_s
+        "{} ({} + {}, seed {seed}, {}{}): {} after {:.1} s",
+        summary.scenario,
+        mission.defenders,
+        mission.attackers,
+        summary.init,
+        view.units,
+        mission.outcome,
+        view.seconds(run.world.step)
     );
-    let barrier = plan.scenario.model.effective_barrier();
-    let trajectory = TrajectoryFigure::of(title.clone(), plan.scenario.protected, &run.start, &records, dt, barrier);
+    let trajectory =
+        TrajectoryFigure::of(title.clone(), view.protected, &view.start, &view.records, view.dt, view.barrier);
     written.extend(figures::save(&trajectory, out, "trajectory")?);
-    written.extend(figures::save(&MetricsFigure::of(title, &records, dt), out, "metrics")?);
+    written.extend(figures::save(&MetricsFigure::of(title, &view.records, view.dt), out, "metrics")?);
 
     let surround =
         summary.time_to_surround_s.map_or("never surrounded".to_string(), |t| format!("surrounded at {t:.1} s"));

@@ -10,20 +10,26 @@
 //! - [`rewards`]: Fig. 6, state-dependent against static reward (four training runs);
 //! - [`scale`]: Table V, the four scale scenarios, runtimes and success;
 //! - [`barrier`]: Table IV, the barrier threshold coefficient × correction and extra defenders;
-//! - [`compare`]: Fig. 8, the formation method against the three baselines, conditions 1 and 2.
+//! - [`compare`]: Fig. 8, the formation method against the three baselines, conditions 1 and 2;
+//! - [`patterns`]: Figs. 10 and 11, the attack patterns and the lab scenes.
 
 pub mod ablation;
 pub mod barrier;
 pub mod comm;
 pub mod comm_constellation;
 pub mod compare;
+pub mod patterns;
 pub mod rewards;
 pub mod scale;
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result};
+use herding::world::StepRecord;
+use herding_policy::mission::MissionPlan;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+
+use crate::figures::{self, metrics::MetricsFigure, scene_view::SceneView, trajectory::TrajectoryFigure};
 
 /// A progress bar on stderr for `total` missions (hidden when `quiet`).
 pub fn progress_bar(total: u64, label: &str, quiet: bool) -> ProgressBar {
@@ -40,8 +46,32 @@ pub fn progress_bar(total: u64, label: &str, quiet: bool) -> ProgressBar {
     bar
 }
 
+/// The trajectory and metrics figures of one mission of `missions` (seed `seed`), saved
+/// in `dir` as `{name}-trajectory` and `{name}-metrics`; a lab scene's in the lab's metres
+/// and seconds.
+pub fn draw_shown_run(missions: &MissionPlan, name: &str, seed: u64, dir: &Path) -> Result<Vec<PathBuf>> {
+    let mut records: Vec<StepRecord> = Vec::new();
+    let run = missions.run(seed, |r| records.push(r.clone()))?;
+    let scenario = &missions.scenario;
+    let view = SceneView::of(scenario, &run.start, records);
+    let title = format!(
+        "{name} ({} + {}, seed {seed}{}): {} after {:.1} s",
+        scenario.defender_count,
+        scenario.attacker_count,
+        view.units,
+        run.outcome.name(),
+        view.seconds(run.world.step)
+    );
+    let trajectory =
+        TrajectoryFigure::of(title.clone(), view.protected, &view.start, &view.records, view.dt, view.barrier);
+    let mut written = figures::save(&trajectory, dir, &format!("{name}-trajectory"))?;
+    let metrics = MetricsFigure::of(title, &view.records, view.dt);
+    written.extend(figures::save(&metrics, dir, &format!("{name}-metrics"))?);
+    Ok(written)
+}
+
 /// Writes `text` to `dir/name`, naming the file in the error.
-pub fn write(dir: &Path, name: &str, text: &str) -> Result<std::path::PathBuf> {
+pub fn write(dir: &Path, name: &str, text: &str) -> Result<PathBuf> {
     let path = dir.join(name);
     std::fs::write(&path, text).with_context(|| format!("cannot write {}", path.display()))?;
     Ok(path)

@@ -13,14 +13,12 @@ use std::path::{Path, PathBuf};
 
 use anyhow::Result;
 use herding::formation::transfer::TransferMode;
-use herding::world::StepRecord;
 use herding_policy::choice::Strategy;
 use herding_policy::evaluation::{OutcomeCounts, TrialResult, run_trials};
 use herding_policy::mission::MissionPlan;
 use serde::Serialize;
 
-use super::{progress_bar, write};
-use crate::figures::{self, metrics::MetricsFigure, trajectory::TrajectoryFigure};
+use super::{draw_shown_run, progress_bar, write};
 use crate::mission::load_scenario;
 
 /// The four scale scenarios of Table V.
@@ -170,32 +168,13 @@ pub fn run(plan: &ScalePlan<'_>, dir: &Path) -> Result<(Vec<ScaleRow>, Vec<PathB
             let results = run_trials(&missions, plan.seed, plan.trials, plan.threads, &|| bar.inc(1))?;
             rows.push(row_of(name, defenders, attackers, decider, &results));
             if decider == Decider::Policy(TransferMode::Paper) {
+                // Fig. 9.
                 figures.extend(draw_shown_run(&missions, name, plan.shown_seed, dir)?);
             }
         }
     }
     bar.finish_and_clear();
     Ok((rows, figures))
-}
-
-/// The trajectory and metrics figures of the mission with `seed` (Fig. 9).
-fn draw_shown_run(missions: &MissionPlan, name: &str, seed: u64, dir: &Path) -> Result<Vec<PathBuf>> {
-    let mut records: Vec<StepRecord> = Vec::new();
-    let run = missions.run(seed, |r| records.push(r.clone()))?;
-    let scenario = &missions.scenario;
-    let dt = scenario.model.dt;
-    let title = format!(
-        "{name} ({} + {}, seed {seed}): {} after {:.1} s",
-        scenario.defender_count,
-        scenario.attacker_count,
-        run.outcome.name(),
-        f64::from(run.world.step) * dt
-    );
-    let barrier = scenario.model.effective_barrier();
-    let trajectory = TrajectoryFigure::of(title.clone(), scenario.protected, &run.start, &records, dt, barrier);
-    let mut written = figures::save(&trajectory, dir, &format!("{name}-trajectory"))?;
-    written.extend(figures::save(&MetricsFigure::of(title, &records, dt), dir, &format!("{name}-metrics"))?);
-    Ok(written)
 }
 
 /// The Markdown table, the paper's row under each of ours with the paper's transfer.

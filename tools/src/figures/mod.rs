@@ -6,13 +6,15 @@
 //! - [`learning_curve`]: a training run's return, success, Q estimate and losses (Fig. 6);
 //! - [`panel_lines`]: lines in stacked panels (Fig. 7's parameters, Fig. 6's four runs);
 //! - [`heat_map`]: success rates on a grid (Table III);
-//! - [`latency`]: a constellation run's latency percentiles.
+//! - [`latency`]: a constellation run's latency percentiles;
+//! - [`scene_view`]: a mission in the units its figures show (a lab scene's in lab metres).
 
 pub mod heat_map;
 pub mod latency;
 pub mod learning_curve;
 pub mod metrics;
 pub mod panel_lines;
+pub mod scene_view;
 pub mod trajectory;
 
 use std::path::{Path, PathBuf};
