@@ -147,6 +147,19 @@ pub struct AttackerInputs<'a> {
     pub obstacles: &'a [Disk],
     /// Attackers avoid obstacles (SPEC.md §3 choice; default true).
     pub avoid_obstacles: bool,
+    /// The other sub-groups' defenders and strings (none for one team): the formation an
+    /// attacker sees is every team's.
+    pub others: &'a [Barrier<'a>],
+}
+
+/// One team's defender positions and the strings between them: what an attacker of
+/// another sub-group also sees.
+#[derive(Clone, Copy, Debug)]
+pub struct Barrier<'a> {
+    /// True defender positions.
+    pub defenders: &'a [Vec2],
+    /// Effective strings between `defenders`.
+    pub strings: &'a Strings,
 }
 
 /// The obstacle kernel's band (r1, r2) = (0.3, 2.0) m (SPEC.md §3).
@@ -160,7 +173,7 @@ pub const OBSTACLE_BAND: (Real, Real) = (0.3, 2.0);
 ///     + k_ad g(d_obs; 0.3, 2.0) n_obs                 nearest obstacle surface (if avoiding)
 /// ```
 /// d_j is the distance to the nearest point of the formation: every defender (a point) and
-/// every existing string segment; n_j, e_aa, n_obs are unit vectors away from the nearest
+/// every existing string segment, of this team and of the [`AttackerInputs::others`]; n_j, e_aa, n_obs are unit vectors away from the nearest
 /// point, attacker and obstacle. Commands are not clipped here (the plant clips them).
 pub fn attacker_commands(inputs: &AttackerInputs<'_>, params: &AttackerParams) -> Vec<Vec2> {
     let positions = inputs.defenders;
@@ -171,7 +184,8 @@ pub fn attacker_commands(inputs: &AttackerInputs<'_>, params: &AttackerParams) -
         .map(|(j, attacker)| {
             let p = attacker.position;
             let mut u = params.k_ap * unit(inputs.protected_centre - p);
-            if let Some(nearest) = nearest_formation_point(p, positions, inputs.strings) {
+            let own = Barrier { defenders: positions, strings: inputs.strings };
+            if let Some(nearest) = nearest_formation_point(p, std::iter::once(&own).chain(inputs.others)) {
                 let away = p - nearest;
                 u += params.k_ad * kernel(away.norm(), params.r_ad_safe, params.r_ad_avo) * unit(away);
             }
@@ -189,8 +203,9 @@ pub fn attacker_commands(inputs: &AttackerInputs<'_>, params: &AttackerParams) -
         .collect()
 }
 
-/// The nearest point of the formation to `p`: the defenders and the existing strings.
-fn nearest_formation_point(p: Vec2, defenders: &[Vec2], strings: &Strings) -> Option<Vec2> {
+/// The nearest point of the formations to `p`: the defenders and the existing strings of
+/// every team.
+fn nearest_formation_point<'a>(p: Vec2, teams: impl Iterator<Item = &'a Barrier<'a>>) -> Option<Vec2> {
     let mut best: Option<(Real, Vec2)> = None;
     let mut consider = |q: Vec2| {
         let d2 = (p - q).norm_squared();
@@ -198,11 +213,13 @@ fn nearest_formation_point(p: Vec2, defenders: &[Vec2], strings: &Strings) -> Op
             best = Some((d2, q));
         }
     };
-    for &q in defenders {
-        consider(q);
-    }
-    for (a, b) in strings.segments(defenders) {
-        consider(nearest_point_on_segment(p, a, b));
+    for team in teams {
+        for &q in team.defenders {
+            consider(q);
+        }
+        for (a, b) in team.strings.segments(team.defenders) {
+            consider(nearest_point_on_segment(p, a, b));
+        }
     }
     best.map(|(_, q)| q)
 }
@@ -337,6 +354,7 @@ mod tests {
             protected_centre: vec2(0.0, 0.0),
             obstacles,
             avoid_obstacles: true,
+            others: &[],
         }
     }
 
@@ -352,6 +370,22 @@ mod tests {
             integrate(&SUPERIOR, 0.1, &mut attacker[0], u[0]);
         }
         assert!(attacker[0].position.norm() < 2.0, "ended at {:?}", attacker[0].position);
+    }
+
+    #[test]
+    fn an_attacker_is_repelled_by_another_sub_groups_string_too() {
+        let attacker = [Robot::at_rest(vec2(0.0, 7.0))];
+        let params = AttackerParams::fixed();
+        let (none, far) = (Strings { present: vec![false] }, [vec2(40.0, 40.0)]);
+        let alone = attacker_commands(&inputs(&attacker, &far, &none, &[]), &params);
+        let defenders = [vec2(-1.5, 5.0), vec2(1.5, 5.0)];
+        let string = Strings { present: vec![true, true] };
+        let others = [Barrier { defenders: &defenders, strings: &string }];
+        let seen =
+            attacker_commands(&AttackerInputs { others: &others, ..inputs(&attacker, &far, &none, &[]) }, &params);
+        let expected = params.k_ad * kernel(2.0, 0.9, 10.0) - params.k_ap;
+        assert!((seen[0] - vec2(0.0, expected)).norm() < 1e-9, "the other team's string, 2 m below: {}", seen[0]);
+        assert!((alone[0] - vec2(0.0, -params.k_ap)).norm() < 1e-3, "its own team is far: {}", alone[0]);
     }
 
     #[test]

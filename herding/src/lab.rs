@@ -88,6 +88,11 @@ impl LabScale {
             attackers: start.attackers.iter().map(|r| self.robot_in_lab(r)).collect(),
             safe: self.disk_in_lab(&start.safe),
             obstacles: start.obstacles.iter().map(|o| self.disk_in_lab(o)).collect(),
+            groups: start
+                .groups
+                .iter()
+                .map(|g| crate::scenario::GroupStart { safe: self.disk_in_lab(&g.safe), ..g.clone() })
+                .collect(),
             ..start.clone()
         }
     }

@@ -113,6 +113,42 @@ pub fn run_trials(
     })
 }
 
+/// [`run_trials`] for a scenario that splits its team over several swarms
+/// ([`MissionPlan::run_split`]): per trial the mission's outcome and steps; the defending
+/// steps and the first surround are the last sub-group's (the mission's), the closest
+/// defenders and the crossings over every sub-group.
+pub fn run_split_trials(
+    plan: &MissionPlan,
+    first_seed: u64,
+    trials: usize,
+    threads: usize,
+    progress: &(dyn Fn() + Sync),
+) -> Result<Vec<TrialResult>, MissionError> {
+    parallel_map(trials, threads, |index| {
+        let seed = first_seed.wrapping_add(index as u64);
+        let run = plan.run_split(seed, |_| {})?;
+        progress();
+        let summaries: Vec<_> = run.world.groups.iter().map(|w| w.summary()).collect();
+        Ok(TrialResult {
+            seed,
+            outcome: run.outcome,
+            steps: run.world.step,
+            defending_steps: summaries.iter().map(|s| s.defending_steps).max().unwrap_or(0),
+            init: run.start.init,
+            first_surround_step: summaries
+                .iter()
+                .map(|s| s.first_surround_step)
+                .collect::<Option<Vec<_>>>()
+                .and_then(|v| v.into_iter().max()),
+            min_defender_distance: summaries.iter().map(|s| s.min_defender_distance).fold(f64::INFINITY, f64::min),
+            barrier_crossings: summaries.iter().map(|s| s.barrier_crossings).sum(),
+            attacker_params: run.start.attacker_params,
+            stepping: run.stepping,
+            deciding: Duration::ZERO,
+        })
+    })
+}
+
 /// `f(0..count)` on a pool of `threads` workers; the results in index order, or the
 /// first error by index.
 pub fn parallel_map<T: Send>(

@@ -15,8 +15,10 @@ use std::time::{Duration, Instant};
 
 use herding::Outcome;
 use herding::scenario::{HiddenSource, InitKind, InitialState, Scenario};
+use herding::world::split::SplitWorld;
 use herding::world::{
-    DefenderCrashes, LinkDelivery, PerfectLinks, START_STREAM, StepRecord, World, WorldOptions, mission_rng,
+    DefenderCrashes, DefenderStrategy, LinkDelivery, PerfectLinks, START_STREAM, StepRecord, World, WorldOptions,
+    mission_rng,
 };
 use thiserror::Error;
 
@@ -41,6 +43,10 @@ pub enum MissionError {
     /// The strategy does not suit the mission's team (a baseline with too few defenders).
     #[error("{0}")]
     Unsuited(#[from] herding_baselines::BaselineError),
+    /// The scenario splits its team over several swarms, and this way of running a mission
+    /// takes one team ([`MissionPlan::run_split`] runs it), or the strategy cannot be split.
+    #[error("{0}")]
+    Split(String),
     /// The worker threads of an evaluation could not be started.
     #[error("cannot start {threads} worker threads: {reason}")]
     Threads {
@@ -132,6 +138,13 @@ impl MissionPlan {
     /// that names the seed, so that it can be reproduced.
     pub fn run(&self, seed: u64, on_step: impl FnMut(&StepRecord)) -> Result<MissionRun, MissionError> {
         self.strategy.check_team(self.scenario.defender_count, self.scenario.attacker_count)?;
+        if self.scenario.start.swarms > 1 {
+            return Err(MissionError::Split(format!(
+                "scenario {} splits its team over {} swarms, one sub-group each: run it with \
+                 `herd experiment patterns --scenes {}`",
+                self.scenario.name, self.scenario.start.swarms, self.scenario.name
+            )));
+        }
         catch_unwind(AssertUnwindSafe(|| self.run_unguarded(seed, on_step))).map_err(|payload| {
             let message = payload
                 .downcast_ref::<&str>()
@@ -170,6 +183,65 @@ impl MissionPlan {
             on_step,
         );
         MissionRun { world, start, outcome, stepping, deciding }
+    }
+}
+
+/// A finished mission of a team split over several swarms.
+pub struct SplitRun {
+    /// The sub-groups at the end.
+    pub world: SplitWorld,
+    /// The start it ran from.
+    pub start: InitialState,
+    /// How it ended.
+    pub outcome: Outcome,
+    /// Time spent inside `SplitWorld::step`, summed over the mission.
+    pub stepping: Duration,
+}
+
+impl MissionPlan {
+    /// Runs the mission with `seed` of a scenario that splits its team over several
+    /// swarms ([`herding::world::split`]): one instance of the strategy per sub-group;
+    /// `on_step` sees the whole world after each step. A baseline cannot be split (it
+    /// forms its own groups).
+    pub fn run_split(&self, seed: u64, mut on_step: impl FnMut(&SplitWorld)) -> Result<SplitRun, MissionError> {
+        if self.strategy.instance().is_none() {
+            return Err(MissionError::Split(format!(
+                "a baseline forms its own groups and does not run the split team of {}",
+                self.scenario.name
+            )));
+        }
+        catch_unwind(AssertUnwindSafe(|| {
+            let start = self.start(seed);
+            let mut world = SplitWorld::new(&self.scenario, &start, seed, self.options);
+            let mut strategies: Vec<Box<dyn DefenderStrategy>> = world
+                .groups
+                .iter()
+                .map(|group| {
+                    let mut strategy: Box<dyn DefenderStrategy> = self.strategy.instance().expect("checked above");
+                    strategy.reset(&group.context);
+                    strategy
+                })
+                .collect();
+            let mut stepping = Duration::ZERO;
+            let outcome = loop {
+                if let Some(outcome) = world.outcome {
+                    break outcome;
+                }
+                let clock = Instant::now();
+                world.step(&mut strategies, &mut PerfectLinks);
+                stepping += clock.elapsed();
+                on_step(&world);
+            };
+            SplitRun { world, start, outcome, stepping }
+        }))
+        .map_err(|payload| MissionError::Panicked {
+            seed,
+            message: payload
+                .downcast_ref::<&str>()
+                .map(|s| s.to_string())
+                .or_else(|| payload.downcast_ref::<String>().cloned())
+                .unwrap_or_else(|| "unknown panic".into()),
+        })
     }
 }
 

@@ -431,6 +431,16 @@ impl Constellation {
             .map_err(|cause| ConstellationError::Scenario { origin: origin.into(), cause })?;
         let faults = FaultPlan::new(&self.faults)
             .map_err(|cause| ConstellationError::Faults { origin: origin.into(), cause })?;
+        if scenario.start.swarms > 1 {
+            return Err(ConstellationError::Invalid {
+                origin: origin.into(),
+                message: format!(
+                    "scenario {} splits its team over {} swarms, which runs in process only (herd experiment \
+                     patterns); a constellation runs one team",
+                    scenario.name, scenario.start.swarms
+                ),
+            });
+        }
         let start = scenario.sample_start(&mut mission_rng(self.seed, START_STREAM), None, None);
         let (n, m) = (start.defenders.len(), start.attackers.len());
         if n == 0 || n > MAX_DEFENDERS || m > MAX_ATTACKERS {

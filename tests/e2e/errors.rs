@@ -67,3 +67,20 @@ fn a_baseline_on_a_team_too_small_or_in_a_constellation_is_a_clear_error() {
     let stderr = String::from_utf8_lossy(&run.stderr);
     assert!(stderr.contains("mpc.toml") && stderr.contains("in process only"), "{stderr}");
 }
+
+#[test]
+fn a_split_team_outside_the_patterns_experiment_is_a_clear_error() {
+    let _guard = shared();
+    let out = out_dir("split-errors");
+    // pattern-two's two sub-groups run through `herd experiment patterns`, not as one team.
+    let sim = herd_cli(&["sim", "--scenario", "pattern-two", "--out", &out.display().to_string()]);
+    assert_eq!(sim.status.code(), Some(2));
+    let stderr = String::from_utf8_lossy(&sim.stderr);
+    assert!(
+        stderr.contains("splits its team over 2 swarms") && stderr.contains("herd experiment patterns"),
+        "{stderr}"
+    );
+    let run = herd(&["--scenario", "pattern-two", "--out", &out.display().to_string()]);
+    assert_eq!(run.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&run.stderr).contains("in process only"));
+}

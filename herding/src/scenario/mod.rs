@@ -143,6 +143,11 @@ pub struct StartDistribution {
     pub swarm_square_side: Real,
     /// How the attackers are laid out about the swarm centre (the square, or a V).
     pub swarm_shape: SwarmShape,
+    /// K, the swarms the attackers come in (1; pattern-two: 2). Swarm k takes the k-th
+    /// block of M/K attackers (the first ones one more when K does not divide M).
+    pub swarms: usize,
+    /// Swarm k's bearing is swarm k−1's plus U[lo, hi] (rad; pattern-two 60-120°).
+    pub swarm_separation: [Real; 2],
     /// Front: p_c this far from p_p toward the swarm, U[3, 8].
     pub front_distance: [Real; 2],
     /// Behind: p_c this far from p_p away from the swarm, U[3, 6].
@@ -300,10 +305,26 @@ pub struct InitialState {
     pub obstacles: Vec<Disk>,
     /// Front or Behind, as drawn (never Mixed).
     pub init: InitKind,
+    /// With several swarms, the sub-group of each (empty for one swarm and one team).
+    pub groups: Vec<GroupStart>,
+}
+
+/// One sub-group of a team split over several swarms (SPEC.md §11 pattern-two): its
+/// defenders, its swarm, its formation and its safe area.
+#[derive(Clone, Debug, PartialEq)]
+pub struct GroupStart {
+    /// Indices into [`InitialState::defenders`], in the sub-group's ring order.
+    pub defenders: Vec<usize>,
+    /// Indices into [`InitialState::attackers`]: its swarm.
+    pub attackers: Vec<usize>,
+    /// The sub-group's θ at policy scale.
+    pub formation: Formation,
+    /// The safe area its swarm is herded into (along its swarm's bearing).
+    pub safe: Disk,
 }
 
 /// The embedded scenarios, by name.
-const BUILTIN: [(&str, &str); 10] = [
+const BUILTIN: [(&str, &str); 11] = [
     ("train", include_str!("../../../scenarios/train.toml")),
     ("compare-c1", include_str!("../../../scenarios/compare-c1.toml")),
     ("compare-c2", include_str!("../../../scenarios/compare-c2.toml")),
@@ -312,6 +333,7 @@ const BUILTIN: [(&str, &str); 10] = [
     ("scale-40v15", include_str!("../../../scenarios/scale-40v15.toml")),
     ("scale-50v20", include_str!("../../../scenarios/scale-50v20.toml")),
     ("pattern-v", include_str!("../../../scenarios/pattern-v.toml")),
+    ("pattern-two", include_str!("../../../scenarios/pattern-two.toml")),
     ("lab-6v2", include_str!("../../../scenarios/lab-6v2.toml")),
     ("lab-7v3", include_str!("../../../scenarios/lab-7v3.toml")),
 ];

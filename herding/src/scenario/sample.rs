@@ -16,7 +16,8 @@ use std::f64::consts::PI;
 
 use super::assignment::min_cost_assignment;
 use super::{
-    ExplicitStart, HiddenSource, InitKind, InitialState, ObstaclePlacement, SafePlacement, Scenario, SwarmShape,
+    ExplicitStart, GroupStart, HiddenSource, InitKind, InitialState, ObstaclePlacement, SafePlacement, Scenario,
+    SwarmShape,
 };
 use crate::attackers::AttackerParams;
 use crate::dynamics::Robot;
@@ -118,12 +119,29 @@ fn draw(s: &Scenario, rng: &mut impl rand::Rng, init: Option<InitKind>, attacker
     let psi = uniform(rng, st.bearing);
     let (ahead, side) = (heading_vector(psi), heading_vector(psi + PI / 2.0));
     let swarm_centre = p_p + ahead * uniform(rng, st.swarm_distance);
-    let attackers = place_swarm(s, rng, swarm_centre, psi);
+    // Swarm 0 at ψ, the others each U[separation] further round (pattern-two).
+    let blocks = even_blocks(s.attacker_count, st.swarms);
+    let mut attackers = place_swarm(s, rng, swarm_centre, psi, blocks[0]);
+    let mut swarms = vec![(psi, swarm_centre)];
+    for &m in &blocks[1..] {
+        let bearing_k = swarms.last().expect("swarm 0").0 + uniform(rng, st.swarm_separation);
+        let centre_k = p_p + heading_vector(bearing_k) * uniform(rng, st.swarm_distance);
+        attackers.extend(place_swarm(s, rng, centre_k, bearing_k, m));
+        swarms.push((bearing_k, centre_k));
+    }
     let coin: Real = rng.random();
     let kind = match init.unwrap_or(s.init) {
         InitKind::Mixed if coin < 0.5 => InitKind::Front,
         InitKind::Mixed => InitKind::Behind,
         k => k,
+    };
+    // The team faces the swarm, or with several swarms their mean centre (it splits after).
+    let (ahead, side, target) = if swarms.len() > 1 {
+        let mean = swarms.iter().map(|(_, c)| *c).sum::<Vec2>() / swarms.len() as Real;
+        let b = bearing(mean - p_p);
+        (heading_vector(b), heading_vector(b + PI / 2.0), mean)
+    } else {
+        (ahead, side, swarm_centre)
     };
     let depth: Real = rng.random();
     let along = match kind {
@@ -133,7 +151,7 @@ fn draw(s: &Scenario, rng: &mut impl rand::Rng, init: Option<InitKind>, attacker
     let centroid = p_p + ahead * along + side * uniform(rng, [-st.lateral, st.lateral]);
     let formation = Formation {
         centroid,
-        heading: wrap_angle(bearing(swarm_centre - centroid) + uniform(rng, [-st.heading_jitter, st.heading_jitter])),
+        heading: wrap_angle(bearing(target - centroid) + uniform(rng, [-st.heading_jitter, st.heading_jitter])),
         chord: uniform(rng, st.chord),
         opening: uniform(rng, st.opening),
     };
@@ -144,14 +162,18 @@ fn draw(s: &Scenario, rng: &mut impl rand::Rng, init: Option<InitKind>, attacker
         .iter()
         .map(|o| Disk { centre: obstacle_centre(s, rng, &o.placement, psi, swarm_centre, &safe), radius: o.radius })
         .collect();
-    let state = InitialState { formation, defenders, attackers, attacker_params, safe, obstacles, init: kind };
+    let groups = if swarms.len() > 1 {
+        split_team(s, rng, &formation, kind, &defenders, &attackers, &blocks, &swarms)
+    } else {
+        Vec::new()
+    };
+    let state = InitialState { formation, defenders, attackers, attacker_params, safe, obstacles, init: kind, groups };
     Attempt { state, swarm_centre }
 }
 
-/// The attackers about the swarm centre `centre`, attacked from bearing `psi`, as the
+/// `m` attackers about the swarm centre `centre`, attacked from bearing `psi`, as the
 /// scenario's [`SwarmShape`] lays them out, at rest.
-fn place_swarm(s: &Scenario, rng: &mut impl rand::Rng, centre: Vec2, psi: Real) -> Vec<Robot> {
-    let m = s.attacker_count;
+fn place_swarm(s: &Scenario, rng: &mut impl rand::Rng, centre: Vec2, psi: Real, m: usize) -> Vec<Robot> {
     match s.start.swarm_shape {
         SwarmShape::Square => {
             let half = s.start.swarm_square_side / 2.0;
@@ -186,6 +208,95 @@ fn place_swarm(s: &Scenario, rng: &mut impl rand::Rng, centre: Vec2, psi: Real) 
                 .collect()
         }
     }
+}
+
+/// `total` split into `parts` consecutive blocks as even as can be, the first ones larger.
+fn even_blocks(total: usize, parts: usize) -> Vec<usize> {
+    (0..parts).map(|k| total / parts + usize::from(k < total % parts)).collect()
+}
+
+/// The sub-groups of a team split over several swarms (SPEC.md §11 pattern-two, paper
+/// §V-F: "we first divide the defenders into two subgroups according to the spatial
+/// distribution of the attackers"): sub-group k has N M_k / M defenders (largest
+/// remainder, at least 3), a formation of its own facing swarm k (placed as the team's
+/// is, `kind` front or behind, with the team's ζ and β), and its safe area along swarm
+/// k's bearing; the defenders go to the sub-groups' slots by one minimum-cost assignment
+/// over the whole team, and each sub-group's ring order is its slots' order.
+#[allow(clippy::too_many_arguments)]
+fn split_team(
+    s: &Scenario,
+    rng: &mut impl rand::Rng,
+    team: &Formation,
+    kind: InitKind,
+    defenders: &[Robot],
+    attackers: &[Robot],
+    blocks: &[usize],
+    swarms: &[(Real, Vec2)],
+) -> Vec<GroupStart> {
+    let st = &s.start;
+    let p_p = s.protected.centre;
+    let sizes = proportional_sizes(defenders.len(), blocks);
+    let mut first_attacker = 0;
+    let mut plans = Vec::new();
+    let mut targets: Vec<Vec2> = Vec::new();
+    for (k, (&m, &(psi, centre))) in blocks.iter().zip(swarms).enumerate() {
+        let swarm: Vec<usize> = (first_attacker..first_attacker + m).collect();
+        first_attacker += m;
+        let along = match kind {
+            InitKind::Behind => -uniform(rng, st.behind_distance),
+            _ => uniform(rng, st.front_distance),
+        };
+        let centroid = p_p
+            + heading_vector(psi) * along
+            + heading_vector(psi + PI / 2.0) * uniform(rng, [-st.lateral, st.lateral]);
+        let formation = Formation {
+            centroid,
+            heading: wrap_angle(bearing(centre - centroid) + uniform(rng, [-st.heading_jitter, st.heading_jitter])),
+            ..*team
+        };
+        let own: Vec<Robot> = swarm.iter().map(|&j| attackers[j]).collect();
+        let n = sizes[k];
+        let deployment =
+            deploy(&formation, SwarmEstimate::exact(&own).radius, &s.model.transfer_context(n), &s.model.transfer);
+        targets.extend(slots(&deployment, n, s.model.slot_spacing));
+        plans.push((swarm, formation, place_safe(s, rng, psi)));
+    }
+    let cost: Vec<Vec<Real>> =
+        targets.iter().map(|t| defenders.iter().map(|d| (t - d.position).norm()).collect()).collect();
+    let mut assigned = min_cost_assignment(&cost).into_iter();
+    plans
+        .into_iter()
+        .zip(&sizes)
+        .map(|((attackers, formation, safe), &n)| GroupStart {
+            defenders: assigned.by_ref().take(n).collect(),
+            attackers,
+            formation,
+            safe,
+        })
+        .collect()
+}
+
+/// Sub-group sizes in proportion to the swarms' `blocks` (largest remainder), each at
+/// least 3, summing to `n` (validation guarantees n >= 3 per swarm).
+fn proportional_sizes(n: usize, blocks: &[usize]) -> Vec<usize> {
+    let m: usize = blocks.iter().sum();
+    let mut sizes: Vec<usize> = blocks.iter().map(|&b| (n * b / m).max(3)).collect();
+    while sizes.iter().sum::<usize>() > n {
+        let largest = (0..sizes.len()).max_by_key(|&k| sizes[k]).expect("a block");
+        sizes[largest] -= 1;
+    }
+    let mut k = 0;
+    while sizes.iter().sum::<usize>() < n {
+        // The remainders in block order: the larger swarms first.
+        let order: Vec<usize> = {
+            let mut o: Vec<usize> = (0..blocks.len()).collect();
+            o.sort_by_key(|&i| std::cmp::Reverse((n * blocks[i]) % m));
+            o
+        };
+        sizes[order[k % order.len()]] += 1;
+        k += 1;
+    }
+    sizes
 }
 
 /// lo + (hi − lo) t.
@@ -252,11 +363,29 @@ fn acceptable(s: &Scenario, attempt: &Attempt) -> bool {
     let state = &attempt.state;
     let attackers: Vec<Vec2> = state.attackers.iter().map(|a| a.position).collect();
     let formation_speed = s.model.action_bounds.centroid_speed.min(s.defender_limits.v_max);
-    if !barrier_can_block(state.formation.centroid, &s.protected, &attackers, formation_speed, s.attacker_limits.v_max)
+    let apart = |a: &Disk, b: &Disk, gap: Real| (a.centre - b.centre).norm() >= a.radius + b.radius + gap;
+    let one_team = state.groups.is_empty();
+    if one_team
+        && !barrier_can_block(
+            state.formation.centroid,
+            &s.protected,
+            &attackers,
+            formation_speed,
+            s.attacker_limits.v_max,
+        )
     {
         return false;
     }
-    let apart = |a: &Disk, b: &Disk, gap: Real| (a.centre - b.centre).norm() >= a.radius + b.radius + gap;
+    // Split over several swarms, each sub-group must be able to block its own.
+    for group in &state.groups {
+        let swarm: Vec<Vec2> = group.attackers.iter().map(|&j| attackers[j]).collect();
+        let v_a = s.attacker_limits.v_max;
+        if !barrier_can_block(group.formation.centroid, &s.protected, &swarm, formation_speed, v_a)
+            || !apart(&group.safe, &s.protected, 0.0)
+        {
+            return false;
+        }
+    }
     if !apart(&state.safe, &s.protected, 0.0) {
         return false;
     }
@@ -303,6 +432,7 @@ fn explicit_start(
         safe,
         obstacles,
         init,
+        groups: Vec::new(),
     };
     Attempt { state, swarm_centre }
 }
@@ -452,9 +582,54 @@ mod tests {
     }
 
     #[test]
+    fn split_starts_give_each_swarm_a_sub_group() {
+        let s = scenario("pattern-two");
+        let mut rng = ChaCha8Rng::seed_from_u64(23);
+        for _ in 0..50 {
+            let start = s.sample_start(&mut rng, None, None);
+            assert_eq!(start.groups.len(), 2);
+            // Every defender in exactly one sub-group of 8; the swarms are the blocks 0-2, 3-5.
+            let mut all: Vec<usize> = start.groups.iter().flat_map(|g| g.defenders.clone()).collect();
+            all.sort_unstable();
+            assert_eq!(all, (0..16).collect::<Vec<_>>());
+            assert_eq!(start.groups[0].attackers, vec![0, 1, 2]);
+            assert_eq!(start.groups[1].attackers, vec![3, 4, 5]);
+            let p_p = s.protected.centre;
+            let mut bearings = Vec::new();
+            for g in &start.groups {
+                assert_eq!(g.defenders.len(), 8);
+                let swarm: Vec<Robot> = g.attackers.iter().map(|&j| start.attackers[j]).collect();
+                let centre = SwarmEstimate::exact(&swarm).centre;
+                let d = (centre - p_p).norm();
+                assert!((25.0 - 1.8..=30.0 + 1.8).contains(&d), "swarm at {d}");
+                bearings.push(bearing(centre - p_p));
+                let toward = bearing(centre - g.formation.centroid);
+                assert!(
+                    wrap_angle(g.formation.heading - toward).abs() <= s.start.heading_jitter + 0.2,
+                    "toward its swarm"
+                );
+                let safe_off = wrap_angle(bearing(g.safe.centre - p_p) - bearing(centre - p_p)).abs();
+                assert!(safe_off < 20f64.to_radians() + 0.1, "its safe area along its bearing: {safe_off}");
+                let formation_speed = s.model.action_bounds.centroid_speed.min(s.defender_limits.v_max);
+                let positions: Vec<Vec2> = swarm.iter().map(|a| a.position).collect();
+                assert!(barrier_can_block(g.formation.centroid, &s.protected, &positions, formation_speed, 2.5));
+            }
+            let apart = wrap_angle(bearings[1] - bearings[0]).abs();
+            assert!((55f64.to_radians()..=125f64.to_radians()).contains(&apart), "swarms {apart} rad apart");
+        }
+        assert_eq!(proportional_sizes(16, &[3, 3]), vec![8, 8]);
+        assert_eq!(proportional_sizes(12, &[4, 2]), vec![8, 4]);
+        assert_eq!(proportional_sizes(9, &[4, 1]), vec![6, 3], "at least 3 each");
+        assert_eq!(even_blocks(7, 2), vec![4, 3]);
+    }
+
+    #[test]
     fn sampled_starts_lie_in_the_spec_ranges_and_pass_the_kinematic_check() {
         for name in Scenario::builtin_names() {
             let s = scenario(name);
+            if s.start.swarms > 1 {
+                continue; // split_starts_give_each_swarm_a_sub_group below
+            }
             let mut rng = ChaCha8Rng::seed_from_u64(17);
             let mut kinds = [0, 0];
             for _ in 0..100 {

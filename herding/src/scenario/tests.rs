@@ -29,7 +29,7 @@ fn invalid_field(result: Result<Scenario, ScenarioError>) -> String {
 #[test]
 fn every_builtin_parses_and_validates() {
     let names = Scenario::builtin_names();
-    assert_eq!(names.len(), 10);
+    assert_eq!(names.len(), 11);
     for name in names {
         let s = Scenario::builtin(name).unwrap_or_else(|e| panic!("{e}"));
         assert_eq!(s.name, name);

@@ -53,6 +53,19 @@ pub(super) fn validate(file: ScenarioFile, origin: &str) -> Result<Scenario, Sce
     };
     let safe = c.safe(&file.safe)?;
     let start = c.start(&file.start)?;
+    if start.swarms > attacker_count {
+        return Err(c.invalid("start.swarms", start.swarms, "more swarms than attackers"));
+    }
+    if start.swarms > 1 && defender_count < 3 * start.swarms {
+        return Err(c.invalid(
+            "start.swarms",
+            start.swarms,
+            &format!("each sub-group needs at least 3 defenders; {defender_count} cannot make {}", start.swarms),
+        ));
+    }
+    if start.swarms > 1 && file.start.explicit.is_some() {
+        return Err(c.invalid("start.swarms", start.swarms, "an explicit start has one team and one swarm"));
+    }
     let explicit = match &file.start.explicit {
         Some(e) => Some(c.explicit(e, defender_count, attacker_count)?),
         None => None,
@@ -237,6 +250,15 @@ impl Checker<'_> {
             slot_jitter: self.non_negative("start.slot_jitter", s.slot_jitter)?,
             defender_separation: self.non_negative("start.defender_separation", s.defender_separation)?,
             max_attempts: s.max_attempts,
+            swarms: if s.swarms == 0 {
+                return Err(self.invalid("start.swarms", s.swarms, "must be at least 1"));
+            } else {
+                s.swarms
+            },
+            swarm_separation: {
+                let r = self.non_negative_range("start.swarm_separation_deg", s.swarm_separation_deg)?;
+                [r[0].to_radians(), r[1].to_radians()]
+            },
         })
     }
 

@@ -12,6 +12,7 @@ pub mod defender;
 pub mod phase;
 pub mod record;
 pub mod sensing_stage;
+pub mod split;
 pub mod stages;
 
 #[cfg(test)]
@@ -23,7 +24,7 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
-use crate::attackers::AttackerParams;
+use crate::attackers::{AttackerParams, Barrier};
 use crate::connectivity::ProtectedGraph;
 use crate::dynamics::Robot;
 use crate::formation::{Formation, FormationRate};
@@ -314,14 +315,56 @@ impl World {
         rates: &[FormationRate],
         commanded: bool,
     ) -> &StepRecord {
+        stages::move_defenders(&mut self.defenders, &mut self.headings, commands, &self.context);
+        self.react_and_measure(observation, slots, rates, commanded, &[])
+    }
+
+    /// Step k's last part as one sub-group of a team split over several swarms
+    /// ([`split`]), first half: the controller's commands for the slot targets, and the
+    /// defenders moved. The attackers react in [`advance_attackers`](Self::advance_attackers)
+    /// once every sub-group's defenders have moved.
+    pub fn advance_defenders(&mut self, decided: TeamDecisions) -> TeamDecisions {
+        let terms = stages::control_commands(
+            &self.defenders,
+            &decided.slots,
+            &decided.slot_velocities,
+            &mut self.graph,
+            &self.context,
+        );
+        let commands: Vec<Vec2> = terms.iter().map(|t| t.total()).collect();
+        stages::move_defenders(&mut self.defenders, &mut self.headings, &commands, &self.context);
+        decided
+    }
+
+    /// Second half: this sub-group's attackers react to its moved defenders and to
+    /// `others`, the other sub-groups'; then the outcome, the record and the totals.
+    pub fn advance_attackers(
+        &mut self,
+        observation: &Observation,
+        moved: &TeamDecisions,
+        others: &[Barrier<'_>],
+    ) -> &StepRecord {
+        self.react_and_measure(observation, &moved.slots, &moved.rates, false, others)
+    }
+
+    /// The plant's second half (the attackers react, seeing `others` too), the outcome
+    /// check, the record and the totals of one step.
+    fn react_and_measure(
+        &mut self,
+        observation: &Observation,
+        slots: &[Vec2],
+        rates: &[FormationRate],
+        commanded: bool,
+        others: &[Barrier<'_>],
+    ) -> &StepRecord {
         let ctx = &self.context;
-        let report = stages::plant_step(
-            &mut self.defenders,
+        let report = stages::move_attackers(
+            &self.defenders,
             &mut self.attackers,
             &mut self.headings,
-            commands,
             &self.attacker_params,
             ctx,
+            others,
         );
         let truth = stages::check_outcome(&self.defenders, &self.attackers, ctx);
         self.step += 1;

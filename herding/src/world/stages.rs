@@ -12,7 +12,7 @@
 
 use std::f64::consts::PI;
 
-use crate::attackers::{AttackerInputs, AttackerParams, attacker_commands};
+use crate::attackers::{AttackerInputs, AttackerParams, Barrier, attacker_commands};
 use crate::connectivity::ProtectedGraph;
 use crate::control::{ControlInputs, ControlTerms, team_control_terms};
 use crate::dynamics::{Limits, Robot};
@@ -274,9 +274,35 @@ pub fn plant_step(
     attacker_params: &AttackerParams,
     ctx: &MissionContext,
 ) -> PlantReport {
-    let m = &ctx.model;
+    move_defenders(defenders, headings, commands, ctx);
+    move_attackers(defenders, attackers, headings, attacker_params, ctx, &[])
+}
+
+/// The plant's first half: the defenders move with their commands.
+pub fn move_defenders(defenders: &mut [Robot], headings: &mut Headings, commands: &[Vec2], ctx: &MissionContext) {
     let plant = &ctx.plant;
-    move_robots(plant.defender_unicycle(), &ctx.defender_limits, m.dt, defenders, &mut headings.defenders, commands);
+    move_robots(
+        plant.defender_unicycle(),
+        &ctx.defender_limits,
+        ctx.model.dt,
+        defenders,
+        &mut headings.defenders,
+        commands,
+    );
+}
+
+/// The plant's second half: the attackers react to the moved defenders and their strings,
+/// and to `others`, the other sub-groups' (none for one team); then what crossed a string
+/// and what is inside an obstacle is counted.
+pub fn move_attackers(
+    defenders: &[Robot],
+    attackers: &mut [Robot],
+    headings: &mut Headings,
+    attacker_params: &AttackerParams,
+    ctx: &MissionContext,
+    others: &[Barrier<'_>],
+) -> PlantReport {
+    let m = &ctx.model;
     let positions: Vec<Vec2> = defenders.iter().map(|d| d.position).collect();
     let strings = Strings::of(&positions, m.effective_barrier());
     let inputs = AttackerInputs {
@@ -286,9 +312,11 @@ pub fn plant_step(
         protected_centre: ctx.protected.centre,
         obstacles: &ctx.obstacles,
         avoid_obstacles: m.attackers_avoid_obstacles,
+        others,
     };
     let attacker_u = attacker_commands(&inputs, attacker_params);
     let before: Vec<Vec2> = attackers.iter().map(|a| a.position).collect();
+    let plant = &ctx.plant;
     move_robots(plant.attacker_unicycle(), &ctx.attacker_limits, m.dt, attackers, &mut headings.attackers, &attacker_u);
     let mut barrier_crossings = 0;
     for (a, from) in attackers.iter().zip(&before) {

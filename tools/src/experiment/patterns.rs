@@ -1,4 +1,5 @@
 //! The attack patterns and the lab scenes (paper §V-F and §VI, Figs. 10 and 11): each scene
+//! (a split team's, pattern-two's, through `MissionPlan::run_split`)
 //! 50 trials of the chosen strategy, the success rate with its 95 % interval against the
 //! issue's target (0.90 for a pattern, 0.95 for a lab scene), and one shown run per scene,
 //! a trajectory and a metrics figure; a lab scene's figures are drawn in the lab's metres
@@ -7,16 +8,19 @@
 use std::path::{Path, PathBuf};
 
 use anyhow::Result;
+use herding::world::StepRecord;
+use herding::world::split::SplitWorld;
 use herding_policy::choice::Strategy;
-use herding_policy::evaluation::{OutcomeCounts, run_trials};
+use herding_policy::evaluation::{OutcomeCounts, run_split_trials, run_trials};
 use herding_policy::mission::MissionPlan;
 use serde::Serialize;
 
 use super::{draw_shown_run, progress_bar, write};
+use crate::figures::{self, metrics::MetricsFigure, trajectory::TrajectoryFigure};
 use crate::mission::load_scenario;
 
 /// The scenes, in the paper's order: the attack patterns, then the lab scenes.
-pub const PATTERN_SCENES: [&str; 3] = ["pattern-v", "lab-6v2", "lab-7v3"];
+pub const PATTERN_SCENES: [&str; 4] = ["pattern-v", "pattern-two", "lab-6v2", "lab-7v3"];
 
 /// The least success rate each kind of scene is held to (issue 15).
 pub fn target_of(scene: &str) -> f64 {
@@ -67,7 +71,12 @@ pub fn run(plan: &PatternsPlan<'_>, dir: &Path) -> Result<(Vec<PatternRow>, Vec<
         let missions = MissionPlan::new(scenario, plan.strategy.clone());
         let (n, m) = (missions.scenario.defender_count, missions.scenario.attacker_count);
         missions.strategy.check_team(n, m).map_err(|e| anyhow::anyhow!("{name}: {e}"))?;
-        let results = run_trials(&missions, plan.seed, plan.trials, plan.threads, &|| bar.inc(1))?;
+        let split = missions.scenario.start.swarms > 1;
+        let results = if split {
+            run_split_trials(&missions, plan.seed, plan.trials, plan.threads, &|| bar.inc(1))?
+        } else {
+            run_trials(&missions, plan.seed, plan.trials, plan.threads, &|| bar.inc(1))?
+        };
         let counts = OutcomeCounts::of(&results);
         let n = results.len().max(1) as f64;
         let mean_steps = results.iter().map(|r| f64::from(r.steps)).sum::<f64>() / n;
@@ -89,10 +98,60 @@ pub fn run(plan: &PatternsPlan<'_>, dir: &Path) -> Result<(Vec<PatternRow>, Vec<
             target: target_of(name),
         });
         // Fig. 10 for a pattern, Fig. 11 (in the lab's metres and seconds) for a lab scene.
-        written.extend(draw_shown_run(&missions, name, plan.shown_seed, dir)?);
+        if split {
+            written.extend(draw_split_run(&missions, name, plan.shown_seed, dir)?);
+        } else {
+            written.extend(draw_shown_run(&missions, name, plan.shown_seed, dir)?);
+        }
     }
     bar.finish_and_clear();
     Ok((rows, written))
+}
+
+/// The figures of a split team's mission (Fig. 10 (b)): every sub-group's ring and its
+/// safe area in one trajectory, the whole team's metrics (D_P the least, D_S the largest).
+fn draw_split_run(missions: &MissionPlan, name: &str, seed: u64, dir: &Path) -> Result<Vec<PathBuf>> {
+    let mut records: Vec<StepRecord> = Vec::new();
+    let run = missions.run_split(seed, |world| records.extend(world.combined_record()))?;
+    let scenario = &missions.scenario;
+    let dt = scenario.model.dt;
+    let start = SplitWorld::combined_start(&run.start);
+    let sizes: Vec<String> = run.start.groups.iter().map(|g| g.defenders.len().to_string()).collect();
+    let title = format!(
+        "{name} ({} + {}, sub-groups {}, seed {seed}): {} after {:.1} s",
+        scenario.defender_count,
+        scenario.attacker_count,
+        sizes.join(" + "),
+        run.outcome.name(),
+        f64::from(run.world.step) * dt
+    );
+    let mut trajectory = TrajectoryFigure::of(
+        title.clone(),
+        scenario.protected,
+        &start,
+        &records,
+        dt,
+        scenario.model.effective_barrier(),
+    );
+    trajectory.rings = run.start.groups.iter().map(|g| g.defenders.len()).collect();
+    trajectory.safe = run.start.groups[0].safe;
+    trajectory.more_safe = run.start.groups[1..].iter().map(|g| g.safe).collect();
+    trajectory.strings[0] = start_strings(&run.start, scenario.model.effective_barrier());
+    let mut written = figures::save(&trajectory, dir, &format!("{name}-trajectory"))?;
+    written.extend(figures::save(&MetricsFigure::of(title, &records, dt), dir, &format!("{name}-metrics"))?);
+    Ok(written)
+}
+
+/// The strings of every sub-group at the start, in the combined order.
+fn start_strings(start: &herding::InitialState, barrier: f64) -> Vec<bool> {
+    start
+        .groups
+        .iter()
+        .flat_map(|g| {
+            let ring: Vec<herding::Vec2> = g.defenders.iter().map(|&i| start.defenders[i].position).collect();
+            herding::strings::Strings::of(&ring, barrier).present
+        })
+        .collect()
 }
 
 /// The Markdown table.

@@ -186,6 +186,8 @@ pub(crate) mod tests {
             times: (0..frames).map(|k| k as f64 * 0.1).collect(),
             snapshots: trajectory::snapshot_frames(frames, Some(72)),
             closed_loop: Some(72),
+            rings: vec![defenders[0].len()],
+            more_safe: Vec::new(),
             defenders,
             attackers,
             strings,

@@ -43,6 +43,24 @@ pub struct TrajectoryFigure {
     pub snapshots: Vec<usize>,
     /// The first frame with the true state surrounded.
     pub closed_loop: Option<usize>,
+    /// The sizes of the rings the defenders form, in index order (one ring of all N; a
+    /// team split over several swarms has one per sub-group): `strings[k][i]` joins i and
+    /// the next defender of i's ring.
+    pub rings: Vec<usize>,
+    /// The other sub-groups' safe areas (none for one team).
+    pub more_safe: Vec<Disk>,
+}
+
+/// The defenders (a, b) that string `i` joins, the rings being `rings` long in turn.
+fn ring_pair(rings: &[usize], i: usize) -> (usize, usize) {
+    let mut first = 0;
+    for &n in rings {
+        if i < first + n {
+            return (i, first + (i - first + 1) % n);
+        }
+        first += n;
+    }
+    (i, i)
 }
 
 impl TrajectoryFigure {
@@ -82,6 +100,8 @@ impl TrajectoryFigure {
             times,
             snapshots,
             closed_loop,
+            rings: vec![start.defenders.len()],
+            more_safe: Vec::new(),
         }
     }
 
@@ -94,7 +114,7 @@ impl TrajectoryFigure {
             bounds.2 = bounds.2.min(p.y - r);
             bounds.3 = bounds.3.max(p.y + r);
         };
-        for disk in [&self.protected, &self.safe].into_iter().chain(&self.obstacles) {
+        for disk in [&self.protected, &self.safe].into_iter().chain(&self.obstacles).chain(&self.more_safe) {
             include(disk.centre, disk.radius);
         }
         for p in self.defenders.iter().chain(&self.attackers).flatten() {
@@ -187,6 +207,10 @@ impl Figure for TrajectoryFigure {
                 .legend(move |(x, y)| Rectangle::new([(x, y - 6), (x + 16, y + 6)], color.mix(0.4).filled()));
             chart.draw_series([PathElement::new(circle(disk), color.stroke_width(2))]).map_err(text)?;
         }
+        for disk in &self.more_safe {
+            chart.draw_series([Polygon::new(circle(disk), SAFE.mix(0.18).filled())]).map_err(text)?;
+            chart.draw_series([PathElement::new(circle(disk), SAFE.stroke_width(2))]).map_err(text)?;
+        }
         for (k, disk) in self.obstacles.iter().enumerate() {
             let series = chart.draw_series([Polygon::new(circle(disk), OBSTACLE.mix(0.6).filled())]).map_err(text)?;
             if k == 0 {
@@ -201,13 +225,13 @@ impl Figure for TrajectoryFigure {
 
         for (s, &frame) in self.snapshots.iter().enumerate() {
             let positions = &self.defenders[frame];
-            let n = positions.len();
             let segments: Vec<_> = self.strings[frame]
                 .iter()
                 .enumerate()
-                .filter(|&(_, &present)| present && n > 1)
+                .filter(|&(i, &present)| present && i < positions.len())
                 .map(|(i, _)| {
-                    let (a, b) = (positions[i], positions[(i + 1) % n]);
+                    let (i, j) = ring_pair(&self.rings, i);
+                    let (a, b) = (positions[i], positions[j]);
                     PathElement::new(vec![(a.x, a.y), (b.x, b.y)], STRING.mix(0.7).stroke_width(1))
                 })
                 .collect();
@@ -243,16 +267,22 @@ impl Figure for TrajectoryFigure {
         }
 
         if let Some(frame) = self.closed_loop {
-            let mut ring: Vec<(f64, f64)> = self.defenders[frame].iter().map(|p| (p.x, p.y)).collect();
-            if let Some(&first) = ring.first() {
-                ring.push(first);
+            let mut first = 0;
+            for (r, &n) in self.rings.iter().enumerate() {
+                let mut ring: Vec<(f64, f64)> =
+                    self.defenders[frame].iter().skip(first).take(n).map(|p| (p.x, p.y)).collect();
+                first += n;
+                if let Some(&start) = ring.first() {
+                    ring.push(start);
+                }
+                let series = chart.draw_series([PathElement::new(ring, LOOP.stroke_width(3))]).map_err(text)?;
+                if r == 0 {
+                    let label = format!("closed loop ({:.1} s)", self.times[frame]);
+                    series
+                        .label(label)
+                        .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 16, y)], LOOP.stroke_width(3)));
+                }
             }
-            let label = format!("closed loop ({:.1} s)", self.times[frame]);
-            chart
-                .draw_series([PathElement::new(ring, LOOP.stroke_width(3))])
-                .map_err(text)?
-                .label(label)
-                .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 16, y)], LOOP.stroke_width(3)));
         }
 
         chart
@@ -297,6 +327,19 @@ impl TrajectoryFigure {
             }
             Ok(())
         })
+    }
+}
+
+#[cfg(test)]
+mod ring_tests {
+    use super::ring_pair;
+
+    #[test]
+    fn a_string_joins_the_next_defender_of_its_own_ring() {
+        assert_eq!(ring_pair(&[8], 7), (7, 0));
+        assert_eq!(ring_pair(&[8, 8], 7), (7, 0), "the first ring closes on itself");
+        assert_eq!(ring_pair(&[8, 8], 8), (8, 9));
+        assert_eq!(ring_pair(&[8, 8], 15), (15, 8), "the second ring closes on its first");
     }
 }
 
