@@ -145,14 +145,7 @@ impl MissionPlan {
                 self.scenario.name, self.scenario.start.swarms, self.scenario.name
             )));
         }
-        catch_unwind(AssertUnwindSafe(|| self.run_unguarded(seed, on_step))).map_err(|payload| {
-            let message = payload
-                .downcast_ref::<&str>()
-                .map(|s| s.to_string())
-                .or_else(|| payload.downcast_ref::<String>().cloned())
-                .unwrap_or_else(|| "unknown panic".into());
-            MissionError::Panicked { seed, message }
-        })
+        catch_unwind(AssertUnwindSafe(|| self.run_unguarded(seed, on_step))).map_err(|payload| panicked(seed, &payload))
     }
 
     fn run_unguarded(&self, seed: u64, on_step: impl FnMut(&StepRecord)) -> MissionRun {
@@ -234,15 +227,18 @@ impl MissionPlan {
             };
             SplitRun { world, start, outcome, stepping }
         }))
-        .map_err(|payload| MissionError::Panicked {
-            seed,
-            message: payload
-                .downcast_ref::<&str>()
-                .map(|s| s.to_string())
-                .or_else(|| payload.downcast_ref::<String>().cloned())
-                .unwrap_or_else(|| "unknown panic".into()),
-        })
+        .map_err(|payload| panicked(seed, &payload))
     }
+}
+
+/// The error of a mission whose model panicked, with the panic's message.
+fn panicked(seed: u64, payload: &Box<dyn std::any::Any + Send>) -> MissionError {
+    let message = payload
+        .downcast_ref::<&str>()
+        .map(|s| s.to_string())
+        .or_else(|| payload.downcast_ref::<String>().cloned())
+        .unwrap_or_else(|| "unknown panic".into());
+    MissionError::Panicked { seed, message }
 }
 
 /// A baseline's mission (the comparison's protocol: it reads the true state, the faults and
