@@ -47,6 +47,9 @@ pub enum MissionError {
     /// takes one team ([`MissionPlan::run_split`] runs it), or the strategy cannot be split.
     #[error("{0}")]
     Split(String),
+    /// The strategy of a hand-over ([`MissionPlan::hand_over`]) cannot take over mid-mission.
+    #[error("{0}")]
+    HandOver(String),
     /// The worker threads of an evaluation could not be started.
     #[error("cannot start {threads} worker threads: {reason}")]
     Threads {
@@ -75,6 +78,9 @@ pub struct MissionPlan {
     /// Defender crashes to replay, as (defender, step) (`herding::world::crash`; the
     /// constellation's kills of `defender-i`); none by default.
     pub crashes: Vec<(usize, u32)>,
+    /// From step K on, this strategy decides instead (reset at K; the defenders keep their
+    /// estimates θ_i): `herd replay --from-step K --strategy S`. None by default.
+    pub hand_over: Option<(u32, Strategy)>,
 }
 
 impl std::fmt::Debug for MissionPlan {
@@ -87,6 +93,7 @@ impl std::fmt::Debug for MissionPlan {
             .field("options", &self.options)
             .field("lossy_links", &self.links.is_some())
             .field("crashes", &self.crashes)
+            .field("hand_over", &self.hand_over.as_ref().map(|(k, s)| (k, s.kind())))
             .finish()
     }
 }
@@ -125,6 +132,7 @@ impl MissionPlan {
             options: WorldOptions::default(),
             links: None,
             crashes: Vec::new(),
+            hand_over: None,
         }
     }
 
@@ -145,6 +153,15 @@ impl MissionPlan {
                 self.scenario.name, self.scenario.start.swarms, self.scenario.name
             )));
         }
+        if let Some((step, next)) = &self.hand_over
+            && next.instance().is_none()
+        {
+            return Err(MissionError::HandOver(format!(
+                "the {} baseline commands the defenders itself from the start; a hand-over at step {step} goes to \
+                 policy or scripted",
+                next.kind().name()
+            )));
+        }
         catch_unwind(AssertUnwindSafe(|| self.run_unguarded(seed, on_step))).map_err(|payload| panicked(seed, &payload))
     }
 
@@ -158,6 +175,7 @@ impl MissionPlan {
             return run_baseline(world, start, *kind, config.as_ref(), on_step);
         }
         let mut strategy = self.strategy.instance().expect("a formation strategy");
+        let mut hand_over = self.hand_over.as_ref().map(|(k, s)| (*k, s.instance().expect("a formation strategy")));
         let mut links: Box<dyn LinkDelivery + Send> = match &self.links {
             Some(model) => model(seed),
             None => Box::new(PerfectLinks),
@@ -166,6 +184,12 @@ impl MissionPlan {
         let (outcome, stepping, deciding) = run_to_end(
             &mut world,
             |world| {
+                if hand_over.as_ref().is_some_and(|(k, _)| world.step == *k)
+                    && let Some((_, mut next)) = hand_over.take()
+                {
+                    next.reset(&world.context);
+                    strategy = next;
+                }
                 let observation = world.observe();
                 let decision_clock = Instant::now();
                 let decided = world.decide(&observation, strategy.as_mut(), links.as_mut());
@@ -339,5 +363,22 @@ mod tests {
         assert_eq!(seen_seed.load(Ordering::Relaxed), 7, "the links of the mission's seed");
         assert_eq!(deaf[0].len(), 8);
         assert_ne!(deaf[..20], perfect[..20], "without messages the estimates evolve apart");
+    }
+
+    #[test]
+    fn a_hand_over_keeps_the_mission_until_its_step_and_changes_it_after() {
+        let rates = |plan: &MissionPlan| {
+            let mut rates = Vec::new();
+            plan.run(5, |r| rates.push(r.rates.clone())).unwrap();
+            rates
+        };
+        let shipped = Strategy::load(crate::choice::StrategyKind::Policy, None).unwrap();
+        let policy = MissionPlan::new(Scenario::builtin("train").unwrap(), shipped);
+        let handed = MissionPlan { hand_over: Some((40, Strategy::Scripted)), ..policy.clone() };
+        let (before, after) = (rates(&policy), rates(&handed));
+        assert_eq!(before[..40], after[..40], "the policy decides steps 0..40 in both");
+        assert_ne!(before[40], after[40], "the script decides step 40");
+        let at_start = MissionPlan { hand_over: Some((0, Strategy::Scripted)), ..policy.clone() };
+        assert_eq!(rates(&at_start), rates(&plan()), "a hand-over at step 0 is the script's mission");
     }
 }

@@ -238,7 +238,50 @@ pub struct Constellation {
     /// Faults to inject.
     #[serde(default, rename = "fault")]
     pub faults: Vec<FaultSpec>,
+    /// `[observe]`: the flight recorder and the live view (`herd run --record`, `--live`).
+    #[serde(default, skip_serializing_if = "Observe::is_off")]
+    pub observe: Observe,
 }
+
+/// `[observe]`: who watches the run. Both are served by one observer process that
+/// subscribes to every topic; the stages stay unaware of it.
+#[derive(Clone, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Observe {
+    /// Record every message of the run into this MCAP file (a relative path lies in the
+    /// run folder).
+    #[serde(default)]
+    pub record: Option<PathBuf>,
+    /// Serve the live view (the Foxglove WebSocket protocol) on `host:port` (port 0: any
+    /// free port; the address bound is written to `live.json` in the run folder).
+    #[serde(default)]
+    pub live: Option<String>,
+}
+
+impl Observe {
+    /// Whether nobody watches (no observer process).
+    pub fn is_off(&self) -> bool {
+        self.record.is_none() && self.live.is_none()
+    }
+
+    /// The live view's (host, port), checked.
+    pub fn live_address(&self) -> Result<Option<(String, u16)>, String> {
+        let Some(address) = &self.live else { return Ok(None) };
+        let (host, port) = address
+            .rsplit_once(':')
+            .ok_or_else(|| format!("observe.live = {address:?} must be host:port, e.g. 127.0.0.1:8765"))?;
+        let port = port
+            .parse::<u16>()
+            .map_err(|_| format!("observe.live = {address:?}: the port {port:?} is not a number in 0..=65535"))?;
+        if host.is_empty() {
+            return Err(format!("observe.live = {address:?} names no host (127.0.0.1 serves this machine only)"));
+        }
+        Ok(Some((host.trim_start_matches('[').trim_end_matches(']').to_string(), port)))
+    }
+}
+
+/// The process name of the observer (`[observe]`).
+pub const OBSERVER_PROCESS: &str = "observer";
 
 fn default_name() -> String {
     "default".into()
@@ -410,6 +453,7 @@ impl Constellation {
             return Err(invalid("timing.soak needs timing.steps (how long to keep stepping)".into()));
         }
         self.restart.validate().map_err(invalid)?;
+        self.observe.live_address().map_err(invalid)?;
         if self.strategy.baseline().is_some() {
             return Err(invalid(format!(
                 "strategy = \"{}\" is a baseline of the comparison, which commands the defenders on the true state \
@@ -496,7 +540,8 @@ impl Constellation {
     }
 
     /// The processes of this constellation, in start order: plant, sensing, the
-    /// exchange (relayed estimates only), defenders, controller, monitor.
+    /// exchange (relayed estimates only), defenders, controller, monitor, the observer
+    /// (`[observe]` only).
     pub fn process_names(&self, defenders: usize) -> Vec<String> {
         let mut names = vec!["plant".to_string(), "sensing".to_string()];
         if self.timing.estimate_exchange == EstimateExchange::Relay {
@@ -504,6 +549,9 @@ impl Constellation {
         }
         names.extend((0..defenders).map(defender_name));
         names.extend(["controller".to_string(), "monitor".to_string()]);
+        if !self.observe.is_off() {
+            names.push(OBSERVER_PROCESS.to_string());
+        }
         names
     }
 }
@@ -645,5 +693,24 @@ mod tests {
             .unwrap_err();
         let text = err.to_string();
         assert!(text.contains("e.toml") && text.contains("estimate_exchange") && text.contains("relay"), "{text}");
+    }
+
+    #[test]
+    fn an_observed_run_adds_the_observer_and_a_bad_live_address_is_named() {
+        let c = Constellation::default_embedded();
+        assert!(c.observe.is_off() && !c.process_names(2).iter().any(|p| p == OBSERVER_PROCESS));
+        assert!(!c.to_toml().contains("[observe]"), "nothing written for an unobserved run");
+        let text = "scenario = \"train\"\n[observe]\nrecord = \"run.mcap\"\nlive = \"127.0.0.1:0\"\n";
+        let c = Constellation::parse(text, "o.toml").unwrap();
+        assert_eq!(c.process_names(1).last().map(String::as_str), Some(OBSERVER_PROCESS));
+        assert_eq!(c.observe.live_address(), Ok(Some(("127.0.0.1".into(), 0))));
+        assert_eq!(Constellation::parse(&c.to_toml(), "copy").unwrap(), c);
+        for (live, says) in [("localhost", "host:port"), ("127.0.0.1:http", "not a number"), (":8765", "no host")] {
+            let text = format!("scenario = \"train\"\n[observe]\nlive = \"{live}\"\n");
+            let err = Constellation::parse(&text, "l.toml").unwrap_err().to_string();
+            assert!(err.contains("l.toml") && err.contains("observe.live") && err.contains(says), "{err}");
+        }
+        let err = Constellation::parse("scenario = \"train\"\n[observe]\nrecrd = \"x\"\n", "u.toml").unwrap_err();
+        assert!(err.to_string().contains("recrd"), "{err}");
     }
 }

@@ -14,14 +14,16 @@ use herding_runtime::{
 };
 
 use crate::constellation::{
-    Constellation, ConstellationError, EXCHANGE_PROCESS, EstimateExchange, Timing, TimingMode, defender_name,
+    Constellation, ConstellationError, EXCHANGE_PROCESS, EstimateExchange, OBSERVER_PROCESS, Timing, TimingMode,
+    defender_name,
 };
 use crate::stage::monitor::files;
+use crate::stage::observer;
 use crate::stage::plant::PlantSummary;
 use crate::stats::ProcessStats;
 
 /// The stage programs, as built by cargo into one target folder.
-pub const PROGRAMS: [&str; 6] = ["plant", "sensing", "defender", "controller", "monitor", "exchange"];
+pub const PROGRAMS: [&str; 7] = ["plant", "sensing", "defender", "controller", "monitor", "exchange", "observer"];
 /// The resolved constellation's file name in the run folder.
 pub const RESOLVED_FILE: &str = "constellation.toml";
 /// How long the other processes may take to end after the plant finished.
@@ -135,7 +137,13 @@ pub fn launch(constellation: &Constellation, out: &Path, bin_dir: &Path) -> Resu
     }
     std::fs::create_dir_all(out).map_err(output_error(out))?;
     let out = out.canonicalize().map_err(output_error(out))?;
-    for stale in [PathBuf::from("plant.json"), PathBuf::from(files::SUMMARY), PathBuf::from("trajectory.csv")] {
+    for stale in [
+        PathBuf::from("plant.json"),
+        PathBuf::from(files::SUMMARY),
+        PathBuf::from("trajectory.csv"),
+        PathBuf::from(observer::files::SUMMARY),
+        PathBuf::from(observer::files::LIVE),
+    ] {
         let _ = std::fs::remove_file(out.join(stale));
     }
     let _ = std::fs::remove_dir_all(ProcessStats::folder(&out));
@@ -160,6 +168,10 @@ pub fn launch(constellation: &Constellation, out: &Path, bin_dir: &Path) -> Resu
     }
     children.push(spec("controller".into(), &programs[3], policy));
     children.push(spec("monitor".into(), &programs[4], policy));
+    if !constellation.observe.is_off() {
+        // A restarted recorder would start its file over: it is never restarted.
+        children.push(spec(OBSERVER_PROCESS.into(), &programs[6], RestartPolicy::NEVER));
+    }
 
     let prefix = RunPrefix::unique("run");
     let run_id = prefix.run_id().to_string();

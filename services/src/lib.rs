@@ -27,7 +27,10 @@
 //! - [`ports`]: topic names and QoS; [`messages`]: the `#[repr(C)]` payloads;
 //! - [`stage`]: one module per process with its loop (the binaries only call them);
 //! - [`process`]: the setup every process shares; [`stats`]: what each one counted;
-//! - [`trajectory`]: the exact trajectory CSV; [`links`]: lossy links for the in-process World.
+//! - [`trajectory`]: the exact trajectory CSV; [`links`]: lossy links for the in-process World;
+//! - [`record`]: the messages as recorded (MCAP channels, JSON schemas) and [`scene`], the
+//!   Foxglove scene of a step, written by the observer process (`[observe]`: the flight
+//!   recorder and the live view); [`replay`]: a recording's decisions re-run.
 
 pub mod constellation;
 pub mod launch;
@@ -35,6 +38,9 @@ pub mod links;
 pub mod messages;
 pub mod ports;
 pub mod process;
+pub mod record;
+pub mod replay;
+pub mod scene;
 pub mod stage;
 pub mod stats;
 pub mod summary;

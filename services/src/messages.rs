@@ -11,6 +11,8 @@ use herding::scenario::{MAX_ATTACKERS, MAX_DEFENDERS};
 use herding::sensing::SwarmEstimate;
 use herding::world::{Observation, Phase, PhaseTracker};
 use herding_runtime::ZeroCopySend;
+use schemars::JsonSchema;
+use serde::{Deserialize, Serialize};
 
 /// A message that could not be turned back into model values.
 #[derive(Debug, thiserror::Error, PartialEq)]
@@ -53,7 +55,8 @@ fn within(message: &'static str, field: &'static str, value: u32, capacity: usiz
 
 /// Position and velocity of one robot.
 #[repr(C)]
-#[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
 #[type_name("herd::RobotState")]
 pub struct RobotState {
     /// (x, y), m.
@@ -279,7 +282,8 @@ impl ObservationMsg {
 
 /// StepReport(k): what the plant reports after step k (for the monitor and the run's end).
 #[repr(C)]
-#[derive(Debug, Clone, Copy, Default, ZeroCopySend)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
 #[type_name("herd::StepReport")]
 pub struct StepReportMsg {
     /// One of [`status`] after this step.
@@ -294,7 +298,8 @@ pub struct StepReportMsg {
 
 /// Estimate_i(k): θ_i(k) and the sender's neighbour count.
 #[repr(C)]
-#[derive(Debug, Clone, Copy, Default, ZeroCopySend)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
 #[type_name("herd::Estimate")]
 pub struct EstimateMsg {
     /// i, the sending defender.
@@ -360,12 +365,14 @@ impl EstimateBatchMsg {
 
 /// Decision_i(k): defender i's slot p_i*(k+1), slot velocity, its rate and θ_i(k+1).
 #[repr(C)]
-#[derive(Debug, Clone, Copy, Default, ZeroCopySend)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
 #[type_name("herd::Decision")]
 pub struct DecisionMsg {
     /// i, the deciding defender.
     pub defender: u32,
     /// Padding to 8-byte alignment (0).
+    #[serde(skip)]
     pub _pad: u32,
     /// p_i*(k+1): the defender's slot, m.
     pub slot: [f64; 2],

@@ -30,17 +30,22 @@ pub mod names {
 
 /// Steps of every sender a subscriber may fall behind before the oldest is overwritten.
 const STEPS_BEHIND: usize = 16;
+/// Subscribers per topic kept for the observer (`[observe]`).
+const OBSERVER: usize = 1;
 /// Spare ports and nodes per topic (a restarted process, its not yet removed predecessor).
 const SPARE: usize = 3;
 
 /// Every process of a constellation of `defenders` defenders: plant, sensing, N
-/// defenders, controller, monitor, and the exchange where the estimates are relayed.
+/// defenders, controller, monitor, the exchange where the estimates are relayed, and
+/// the observer where one watches.
 pub fn process_count(defenders: usize, exchange: EstimateExchange) -> usize {
-    defenders + 4 + usize::from(exchange == EstimateExchange::Relay)
+    defenders + 5 + usize::from(exchange == EstimateExchange::Relay)
 }
 
+/// The QoS of a topic with `publishers` and `subscribers` among the stages, room for
+/// the observer, and spares.
 fn qos(publishers: usize, subscribers: usize, defenders: usize) -> TopicQos {
-    let mut q = TopicQos::for_counts(publishers + SPARE, subscribers + SPARE, STEPS_BEHIND);
+    let mut q = TopicQos::for_counts(publishers + SPARE, subscribers + OBSERVER + SPARE, STEPS_BEHIND);
     q.max_nodes = process_count(defenders, EstimateExchange::Relay) + SPARE;
     q
 }
@@ -48,6 +53,8 @@ fn qos(publishers: usize, subscribers: usize, defenders: usize) -> TopicQos {
 /// The constellation's topics, opened by one process.
 #[derive(Debug)]
 pub struct Ports {
+    /// Observer processes that subscribe to every topic (the recorder and live view: 0 or 1).
+    pub observers: usize,
     /// WorldState(k): plant -> sensing, controller, monitor.
     pub world_state: Topic<WorldStateMsg>,
     /// Observation(k): sensing -> defenders, plant, monitor.
@@ -67,14 +74,22 @@ pub struct Ports {
 
 impl Ports {
     /// Opens (or creates) every topic for a constellation of `defenders` defenders
-    /// whose estimates travel by `exchange`.
-    pub fn open(node: &RuntimeNode, defenders: usize, exchange: EstimateExchange) -> Result<Self, TopicError> {
+    /// whose estimates travel by `exchange`, watched by `observers` observers (each
+    /// topic has room for one more subscriber than the stages need, whether or not it
+    /// is used, so that every process opens it with the same limits).
+    pub fn open(
+        node: &RuntimeNode,
+        defenders: usize,
+        exchange: EstimateExchange,
+        observers: usize,
+    ) -> Result<Self, TopicError> {
         let n = defenders;
         let estimate_batch = match exchange {
             EstimateExchange::Direct => None,
             EstimateExchange::Relay => Some(Topic::open_or_create(node, names::ESTIMATE_BATCH, &qos(1, n + 1, n))?),
         };
         Ok(Self {
+            observers,
             world_state: Topic::open_or_create(node, names::WORLD_STATE, &qos(1, 3, n))?,
             // The exchange subscribes too (one more than the direct exchange needs).
             observation: Topic::open_or_create(node, names::OBSERVATION, &qos(1, n + 3, n))?,
@@ -87,26 +102,28 @@ impl Ports {
     }
 
     /// Whether every process has connected its subscribers and publishers (the plant
-    /// starts step 0 only then, so no message of the first step is missed).
+    /// starts step 0 only then, so no message of the first step is missed), the
+    /// observer's included.
     pub fn all_connected(&self, defenders: usize) -> bool {
         let n = defenders;
+        let o = self.observers;
         let (estimate_readers, exchange_reader, relayed) = match &self.estimate_batch {
             // The exchange and the monitor read the estimates; the defenders and the
             // monitor read the batches.
-            Some(batch) => (2, 1, batch.publisher_count() >= 1 && batch.subscriber_count() > n),
+            Some(batch) => (2, 1, batch.publisher_count() >= 1 && batch.subscriber_count() > n + o),
             // The defenders and the monitor.
             None => (n + 1, 0, true),
         };
-        self.world_state.subscriber_count() >= 3
-            && self.observation.subscriber_count() >= n + 2 + exchange_reader
+        self.world_state.subscriber_count() >= 3 + o
+            && self.observation.subscriber_count() >= n + 2 + exchange_reader + o
             && self.observation.publisher_count() >= 1
-            && self.estimate.subscriber_count() >= estimate_readers
+            && self.estimate.subscriber_count() >= estimate_readers + o
             && self.estimate.publisher_count() >= n
             && relayed
-            && self.decision.subscriber_count() >= 3
+            && self.decision.subscriber_count() >= 3 + o
             && self.decision.publisher_count() >= n
-            && self.command.subscriber_count() >= 2
+            && self.command.subscriber_count() >= 2 + o
             && self.command.publisher_count() >= 1
-            && self.step_report.subscriber_count() >= 1
+            && self.step_report.subscriber_count() > o
     }
 }

@@ -66,7 +66,8 @@ impl StageProcess {
         let child = ChildContext::from_env().context("a stage process runs under `herd run`")?;
         let node = RuntimeNode::create(&child.prefix, &child.name)?;
         let heartbeat = child.heartbeat(&node)?;
-        let ports = Ports::open(&node, mission.defenders(), constellation.timing.estimate_exchange)?;
+        let observers = usize::from(!constellation.observe.is_off());
+        let ports = Ports::open(&node, mission.defenders(), constellation.timing.estimate_exchange, observers)?;
         let mut stats = ProcessStats::new(&child.name, child.restarts);
         stats.scheduling = apply_scheduling(&child.name, constellation.timing.realtime_priority);
         let kill_step = mission.faults.kill_steps_of(&child.name).get(child.restarts as usize).copied();

@@ -13,7 +13,7 @@ use std::process::Command;
 use crate::support::{exclusive, out_dir, programs};
 
 /// The programs an installation holds.
-const PROGRAMS: [&str; 7] = ["herd", "plant", "sensing", "defender", "controller", "monitor", "exchange"];
+const PROGRAMS: [&str; 8] = ["herd", "plant", "sensing", "defender", "controller", "monitor", "exchange", "observer"];
 
 /// The byte ranges of the allocated sections (SHF_ALLOC) of a 64-bit little-endian ELF file.
 fn loaded_sections(elf: &[u8]) -> Vec<(String, std::ops::Range<usize>)> {

@@ -30,4 +30,5 @@ mod errors;
 mod faults;
 mod hardening;
 mod isolation;
+mod observer;
 mod realtime;

@@ -11,7 +11,8 @@ use herding_policy::training::Pipeline;
 pub const EXIT_CODES: &str = "\
 Exit codes:
   0  success (sim: the swarm was delivered; eval, scenario: the command completed)
-  1  the mission failed (sim: breach or timeout); stability: a run did not converge and stay
+  1  the mission failed (sim: breach or timeout); stability: a run did not converge and stay;
+     replay: a replayed decision differs from the recorded one
   2  bad input or runtime error (unknown scenario, invalid file or --set, I/O failure)
   3  run: the mission succeeded but missed the latency budget it was required to meet
      (--require-budget)
@@ -57,6 +58,12 @@ pub enum Command {
     /// running best (a run that never reaches 0.9 fails). Exit 1 if any run fails.
     #[command(after_help = EXIT_CODES)]
     Stability(StabilityArgs),
+    /// Re-runs the defenders' decisions of a recording (`herd run --record`) from its
+    /// recorded inputs and reports the first step where a decision differs; with
+    /// `--from-step K --strategy S`, S decides from step K and the mission is continued in
+    /// process (trajectory, summary and figures). Exit 1 if a decision differs.
+    #[command(after_help = EXIT_CODES)]
+    Replay(crate::command::replay::ReplayArgs),
 }
 
 /// `herd stability`.

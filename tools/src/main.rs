@@ -43,6 +43,7 @@ fn run(cli: &Cli) -> anyhow::Result<Verdict> {
         Command::Train(args) => command::train::run(args),
         Command::Experiment(command) => command::experiment::run(command),
         Command::Stability(args) => command::stability::run(args),
+        Command::Replay(args) => command::replay::run(args),
     }
 }
 

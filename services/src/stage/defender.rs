@@ -20,19 +20,22 @@
 use std::time::Instant;
 
 use anyhow::{Context, Result, bail};
+use herding::formation::Formation;
 use herding::negotiation::{EstimateMessage, neighbours_within};
 use herding::world::stages::estimate_message;
 use herding::world::{
-    DefenderStage, DefenderStrategy, EstimateHistory, Observation, SensingStage, received_by, rejoin_estimate,
+    DefenderStage, DefenderStrategy, EstimateHistory, MissionContext, Observation, SensingStage, received_by,
+    rejoin_estimate,
 };
 use herding_policy::choice::Strategy;
 use herding_runtime::clock::MonotonicTime;
-use herding_runtime::{BROADCAST_SENDER, Connect, LinkLoss, LossModel, Receive, TopicSubscriber};
+use herding_runtime::{BROADCAST_SENDER, Connect, LinkDelay, LinkLoss, LossModel, Receive, TopicSubscriber};
 
 use super::next_message;
 use crate::constellation::{Constellation, EstimateExchange, Mission};
 use crate::messages::{Decision, DecisionMsg, EstimateBatchMsg, EstimateMsg, status};
 use crate::process::{StageArgs, StageProcess};
+use crate::stats::ProcessStats;
 
 /// The neighbours of `i` within r_com by the observed positions (what it waits for).
 pub fn neighbours(i: usize, observation: &Observation, comm_radius: f64) -> Vec<u32> {
@@ -130,109 +133,154 @@ pub fn warm_up(
     Ok(began.elapsed())
 }
 
-/// The defender process's life (`--index i`).
-pub fn run(args: &StageArgs) -> Result<()> {
-    let Some(i) = args.index else { bail!("a defender needs --index i") };
-    let mut p = StageProcess::start(args)?;
-    let n = p.mission.defenders();
-    if i >= n {
-        bail!("--index {i} is out of range: the constellation has {n} defenders");
-    }
-    let c = &p.constellation;
-    let model = c.model.as_deref();
-    let Some(mut strategy) = Strategy::load(c.strategy, model)
-        .with_context(|| format!("cannot build the {} strategy", c.strategy.name()))?
-        .instance()
-    else {
-        bail!("the {} baseline runs in process only (herd sim, herd eval, herd experiment compare)", c.strategy.name())
-    };
-    let mut observations = p.ports.observation.subscriber()?;
-    let mut inbox = EstimateInbox::open(&p)?;
-    let estimate_out = p.ports.estimate.publisher(i as u32)?;
-    let decision_out = p.ports.decision.publisher(i as u32)?;
-    if !p.connect(&[&observations, inbox.port(), &estimate_out, &decision_out])? {
-        return p.finish(0);
-    }
-    p.stats.warm_up_us = Some(warm_up(i, &p.mission, c, strategy.as_mut())?.as_micros() as u64);
-    p.ready()?;
-    let ctx = p.mission.context.clone();
-    strategy.reset(&ctx);
-    let initial = p.mission.initial_estimates(c.seed)[i];
-    let timing = &p.constellation.timing;
-    let window = match timing.estimate_exchange {
-        EstimateExchange::Direct => timing.input_wait(timing.negotiation_window, 1),
-        EstimateExchange::Relay => timing.relayed_estimates_wait(),
-    };
-    let faults = &p.mission.faults;
-    let mut link_loss: LinkLoss = faults.link_loss().clone();
-    let mut broadcast_loss: LinkLoss = faults.broadcast_loss().clone();
-    let predicts = !matches!(broadcast_loss.model(), LossModel::Lossless);
-    let delay = faults.link_delay();
-    // With late links, the estimates of every defender are kept as far back as the
-    // longest incoming delay (a sender out of range now may be in range when its
-    // estimate is due).
-    let horizon = (0..n).filter(|&j| j != i).map(|j| delay.steps(j, i)).max().unwrap_or(0);
-    let everyone_else: Vec<u32> = (0..n as u32).filter(|&j| j as usize != i).collect();
-    let mut heard = EstimateHistory::new(horizon);
-    let mut last_heard: Option<Observation> = None;
-    let rejoining = p.child.restarts > 0;
-    let mut stage = (!rejoining).then(|| DefenderStage::new(i, initial));
-    let r_com = ctx.model.comm_radius;
-    let mut step = 0;
-    while let Some(message) = next_message(&mut observations)? {
-        step = message.header.step;
-        p.beat(step)?;
-        if status::is_terminal(message.payload.status) {
-            break;
+/// Defender i's step logic between its inputs and its outputs, without the ports: what
+/// the defender process runs each step, and what `herd replay` runs on a recording's
+/// inputs. Per step k: [`Self::observe`] the broadcast (or predict it from the last one
+/// heard, where the seeded broadcast loss says it was missed), [`Self::decide`] (the
+/// strategy and Estimate_i(k)), then [`Self::negotiate`] with the estimates that arrived
+/// (the seeded link loss and link delay applied here, at the receiver).
+pub struct DefenderLoop {
+    i: usize,
+    n: usize,
+    ctx: MissionContext,
+    strategy: Box<dyn DefenderStrategy>,
+    initial: Formation,
+    link_loss: LinkLoss,
+    broadcast_loss: LinkLoss,
+    predicts: bool,
+    delay: LinkDelay,
+    /// The longest incoming link delay, steps.
+    horizon: u32,
+    everyone_else: Vec<u32>,
+    heard: EstimateHistory,
+    last_heard: Option<Observation>,
+    /// `None` until a restarted defender has rejoined.
+    stage: Option<DefenderStage>,
+}
+
+/// One step's observation as defender i uses it, and whom it waits for.
+pub struct Observed {
+    /// The broadcast, or its prediction where it was missed.
+    pub observation: Observation,
+    /// The neighbours within r_com by the observed positions.
+    pub sources: Vec<u32>,
+    /// The senders whose estimates it collects (everyone else on late links).
+    pub wait_for: Vec<u32>,
+}
+
+impl DefenderLoop {
+    /// Defender `i` of `mission` with its own `strategy` (reset here for the mission); a
+    /// `rejoining` defender (a restarted process) has no θ_i until [`Self::join`].
+    pub fn new(
+        i: usize,
+        mission: &Mission,
+        c: &Constellation,
+        mut strategy: Box<dyn DefenderStrategy>,
+        rejoining: bool,
+    ) -> Self {
+        let ctx = mission.context.clone();
+        strategy.reset(&ctx);
+        let n = mission.defenders();
+        let initial = mission.initial_estimates(c.seed)[i];
+        let faults = &mission.faults;
+        let broadcast_loss = faults.broadcast_loss().clone();
+        let predicts = !matches!(broadcast_loss.model(), LossModel::Lossless);
+        let delay = faults.link_delay();
+        // With late links, the estimates of every defender are kept as far back as the
+        // longest incoming delay (a sender out of range now may be in range when its
+        // estimate is due).
+        let horizon = (0..n).filter(|&j| j != i).map(|j| delay.steps(j, i)).max().unwrap_or(0);
+        Self {
+            i,
+            n,
+            ctx,
+            strategy,
+            initial,
+            link_loss: faults.link_loss().clone(),
+            broadcast_loss,
+            predicts,
+            delay,
+            horizon,
+            everyone_else: (0..n as u32).filter(|&j| j as usize != i).collect(),
+            heard: EstimateHistory::new(horizon),
+            last_heard: None,
+            stage: (!rejoining).then(|| DefenderStage::new(i, initial)),
         }
-        let broadcast = message.payload.to_observation()?;
-        // A defender that missed the broadcast predicts it from the last one it heard (one
-        // with nothing to predict from takes it as heard), as the World does.
-        let observation = match &last_heard {
-            Some(last) if !broadcast_loss.delivered(step, BROADCAST_SENDER, i) => {
-                p.stats.broadcasts_missed += 1;
-                last.predicted(step as u32, ctx.model.dt)
+    }
+
+    /// From now on `strategy` decides (reset for the mission first); θ_i and the
+    /// negotiation's state are kept (`herd replay --from-step`).
+    pub fn hand_over(&mut self, mut strategy: Box<dyn DefenderStrategy>) {
+        strategy.reset(&self.ctx);
+        self.strategy = strategy;
+    }
+
+    /// Whether the defender has a θ_i (false for a restarted one before it rejoined).
+    pub fn joined(&self) -> bool {
+        self.stage.is_some()
+    }
+
+    /// The observation of `step` as the defender uses it: the `broadcast`, or, if the
+    /// seeded broadcast loss says it missed it, its prediction from the last one heard
+    /// (one with nothing to predict from takes it as heard), as the World does.
+    pub fn observe(&mut self, step: u64, broadcast: Observation, stats: &mut ProcessStats) -> Observed {
+        let observation = match &self.last_heard {
+            Some(last) if !self.broadcast_loss.delivered(step, BROADCAST_SENDER, self.i) => {
+                stats.broadcasts_missed += 1;
+                last.predicted(step as u32, self.ctx.model.dt)
             }
             _ => {
-                if predicts {
-                    last_heard = Some(broadcast.clone());
+                if self.predicts {
+                    self.last_heard = Some(broadcast.clone());
                 }
                 broadcast
             }
         };
-        let sources = neighbours(i, &observation, r_com);
-        let wait_for = if horizon > 0 { &everyone_else } else { &sources };
-        let deadline = MonotonicTime::now() + window;
-        let (own, arrived) = match stage.as_mut() {
-            Some(stage) => {
-                let own = stage.decide(&observation, strategy.as_mut(), &ctx);
-                p.inject_faults(step);
-                estimate_out.publish(step, &EstimateMsg::from_message(&own))?;
-                (stage, inbox.collect(step, wait_for, deadline)?)
-            }
-            None => {
-                let arrived = inbox.collect(step, wait_for, deadline)?;
-                p.stats.joined_at = Some(step);
-                let from_neighbours: Vec<EstimateMessage> =
-                    arrived.iter().filter(|m| sources.contains(&(m.sender as u32))).copied().collect();
-                let joined = stage.insert(DefenderStage::new(i, rejoin_estimate(&from_neighbours, initial)));
-                let own = joined.decide(&observation, strategy.as_mut(), &ctx);
-                p.inject_faults(step);
-                estimate_out.publish(step, &EstimateMsg::from_message(&own))?;
-                (joined, arrived)
-            }
-        };
-        for &j in &sources {
+        let sources = neighbours(self.i, &observation, self.ctx.model.comm_radius);
+        let wait_for = if self.horizon > 0 { self.everyone_else.clone() } else { sources.clone() };
+        Observed { observation, sources, wait_for }
+    }
+
+    /// A restarted defender's rejoin: θ_i is the mean of the estimates its neighbours
+    /// sent at this step (θ_i(0) if none arrived).
+    pub fn join(&mut self, observed: &Observed, arrived: &[EstimateMessage]) {
+        let from_neighbours: Vec<EstimateMessage> =
+            arrived.iter().filter(|m| observed.sources.contains(&(m.sender as u32))).copied().collect();
+        self.stage = Some(DefenderStage::new(self.i, rejoin_estimate(&from_neighbours, self.initial)));
+    }
+
+    /// The strategy's decision: Estimate_i(k) (θ_i(k) and the neighbour count).
+    ///
+    /// # Panics
+    ///
+    /// Before a restarted defender has [`Self::join`]ed.
+    pub fn decide(&mut self, observed: &Observed) -> EstimateMessage {
+        let stage = self.stage.as_mut().expect("a defender decides once it has joined");
+        stage.decide(&observed.observation, self.strategy.as_mut(), &self.ctx)
+    }
+
+    /// The negotiation of `step` with the neighbours' estimates that `arrived` (in
+    /// sender order): those due now (each sender's of step k − d on a link d steps late;
+    /// this incarnation heard only what came since it started), less the ones the
+    /// seeded link loss drops, tallied per link in `stats` (late ones too).
+    pub fn negotiate(
+        &mut self,
+        step: u64,
+        observed: &Observed,
+        arrived: Vec<EstimateMessage>,
+        stats: &mut ProcessStats,
+    ) -> Decision {
+        let i = self.i;
+        for &j in &observed.sources {
             if !arrived.iter().any(|m| m.sender == j as usize) {
-                p.stats.link(j as usize, i).late += 1;
+                stats.link(j as usize, i).late += 1;
             }
         }
-        // The estimates due now: each sender's of step k − d on a link d steps late (this
-        // incarnation heard only what came since it started).
-        heard.record(step as u32, arrived);
-        let due = heard.due(i, step as u32, n, 0, |j| delay.steps(j, i));
-        let stats = &mut p.stats;
-        let received = received_by(i, &due, &observation, r_com, |from| {
+        self.heard.record(step as u32, arrived);
+        let delay = self.delay;
+        let due = self.heard.due(i, step as u32, self.n, 0, |j| delay.steps(j, i));
+        let link_loss = &mut self.link_loss;
+        let received = received_by(i, &due, &observed.observation, self.ctx.model.comm_radius, |from| {
             let delivered = link_loss.delivered(step - u64::from(delay.steps(from, i)), from, i);
             let tally = stats.link(from, i);
             if delivered {
@@ -242,10 +290,75 @@ pub fn run(args: &StageArgs) -> Result<()> {
             }
             delivered
         });
-        let decision = Decision::from(&own.negotiate(&received, &ctx));
+        let stage = self.stage.as_mut().expect("a defender negotiates once it has joined");
+        Decision::from(&stage.negotiate(&received, &self.ctx))
+    }
+}
+
+/// The defender process's life (`--index i`).
+pub fn run(args: &StageArgs) -> Result<()> {
+    let Some(i) = args.index else { bail!("a defender needs --index i") };
+    let mut p = StageProcess::start(args)?;
+    let n = p.mission.defenders();
+    if i >= n {
+        bail!("--index {i} is out of range: the constellation has {n} defenders");
+    }
+    let c = &p.constellation;
+    let mut strategy = defender_strategy(c)?;
+    let mut observations = p.ports.observation.subscriber()?;
+    let mut inbox = EstimateInbox::open(&p)?;
+    let estimate_out = p.ports.estimate.publisher(i as u32)?;
+    let decision_out = p.ports.decision.publisher(i as u32)?;
+    if !p.connect(&[&observations, inbox.port(), &estimate_out, &decision_out])? {
+        return p.finish(0);
+    }
+    p.stats.warm_up_us = Some(warm_up(i, &p.mission, c, strategy.as_mut())?.as_micros() as u64);
+    p.ready()?;
+    let timing = &p.constellation.timing;
+    let window = match timing.estimate_exchange {
+        EstimateExchange::Direct => timing.input_wait(timing.negotiation_window, 1),
+        EstimateExchange::Relay => timing.relayed_estimates_wait(),
+    };
+    let mut defender = DefenderLoop::new(i, &p.mission, &p.constellation, strategy, p.child.restarts > 0);
+    let mut step = 0;
+    while let Some(message) = next_message(&mut observations)? {
+        step = message.header.step;
+        p.beat(step)?;
+        if status::is_terminal(message.payload.status) {
+            break;
+        }
+        let observed = defender.observe(step, message.payload.to_observation()?, &mut p.stats);
+        let deadline = MonotonicTime::now() + window;
+        let arrived = if defender.joined() {
+            let own = defender.decide(&observed);
+            p.inject_faults(step);
+            estimate_out.publish(step, &EstimateMsg::from_message(&own))?;
+            inbox.collect(step, &observed.wait_for, deadline)?
+        } else {
+            let arrived = inbox.collect(step, &observed.wait_for, deadline)?;
+            p.stats.joined_at = Some(step);
+            defender.join(&observed, &arrived);
+            let own = defender.decide(&observed);
+            p.inject_faults(step);
+            estimate_out.publish(step, &EstimateMsg::from_message(&own))?;
+            arrived
+        };
+        let decision = defender.negotiate(step, &observed, arrived, &mut p.stats);
         decision_out.publish(step, &DecisionMsg::from_decision(&decision))?;
     }
     p.finish(step)
+}
+
+/// A defender's strategy as the constellation names it (the baselines run in process only).
+pub fn defender_strategy(c: &Constellation) -> Result<Box<dyn DefenderStrategy>> {
+    let model = c.model.as_deref();
+    let Some(strategy) = Strategy::load(c.strategy, model)
+        .with_context(|| format!("cannot build the {} strategy", c.strategy.name()))?
+        .instance()
+    else {
+        bail!("the {} baseline runs in process only (herd sim, herd eval, herd experiment compare)", c.strategy.name())
+    };
+    Ok(strategy)
 }
 
 #[cfg(test)]

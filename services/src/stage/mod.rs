@@ -5,6 +5,7 @@ pub mod controller;
 pub mod defender;
 pub mod exchange;
 pub mod monitor;
+pub mod observer;
 pub mod plant;
 pub mod sensing;
 

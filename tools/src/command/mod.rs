@@ -2,6 +2,7 @@
 
 pub mod eval;
 pub mod experiment;
+pub mod replay;
 pub mod run;
 pub mod scenario;
 pub mod sim;

@@ -18,6 +18,7 @@ use herding_runtime::{AwakeReport, FaultSpec, KeepAwake, LatencySummary};
 use herding_services::constellation::{Constellation, EstimateExchange, TimingMode};
 use herding_services::launch::{LaunchError, launch, programs_next_to_current_exe};
 use herding_services::stage::monitor::files;
+use herding_services::stage::observer::{self, ObserverSummary};
 use herding_services::summary::MissionReport;
 
 use super::{Verdict, print, wrote};
@@ -87,6 +88,17 @@ pub struct RunArgs {
     /// Print the processes and topics of the constellation before running.
     #[arg(long)]
     pub print_graph: bool,
+    /// Record every message of the run into an MCAP file (default `run.mcap` in the output
+    /// folder), with the scene and latency channels for Foxglove; `herd replay` reads it.
+    /// Give the file as `--record=FILE`.
+    #[arg(long, value_name = "FILE", num_args = 0..=1, require_equals = true, default_missing_value = "run.mcap")]
+    pub record: Option<PathBuf>,
+    /// Serve the running constellation to Foxglove (Open connection, Foxglove WebSocket)
+    /// on ADDR, host:port (default 127.0.0.1:8765, this machine only; port 0 takes any
+    /// free port, written to live.json in the output folder).
+    /// Give the address as `--live=ADDR`.
+    #[arg(long, value_name = "ADDR", num_args = 0..=1, require_equals = true, default_missing_value = "127.0.0.1:8765")]
+    pub live: Option<String>,
 }
 
 /// The constellation of the arguments: the file (or the embedded default) with the
@@ -137,6 +149,12 @@ pub fn constellation_of(args: &RunArgs) -> Result<Constellation> {
         c.faults.push(FaultSpec::BroadcastLoss(PacketLossSpec::bernoulli(p, c.seed)));
     }
     c.overrides.extend(args.overrides.iter().cloned());
+    if let Some(file) = &args.record {
+        c.observe.record = Some(file.clone());
+    }
+    if let Some(address) = &args.live {
+        c.observe.live = Some(address.clone());
+    }
     c.validate("the command line")?;
     Ok(c)
 }
@@ -230,6 +248,10 @@ pub fn run(args: &RunArgs) -> Result<Verdict> {
         report.push_str(&latency_table(latency));
     }
     report.push_str(&awake_line(&run.keep_cores_awake));
+    if !constellation.observe.is_off() {
+        report.push_str(&observer_lines(out));
+        written.push(out.join(observer::files::SUMMARY));
+    }
     if !run.cleanup.files_left.is_empty() {
         report
             .push_str(&format!("warning: {} shared-memory file(s) of the run remain\n", run.cleanup.files_left.len()));
@@ -256,6 +278,37 @@ pub fn run(args: &RunArgs) -> Result<Verdict> {
             run.cleanup.status
         ),
     }
+}
+
+/// What the observer recorded and served.
+fn observer_lines(out: &std::path::Path) -> String {
+    let summary = match ObserverSummary::read(out) {
+        Ok(summary) => summary,
+        Err(e) => return format!("warning: the observer left no summary ({e:#})\n"),
+    };
+    let messages: u64 = summary.messages.values().sum();
+    let mut lines = String::new();
+    if let Some(file) = &summary.recording {
+        lines.push_str(&format!(
+            "recorded {messages} messages on {} channels of {} steps into {} (replay: herd replay {})\n",
+            summary.messages.len(),
+            summary.steps,
+            file.display(),
+            file.display()
+        ));
+    }
+    if let Some(address) = &summary.live {
+        lines.push_str(&format!("live view served on ws://{address}\n"));
+    }
+    if !summary.incomplete_steps.is_empty() {
+        let first: Vec<String> = summary.incomplete_steps.iter().take(5).map(u64::to_string).collect();
+        lines.push_str(&format!(
+            "warning: {} step(s) miss a message in the observer's view (first: {})\n",
+            summary.incomplete_steps.len(),
+            first.join(", ")
+        ));
+    }
+    lines
 }
 
 /// What keeping the cores awake did ("" when it was off).

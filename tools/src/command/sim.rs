@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 use anyhow::{Context, Result};
 use herding::Outcome;
 use herding::world::StepRecord;
-use herding_policy::mission::MissionPlan;
+use herding_policy::mission::{MissionPlan, MissionRun};
 use herding_services::constellation::Constellation;
 use herding_services::summary::MissionReport;
 use herding_services::trajectory;
@@ -30,14 +30,37 @@ pub fn run(args: &SimArgs) -> Result<Verdict> {
         None => (plan_of(&args.mission)?, args.mission.seed),
     };
     print_team_note(&plan.strategy, &plan.scenario);
-    let dt = plan.scenario.model.dt;
     let mut records: Vec<StepRecord> = Vec::new();
     let run = plan.run(seed, |record| records.push(record.clone()))?;
+    let written = write_mission(&plan, seed, &run, records, &args.out, "")?;
+    print(&(written.report + &wrote(&written.files)))?;
+    Ok(if run.outcome == Outcome::Delivered { Verdict::Success } else { Verdict::MissionFailed })
+}
+
+/// What [`write_mission`] wrote.
+pub struct WrittenMission {
+    /// The one-line report of the outcome.
+    pub report: String,
+    /// Every file written.
+    pub files: Vec<PathBuf>,
+}
+
+/// Writes the outputs of `herd sim` for a finished mission `run` of `plan` with `seed`
+/// (its step `records`) into `out`: summary.json, trajectory.csv and the trajectory and
+/// metrics figures, whose titles end with `note`.
+pub fn write_mission(
+    plan: &MissionPlan,
+    seed: u64,
+    run: &MissionRun,
+    records: Vec<StepRecord>,
+    out: &Path,
+    note: &str,
+) -> Result<WrittenMission> {
+    let dt = plan.scenario.model.dt;
     let mut summary =
         MissionReport::new(&plan.scenario.name, plan.strategy.kind(), seed, run.start.init, run.world.summary(), dt);
     summary.step_time_us = Some(run.step_time_us());
 
-    let out = &args.out;
     std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
     let mut written: Vec<PathBuf> = Vec::new();
     let path = out.join("summary.json");
@@ -54,7 +77,7 @@ pub fn run(args: &SimArgs) -> Result<Verdict> {
     // simulation scale, what the policy saw).
     let view = SceneView::of(&plan.scenario, &run.start, records);
     let title = format!(
-        "{} ({} + {}, seed {seed}, {}{}): {} after {:.1} s",
+        "{} ({} + {}, seed {seed}, {}{}): {} after {:.1} s{note}",
         summary.scenario,
         mission.defenders,
         mission.attackers,
@@ -70,7 +93,7 @@ pub fn run(args: &SimArgs) -> Result<Verdict> {
 
     let surround =
         summary.time_to_surround_s.map_or("never surrounded".to_string(), |t| format!("surrounded at {t:.1} s"));
-    let mut report = format!(
+    let report = format!(
         "{}: {} after {} steps ({} defending), {surround}, {:.1} us per step\n",
         summary.scenario,
         mission.outcome,
@@ -78,7 +101,5 @@ pub fn run(args: &SimArgs) -> Result<Verdict> {
         mission.defending_steps,
         run.step_time_us()
     );
-    report += &wrote(&written);
-    print(&report)?;
-    Ok(if run.outcome == Outcome::Delivered { Verdict::Success } else { Verdict::MissionFailed })
+    Ok(WrittenMission { report, files: written })
 }
