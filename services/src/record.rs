@@ -134,6 +134,11 @@ fn over(message: &'static str, field: &'static str, value: usize, capacity: usiz
     if value > capacity { Err(MessageError::OverCapacity { message, field, value, capacity }) } else { Ok(()) }
 }
 
+/// The valid entries of a fixed-capacity array: the first `count`, at most all of them.
+fn valid<T: Copy>(entries: &[T], count: u32) -> Vec<T> {
+    entries[..(count as usize).min(entries.len())].to_vec()
+}
+
 fn fill<T: Copy + Default, const C: usize>(
     message: &'static str,
     field: &'static str,
@@ -163,12 +168,10 @@ impl Recorded for WorldStateMsg {
     const SCHEMA: &'static str = "herd.WorldState";
 
     fn record(&self) -> WorldStateRecord {
-        let n = (self.defender_count as usize).min(self.defenders.len());
-        let m = (self.attacker_count as usize).min(self.attackers.len());
         WorldStateRecord {
             status: self.status,
-            defenders: self.defenders[..n].to_vec(),
-            attackers: self.attackers[..m].to_vec(),
+            defenders: valid(&self.defenders, self.defender_count),
+            attackers: valid(&self.attackers, self.attacker_count),
         }
     }
 
@@ -218,8 +221,6 @@ impl Recorded for ObservationMsg {
     const SCHEMA: &'static str = "herd.Observation";
 
     fn record(&self) -> ObservationRecord {
-        let n = (self.defender_count as usize).min(self.defenders.len());
-        let m = (self.attacker_count as usize).min(self.estimates.len());
         ObservationRecord {
             step: self.step,
             surrounded: self.surrounded,
@@ -227,8 +228,8 @@ impl Recorded for ObservationMsg {
             defending_steps: self.defending_steps,
             reopen_count: self.reopen_count,
             status: self.status,
-            defenders: self.defenders[..n].to_vec(),
-            estimates: self.estimates[..m].to_vec(),
+            defenders: valid(&self.defenders, self.defender_count),
+            estimates: valid(&self.estimates, self.attacker_count),
             swarm_centre: self.swarm_centre,
             swarm_velocity: self.swarm_velocity,
             swarm_radius: self.swarm_radius,
@@ -293,8 +294,7 @@ impl Recorded for EstimateBatchMsg {
     const SCHEMA: &'static str = "herd.EstimateBatch";
 
     fn record(&self) -> EstimateBatchRecord {
-        let n = (self.count as usize).min(self.estimates.len());
-        EstimateBatchRecord { estimates: self.estimates[..n].to_vec() }
+        EstimateBatchRecord { estimates: valid(&self.estimates, self.count) }
     }
 
     fn from_record(r: &EstimateBatchRecord) -> Result<Self, MessageError> {
@@ -320,8 +320,7 @@ impl Recorded for CommandMsg {
     const SCHEMA: &'static str = "herd.Command";
 
     fn record(&self) -> CommandRecord {
-        let n = (self.count as usize).min(self.commands.len());
-        CommandRecord { commands: self.commands[..n].to_vec() }
+        CommandRecord { commands: valid(&self.commands, self.count) }
     }
 
     fn from_record(r: &CommandRecord) -> Result<Self, MessageError> {
