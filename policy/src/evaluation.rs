@@ -13,6 +13,7 @@ use std::time::Duration;
 use herding::Outcome;
 use herding::attackers::AttackerParams;
 use herding::scenario::InitKind;
+use herding::world::MissionSummary;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
@@ -76,6 +77,30 @@ pub struct TrialResult {
 }
 
 impl TrialResult {
+    /// The result of the trial with `seed` from its mission's summary.
+    fn of(
+        seed: u64,
+        outcome: Outcome,
+        init: InitKind,
+        summary: &MissionSummary,
+        stepping: Duration,
+        deciding: Duration,
+    ) -> Self {
+        TrialResult {
+            seed,
+            outcome,
+            steps: summary.steps,
+            defending_steps: summary.defending_steps,
+            init,
+            first_surround_step: summary.first_surround_step,
+            min_defender_distance: summary.min_defender_distance,
+            barrier_crossings: summary.barrier_crossings,
+            attacker_params: summary.attacker_params,
+            stepping,
+            deciding,
+        }
+    }
+
     /// Whether the trial succeeded: delivered, or surrounded where the mission ends there.
     pub fn succeeded(&self) -> bool {
         matches!(self.outcome, Outcome::Delivered | Outcome::Surrounded)
@@ -92,24 +117,42 @@ pub fn run_trials(
     threads: usize,
     progress: &(dyn Fn() + Sync),
 ) -> Result<Vec<TrialResult>, MissionError> {
-    parallel_map(trials, threads, |index| {
-        let seed = first_seed.wrapping_add(index as u64);
+    each_seed(first_seed, trials, threads, progress, |seed| {
         let run = plan.run(seed, |_| {})?;
+        Ok(TrialResult::of(seed, run.outcome, run.start.init, &run.world.summary(), run.stepping, run.deciding))
+    })
+}
+
+/// `trial(seed)` for the seeds `first_seed..first_seed + trials` on `threads` workers,
+/// `progress` after each; the results in trial order, or the first error by index.
+fn each_seed(
+    first_seed: u64,
+    trials: usize,
+    threads: usize,
+    progress: &(dyn Fn() + Sync),
+    trial: impl Fn(u64) -> Result<TrialResult, MissionError> + Sync,
+) -> Result<Vec<TrialResult>, MissionError> {
+    parallel_map(trials, threads, |index| {
+        let result = trial(first_seed.wrapping_add(index as u64))?;
         progress();
-        let summary = run.world.summary();
-        Ok(TrialResult {
-            seed,
-            outcome: run.outcome,
-            steps: summary.steps,
-            defending_steps: summary.defending_steps,
-            init: run.start.init,
-            first_surround_step: summary.first_surround_step,
-            min_defender_distance: summary.min_defender_distance,
-            barrier_crossings: summary.barrier_crossings,
-            attacker_params: summary.attacker_params,
-            stepping: run.stepping,
-            deciding: run.deciding,
-        })
+        Ok(result)
+    })
+}
+
+/// [`run_trials`] for a scenario whose swarms come one after the other
+/// ([`MissionPlan::run_sequential`]): the summary is the whole mission's (the World of the
+/// merged swarms carries the steps and totals over).
+pub fn run_sequential_trials(
+    plan: &MissionPlan,
+    first_seed: u64,
+    trials: usize,
+    threads: usize,
+    progress: &(dyn Fn() + Sync),
+) -> Result<Vec<TrialResult>, MissionError> {
+    each_seed(first_seed, trials, threads, progress, |seed| {
+        let run = plan.run_sequential(seed, |_| {})?;
+        let summary = run.world.world.summary();
+        Ok(TrialResult::of(seed, run.outcome, run.start.init, &summary, run.stepping, Duration::ZERO))
     })
 }
 
@@ -124,10 +167,8 @@ pub fn run_split_trials(
     threads: usize,
     progress: &(dyn Fn() + Sync),
 ) -> Result<Vec<TrialResult>, MissionError> {
-    parallel_map(trials, threads, |index| {
-        let seed = first_seed.wrapping_add(index as u64);
+    each_seed(first_seed, trials, threads, progress, |seed| {
         let run = plan.run_split(seed, |_| {})?;
-        progress();
         let summaries: Vec<_> = run.world.groups.iter().map(|w| w.summary()).collect();
         Ok(TrialResult {
             seed,

@@ -15,6 +15,7 @@ use std::time::{Duration, Instant};
 
 use herding::Outcome;
 use herding::scenario::{HiddenSource, InitKind, InitialState, Scenario};
+use herding::world::sequential::SequentialWorld;
 use herding::world::split::SplitWorld;
 use herding::world::{
     DefenderCrashes, DefenderStrategy, LinkDelivery, PerfectLinks, START_STREAM, StepRecord, World, WorldOptions,
@@ -148,9 +149,10 @@ impl MissionPlan {
         self.strategy.check_team(self.scenario.defender_count, self.scenario.attacker_count)?;
         if self.scenario.start.swarms > 1 {
             return Err(MissionError::Split(format!(
-                "scenario {} splits its team over {} swarms, one sub-group each: run it with \
-                 `herd experiment patterns --scenes {}`",
-                self.scenario.name, self.scenario.start.swarms, self.scenario.name
+                "scenario {} {}: run it with `herd experiment patterns --scenes {}`",
+                self.scenario.name,
+                several_swarms(&self.scenario),
+                self.scenario.name
             )));
         }
         if let Some((step, next)) = &self.hand_over
@@ -215,7 +217,64 @@ pub struct SplitRun {
     pub stepping: Duration,
 }
 
+/// What a scenario of several swarms does with them, for error messages: "splits its team
+/// over K swarms, one sub-group each" or "meets K swarms one after the other".
+pub fn several_swarms(scenario: &Scenario) -> String {
+    let k = scenario.start.swarms;
+    if scenario.start.swarm_delay.is_some() {
+        format!("meets {k} swarms one after the other")
+    } else {
+        format!("splits its team over {k} swarms, one sub-group each")
+    }
+}
+
+/// One finished mission of sequential swarms.
+pub struct SequentialRun {
+    /// The team and the merged swarms at the end.
+    pub world: SequentialWorld,
+    /// The start it ran from.
+    pub start: InitialState,
+    /// How it ended.
+    pub outcome: Outcome,
+    /// Time spent inside `SequentialWorld::step`, summed over the mission.
+    pub stepping: Duration,
+}
+
 impl MissionPlan {
+    /// Runs the mission with `seed` of a scenario whose swarms come one after the other
+    /// ([`herding::world::sequential`]): one strategy for the team, reset at every merge;
+    /// `on_step` sees the world after each step. A baseline does not run it (it decides no
+    /// formation to re-open).
+    pub fn run_sequential(
+        &self,
+        seed: u64,
+        mut on_step: impl FnMut(&SequentialWorld),
+    ) -> Result<SequentialRun, MissionError> {
+        let Some(mut strategy) = self.strategy.instance() else {
+            return Err(MissionError::Split(format!(
+                "a baseline decides no formation and does not run the sequential swarms of {}",
+                self.scenario.name
+            )));
+        };
+        catch_unwind(AssertUnwindSafe(|| {
+            let start = self.start(seed);
+            let mut world = SequentialWorld::new(&self.scenario, &start, seed, self.options);
+            strategy.reset(&world.world.context);
+            let mut stepping = Duration::ZERO;
+            let outcome = loop {
+                if let Some(outcome) = world.outcome {
+                    break outcome;
+                }
+                let clock = Instant::now();
+                world.step(strategy.as_mut(), &mut PerfectLinks);
+                stepping += clock.elapsed();
+                on_step(&world);
+            };
+            SequentialRun { world, start, outcome, stepping }
+        }))
+        .map_err(|payload| panicked(seed, &payload))
+    }
+
     /// Runs the mission with `seed` of a scenario that splits its team over several
     /// swarms ([`herding::world::split`]): one instance of the strategy per sub-group;
     /// `on_step` sees the whole world after each step. A baseline cannot be split (it

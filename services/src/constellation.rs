@@ -28,7 +28,7 @@ use herding::world::{
     LinkDelivery, MissionContext, START_STREAM, StepRange, WorldOptions, initial_estimates, mission_rng,
 };
 use herding_policy::choice::{Strategy, StrategyKind};
-use herding_policy::mission::MissionPlan;
+use herding_policy::mission::{MissionPlan, several_swarms};
 use herding_runtime::fault::FaultSpecError;
 use herding_runtime::{FaultPlan, FaultSpec, KeepAwake, RestartPolicy, WaitMode};
 use serde::{Deserialize, Serialize};
@@ -479,9 +479,10 @@ impl Constellation {
             return Err(ConstellationError::Invalid {
                 origin: origin.into(),
                 message: format!(
-                    "scenario {} splits its team over {} swarms, which runs in process only (herd experiment \
-                     patterns); a constellation runs one team",
-                    scenario.name, scenario.start.swarms
+                    "scenario {} {}, which runs in process only (herd experiment patterns); a constellation runs \
+                     one team against one swarm",
+                    scenario.name,
+                    several_swarms(&scenario)
                 ),
             });
         }

@@ -83,4 +83,12 @@ fn a_split_team_outside_the_patterns_experiment_is_a_clear_error() {
     let run = herd(&["--scenario", "pattern-two", "--out", &out.display().to_string()]);
     assert_eq!(run.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&run.stderr).contains("in process only"));
+    // pattern-seq's swarms come one after the other: the same, said so.
+    let sim = herd_cli(&["sim", "--scenario", "pattern-seq", "--out", &out.display().to_string()]);
+    assert_eq!(sim.status.code(), Some(2));
+    let stderr = String::from_utf8_lossy(&sim.stderr);
+    assert!(
+        stderr.contains("meets 2 swarms one after the other") && stderr.contains("--scenes pattern-seq"),
+        "{stderr}"
+    );
 }

@@ -308,8 +308,8 @@ pub enum ExperimentCommand {
     /// strategy: steps, runtime per episode and per step (and its decision part), success
     /// rate beside the paper's, and one trajectory and metrics figure per scale.
     Scale(ScaleArgs),
-    /// Figs. 10 and 11: the attack patterns (pattern-v) and the lab scenes of unicycle
-    /// robots (lab-6v2, lab-7v3), 50 trials each: success rates against their targets and
+    /// Figs. 10 and 11: the attack patterns (pattern-v, pattern-two, pattern-seq) and the
+    /// lab scenes of unicycle robots (lab-6v2, lab-7v3), 50 trials each: success rates against their targets and
     /// a trajectory and metrics figure per scene (the lab's in lab metres).
     Patterns(PatternsArgs),
     /// Table IV: success rate over the barrier threshold coefficient λ_str × {no

@@ -148,6 +148,11 @@ pub struct StartDistribution {
     pub swarms: usize,
     /// Swarm k's bearing is swarm k−1's plus U[lo, hi] (rad; pattern-two 60-120°).
     pub swarm_separation: [Real; 2],
+    /// Sequential swarms (pattern-seq): swarm k ≥ 1 appears this long (s) after the swarm
+    /// the team holds is first surrounded, and the whole team meets it
+    /// ([`crate::world::sequential`]). `None`: every swarm is there from the start and the
+    /// team splits into sub-groups (pattern-two).
+    pub swarm_delay: Option<Real>,
     /// Front: p_c this far from p_p toward the swarm, U[3, 8].
     pub front_distance: [Real; 2],
     /// Behind: p_c this far from p_p away from the swarm, U[3, 6].
@@ -307,6 +312,10 @@ pub struct InitialState {
     pub init: InitKind,
     /// With several swarms, the sub-group of each (empty for one swarm and one team).
     pub groups: Vec<GroupStart>,
+    /// With sequential swarms, the attackers of each later swarm (indices into
+    /// [`InitialState::attackers`]) in the order they appear; empty otherwise. Until it
+    /// appears, a later swarm is not in the mission.
+    pub waves: Vec<Vec<usize>>,
 }
 
 /// One sub-group of a team split over several swarms (SPEC.md §11 pattern-two): its
@@ -324,7 +333,7 @@ pub struct GroupStart {
 }
 
 /// The embedded scenarios, by name.
-const BUILTIN: [(&str, &str); 11] = [
+const BUILTIN: [(&str, &str); 12] = [
     ("train", include_str!("../../../scenarios/train.toml")),
     ("compare-c1", include_str!("../../../scenarios/compare-c1.toml")),
     ("compare-c2", include_str!("../../../scenarios/compare-c2.toml")),
@@ -334,6 +343,7 @@ const BUILTIN: [(&str, &str); 11] = [
     ("scale-50v20", include_str!("../../../scenarios/scale-50v20.toml")),
     ("pattern-v", include_str!("../../../scenarios/pattern-v.toml")),
     ("pattern-two", include_str!("../../../scenarios/pattern-two.toml")),
+    ("pattern-seq", include_str!("../../../scenarios/pattern-seq.toml")),
     ("lab-6v2", include_str!("../../../scenarios/lab-6v2.toml")),
     ("lab-7v3", include_str!("../../../scenarios/lab-7v3.toml")),
 ];

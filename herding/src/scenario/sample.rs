@@ -135,8 +135,10 @@ fn draw(s: &Scenario, rng: &mut impl rand::Rng, init: Option<InitKind>, attacker
         InitKind::Mixed => InitKind::Behind,
         k => k,
     };
-    // The team faces the swarm, or with several swarms their mean centre (it splits after).
-    let (ahead, side, target) = if swarms.len() > 1 {
+    // The team faces the swarm, or with several swarms at once their mean centre (it splits
+    // after); with sequential swarms, the first (the others are not there yet).
+    let sequential = st.swarm_delay.is_some();
+    let (ahead, side, target) = if swarms.len() > 1 && !sequential {
         let mean = swarms.iter().map(|(_, c)| *c).sum::<Vec2>() / swarms.len() as Real;
         let b = bearing(mean - p_p);
         (heading_vector(b), heading_vector(b + PI / 2.0), mean)
@@ -162,12 +164,14 @@ fn draw(s: &Scenario, rng: &mut impl rand::Rng, init: Option<InitKind>, attacker
         .iter()
         .map(|o| Disk { centre: obstacle_centre(s, rng, &o.placement, psi, swarm_centre, &safe), radius: o.radius })
         .collect();
-    let groups = if swarms.len() > 1 {
+    let groups = if swarms.len() > 1 && !sequential {
         split_team(s, rng, &formation, kind, &defenders, &attackers, &blocks, &swarms)
     } else {
         Vec::new()
     };
-    let state = InitialState { formation, defenders, attackers, attacker_params, safe, obstacles, init: kind, groups };
+    let waves = if sequential { later_swarms(&blocks) } else { Vec::new() };
+    let state =
+        InitialState { formation, defenders, attackers, attacker_params, safe, obstacles, init: kind, groups, waves };
     Attempt { state, swarm_centre }
 }
 
@@ -208,6 +212,20 @@ fn place_swarm(s: &Scenario, rng: &mut impl rand::Rng, centre: Vec2, psi: Real, 
                 .collect()
         }
     }
+}
+
+/// The attacker indices of every swarm after the first, for swarms of `blocks` attackers
+/// laid out in order.
+fn later_swarms(blocks: &[usize]) -> Vec<Vec<usize>> {
+    let mut first = blocks.first().copied().unwrap_or(0);
+    blocks[1..]
+        .iter()
+        .map(|&m| {
+            let wave: Vec<usize> = (first..first + m).collect();
+            first += m;
+            wave
+        })
+        .collect()
 }
 
 /// `total` split into `parts` consecutive blocks as even as can be, the first ones larger.
@@ -362,6 +380,9 @@ fn obstacle_centre(
 fn acceptable(s: &Scenario, attempt: &Attempt) -> bool {
     let state = &attempt.state;
     let attackers: Vec<Vec2> = state.attackers.iter().map(|a| a.position).collect();
+    // A later swarm (sequential swarms) is not there at the start: the check is the first's.
+    let present: Vec<Vec2> =
+        (0..attackers.len()).filter(|j| !state.waves.iter().any(|w| w.contains(j))).map(|j| attackers[j]).collect();
     let formation_speed = s.model.action_bounds.centroid_speed.min(s.defender_limits.v_max);
     let apart = |a: &Disk, b: &Disk, gap: Real| (a.centre - b.centre).norm() >= a.radius + b.radius + gap;
     let one_team = state.groups.is_empty();
@@ -369,7 +390,7 @@ fn acceptable(s: &Scenario, attempt: &Attempt) -> bool {
         && !barrier_can_block(
             state.formation.centroid,
             &s.protected,
-            &attackers,
+            &present,
             formation_speed,
             s.attacker_limits.v_max,
         )
@@ -433,6 +454,7 @@ fn explicit_start(
         obstacles,
         init,
         groups: Vec::new(),
+        waves: Vec::new(),
     };
     Attempt { state, swarm_centre }
 }

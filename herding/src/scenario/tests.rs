@@ -27,9 +27,22 @@ fn invalid_field(result: Result<Scenario, ScenarioError>) -> String {
 }
 
 #[test]
+fn a_delay_between_swarms_needs_several_swarms_and_no_sub_groups() {
+    assert_eq!(invalid_field(with(&["start.swarm_delay_s=20"])), "start.swarm_delay_s", "train has one swarm");
+    assert_eq!(invalid_field(with(&["start.swarms=2", "start.swarm_delay_s=-1"])), "start.swarm_delay_s");
+    // Sequential swarms meet the whole team: 3 defenders may face 2 swarms one after the other.
+    let s = with(&["start.swarms=2", "start.swarm_delay_s=20", "defenders.count=3", "attackers.count=2"]).unwrap();
+    assert_eq!(s.start.swarm_delay, Some(20.0));
+    let start = s.sample_start(&mut ChaCha8Rng::seed_from_u64(1), None, None);
+    assert_eq!((start.waves.clone(), start.groups.len()), (vec![vec![1]], 0));
+    let seq = Scenario::builtin("pattern-seq").unwrap();
+    assert_eq!((seq.defender_count, seq.attacker_count, seq.start.swarms), (12, 6, 2));
+}
+
+#[test]
 fn every_builtin_parses_and_validates() {
     let names = Scenario::builtin_names();
-    assert_eq!(names.len(), 11);
+    assert_eq!(names.len(), 12);
     for name in names {
         let s = Scenario::builtin(name).unwrap_or_else(|e| panic!("{e}"));
         assert_eq!(s.name, name);

@@ -56,7 +56,14 @@ pub(super) fn validate(file: ScenarioFile, origin: &str) -> Result<Scenario, Sce
     if start.swarms > attacker_count {
         return Err(c.invalid("start.swarms", start.swarms, "more swarms than attackers"));
     }
-    if start.swarms > 1 && defender_count < 3 * start.swarms {
+    if start.swarm_delay.is_some() && start.swarms < 2 {
+        return Err(c.invalid(
+            "start.swarm_delay_s",
+            file.start.swarm_delay_s.unwrap_or_default(),
+            "a delay between swarms needs start.swarms of 2 or more",
+        ));
+    }
+    if start.swarms > 1 && start.swarm_delay.is_none() && defender_count < 3 * start.swarms {
         return Err(c.invalid(
             "start.swarms",
             start.swarms,
@@ -258,6 +265,10 @@ impl Checker<'_> {
             swarm_separation: {
                 let r = self.non_negative_range("start.swarm_separation_deg", s.swarm_separation_deg)?;
                 [r[0].to_radians(), r[1].to_radians()]
+            },
+            swarm_delay: match s.swarm_delay_s {
+                Some(delay) => Some(self.non_negative("start.swarm_delay_s", delay)?),
+                None => None,
             },
         })
     }

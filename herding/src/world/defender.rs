@@ -10,6 +10,7 @@
 use std::collections::VecDeque;
 
 use crate::formation::{Deployment, Formation, FormationRate};
+use crate::geometry::Disk;
 use crate::math::Vec2;
 use crate::metrics::mean_formation;
 use crate::negotiation::{EstimateMessage, within_comm_radius};
@@ -86,7 +87,7 @@ impl DefenderStage {
     ) -> EstimateMessage {
         match (self.last_phase, observation.phase) {
             (Phase::Defending, Phase::Guiding) => {
-                self.guiding = Some(GuidingShape { swarm_radius: observation.swarm.radius });
+                self.guiding = Some(GuidingShape::frozen(observation.swarm.radius));
             }
             (Phase::Guiding, Phase::Defending) => self.guiding = None,
             _ => {}
@@ -97,11 +98,25 @@ impl DefenderStage {
         let before = stages::deployment_of(&self.theta, radius, self.guiding.as_ref(), n, &ctx.model);
         let rate = match observation.phase {
             Phase::Defending => ctx.model.action_bounds.clip(proposed),
-            Phase::Guiding => stages::guiding_rate(&self.theta, &before, &observation.swarm, ctx),
+            Phase::Guiding => {
+                let destination = match self.guiding.and_then(|g| g.reopened) {
+                    Some(reopening) => Disk { centre: reopening.toward, radius: ctx.safe.radius },
+                    None => ctx.safe,
+                };
+                stages::guiding_rate(&self.theta, &before, &observation.swarm, &destination, ctx)
+            }
         };
         let message = stages::estimate_message(self.index, &self.theta, &observation.defenders, ctx.model.comm_radius);
         self.pending = Some(Pending { rate, before, swarm_radius: radius, neighbour_count: message.neighbour_count });
         message
+    }
+
+    /// Re-opens this defender's guiding loop toward a later swarm, or closes it again
+    /// (`None`); no effect while defending.
+    pub fn reopen(&mut self, reopening: Option<super::stages::Reopening>) {
+        if let Some(shape) = &mut self.guiding {
+            shape.reopened = reopening;
+        }
     }
 
     /// Step k, second half: θ_i(k+1) from the messages that arrived (only those of
@@ -277,14 +292,14 @@ mod tests {
         let mut guiding = observation(&defenders, Phase::Guiding);
         stage.decide(&guiding, &mut strategy, &ctx);
         assert_eq!(strategy.1, 0, "a guiding step never consults the strategy");
-        assert_eq!(stage.guiding, Some(GuidingShape { swarm_radius: 1.5 }));
+        assert_eq!(stage.guiding, Some(GuidingShape::frozen(1.5)));
         let decision = stage.negotiate(&[], &ctx);
         assert_eq!((decision.rate.heading_rate, decision.rate.chord_rate, decision.rate.opening_rate), (0.0, 0.0, 0.0));
         // The swarm radius the deployment uses stays the one of the switch.
         guiding.swarm.radius = 4.0;
         stage.decide(&guiding, &mut strategy, &ctx);
         stage.negotiate(&[], &ctx);
-        assert_eq!(stage.guiding, Some(GuidingShape { swarm_radius: 1.5 }));
+        assert_eq!(stage.guiding, Some(GuidingShape::frozen(1.5)));
         // Back to defending: the frozen shape is dropped and the strategy decides again.
         stage.decide(&observation(&defenders, Phase::Defending), &mut strategy, &ctx);
         assert_eq!((stage.guiding, strategy.1), (None, 1));

@@ -12,6 +12,7 @@ pub mod defender;
 pub mod phase;
 pub mod record;
 pub mod sensing_stage;
+pub mod sequential;
 pub mod split;
 pub mod stages;
 
@@ -40,7 +41,7 @@ pub use defender::{DefenderDecision, DefenderStage, EstimateHistory, received_by
 pub use phase::{Phase, PhaseEvent, PhaseTracker};
 pub use record::{MissionSummary, MissionTally, StepInputs, StepRecord};
 pub use sensing_stage::SensingStage;
-pub use stages::{DefenderStrategy, GuidingShape, LinkDelivery, MissionContext, Observation, PerfectLinks};
+pub use stages::{DefenderStrategy, GuidingShape, LinkDelivery, MissionContext, Observation, PerfectLinks, Reopening};
 
 /// How a mission ended.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -218,6 +219,16 @@ impl World {
     /// The team's phase tracker.
     pub fn tracker(&self) -> &PhaseTracker {
         &self.sensing.tracker
+    }
+
+    /// Re-opens the team's guiding loop toward a swarm that appeared later and holds the
+    /// guiding phase while it is open ([`Reopening`], pattern-seq), or closes it again
+    /// (`None`). Only a guiding team re-opens: each defender that froze a guiding shape.
+    pub fn reopen(&mut self, reopening: Option<Reopening>) {
+        self.sensing.tracker.held = reopening.is_some() && self.sensing.tracker.phase == Phase::Guiding;
+        for stage in &mut self.defender_stages {
+            stage.reopen(reopening);
+        }
     }
 
     /// One step in the order of SPEC.md §9 ([`observe`](Self::observe), then

@@ -48,17 +48,24 @@ pub struct PhaseTracker {
     pub reopen_count: u32,
     /// Steps the team spent defending.
     pub defending_steps: u32,
+    /// Held in guiding: the loop is open on purpose (re-opened toward a later swarm,
+    /// pattern-seq), so an open loop does not send the team back to defending.
+    pub held: bool,
     reopen_after: u32,
 }
 
 impl PhaseTracker {
     /// A tracker in the defending phase.
     pub fn new(reopen_after: u32) -> Self {
-        Self { phase: Phase::Defending, open_steps: 0, reopen_count: 0, defending_steps: 0, reopen_after }
+        Self { phase: Phase::Defending, open_steps: 0, reopen_count: 0, defending_steps: 0, held: false, reopen_after }
     }
 
     /// Feeds this step's "surrounded" flag (from the estimates); returns what changed.
     pub fn update(&mut self, surrounded_flag: bool) -> PhaseEvent {
+        if self.held && self.phase == Phase::Guiding {
+            self.open_steps = 0;
+            return PhaseEvent::Stay;
+        }
         match self.phase {
             Phase::Defending if surrounded_flag => {
                 self.phase = Phase::Guiding;

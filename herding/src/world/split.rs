@@ -55,6 +55,7 @@ impl SplitWorld {
                     attackers: g.attackers.iter().map(|&j| start.attackers[j]).collect(),
                     safe: g.safe,
                     groups: Vec::new(),
+                    waves: Vec::new(),
                     ..start.clone()
                 };
                 World::new(&sub, part, group_seed(seed, k), options)

@@ -21,7 +21,7 @@ use crate::formation::transfer::deploy;
 use crate::formation::{Deployment, Formation, FormationRate};
 use crate::geometry::{Disk, segments_intersect};
 use crate::guiding::{guiding_velocity, loop_radius};
-use crate::math::{Real, Vec2, clip_norm, rotate};
+use crate::math::{Real, Vec2, bearing, clip_norm, rotate};
 use crate::negotiation::{EstimateMessage, negotiate, neighbours_within};
 use crate::outcome::{breached, surrounded};
 use crate::params::ModelParams;
@@ -152,10 +152,45 @@ pub fn closed_opening(team_size: usize) -> Real {
 pub struct GuidingShape {
     /// The swarm radius used by the transfer, frozen at the switch (m).
     pub swarm_radius: Real,
+    /// While a later swarm is met (pattern-seq), the loop re-opened toward it.
+    pub reopened: Option<Reopening>,
+}
+
+impl GuidingShape {
+    /// The shape frozen at the switch to guiding, swarm radius `swarm_radius`.
+    pub fn frozen(swarm_radius: Real) -> Self {
+        Self { swarm_radius, reopened: None }
+    }
+}
+
+/// A guiding loop re-opened toward a swarm that appeared later (SPEC.md §11 pattern-seq,
+/// paper §V-F: "the formation opening is therefore adjusted to π/3, allowing the defenders
+/// to guide the first swarm toward the newly appearing swarm while preventing it from
+/// escaping"): the chain keeps the swarm it holds and leaves a gap of `gap` facing
+/// `toward`, and the loop is guided toward `toward` instead of the safe area.
+///
+/// **The paper's π/3 is the gap, not the chain's central angle β of SPEC.md §5**: a chain
+/// of central angle π/3 spans a sixth of a circle and lets the swarm it held go
+/// (`world::sequential::tests::a_gap_of_a_third_of_pi_keeps_the_swarm_a_chain_of_a_third_of_pi_lets_it_go`);
+/// the chain here spans β' = 2π − π/3.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Reopening {
+    /// The centre of the swarm met, m.
+    pub toward: Vec2,
+    /// The gap of the chain facing it, rad (π/3).
+    pub gap: Real,
+}
+
+impl Reopening {
+    /// β' of the re-opened chain: 2π minus the gap.
+    pub fn chain_angle(&self) -> Real {
+        2.0 * PI - self.gap
+    }
 }
 
 /// The deployment of θ_i: the transfer of SPEC.md §9, and in the guiding phase the
-/// swarm radius frozen at the switch and β' never below the closed value.
+/// swarm radius frozen at the switch and β' never below the closed value; re-opened
+/// ([`Reopening`]), the chain of β' = 2π − gap with its gap facing the swarm met.
 pub fn deployment_of(
     theta: &Formation,
     swarm_radius: Real,
@@ -168,17 +203,26 @@ pub fn deployment_of(
         None => deploy(theta, swarm_radius, &ctx, &model.transfer),
         Some(shape) => {
             let mut d = deploy(theta, shape.swarm_radius, &ctx, &model.transfer);
-            d.opening = d.opening.max(closed_opening(team_size));
+            match shape.reopened {
+                None => d.opening = d.opening.max(closed_opening(team_size)),
+                Some(reopening) => {
+                    d.opening = reopening.chain_angle();
+                    d.heading = bearing(reopening.toward - d.centroid);
+                }
+            }
             d
         }
     }
 }
 
-/// The guiding-phase rate of defender i (SPEC.md §9): π_i = (R(−φ_i) v_VO, 0, 0, 0).
+/// The guiding-phase rate of defender i (SPEC.md §9): π_i = (R(−φ_i) v_VO, 0, 0, 0), the
+/// loop guided toward `destination` (the safe area; a later swarm's centre while
+/// re-opened toward it, [`Reopening`]).
 pub fn guiding_rate(
     own: &Formation,
     deployment: &Deployment,
     swarm: &SwarmEstimate,
+    destination: &Disk,
     ctx: &MissionContext,
 ) -> FormationRate {
     let n = ctx.team_size;
@@ -190,7 +234,7 @@ pub fn guiding_rate(
         own.centroid,
         radius,
         swarm.centre,
-        &ctx.safe,
+        destination,
         &ctx.protected,
         &ctx.obstacles,
         speed,
@@ -441,7 +485,7 @@ mod tests {
     fn a_guiding_deployment_keeps_the_frozen_radius_and_never_lowers_beta_below_closed() {
         let ctx = context();
         let theta = Formation { centroid: vec2(5.0, 0.0), heading: 0.0, chord: 2.0, opening: 1.0 };
-        let frozen = GuidingShape { swarm_radius: 1.0 };
+        let frozen = GuidingShape::frozen(1.0);
         let defending = deployment_of(&theta, 9.0, None, 8, &ctx.model);
         let guiding = deployment_of(&theta, 9.0, Some(&frozen), 8, &ctx.model);
         assert_eq!(guiding.opening, closed_opening(8), "β' raised to the closed value");

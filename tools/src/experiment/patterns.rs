@@ -1,5 +1,6 @@
 //! The attack patterns and the lab scenes (paper §V-F and §VI, Figs. 10 and 11): each scene
-//! (a split team's, pattern-two's, through `MissionPlan::run_split`)
+//! (a split team's, pattern-two's, through `MissionPlan::run_split`; sequential swarms,
+//! pattern-seq's, through `MissionPlan::run_sequential`)
 //! 50 trials of the chosen strategy, the success rate with its 95 % interval against the
 //! issue's target (0.90 for a pattern, 0.95 for a lab scene), and one shown run per scene,
 //! a trajectory and a metrics figure; a lab scene's figures are drawn in the lab's metres
@@ -11,7 +12,7 @@ use anyhow::Result;
 use herding::world::StepRecord;
 use herding::world::split::SplitWorld;
 use herding_policy::choice::Strategy;
-use herding_policy::evaluation::{OutcomeCounts, run_split_trials, run_trials};
+use herding_policy::evaluation::{OutcomeCounts, run_sequential_trials, run_split_trials, run_trials};
 use herding_policy::mission::MissionPlan;
 use serde::Serialize;
 
@@ -20,7 +21,7 @@ use crate::figures::{self, metrics::MetricsFigure, trajectory::TrajectoryFigure}
 use crate::mission::load_scenario;
 
 /// The scenes, in the paper's order: the attack patterns, then the lab scenes.
-pub const PATTERN_SCENES: [&str; 4] = ["pattern-v", "pattern-two", "lab-6v2", "lab-7v3"];
+pub const PATTERN_SCENES: [&str; 5] = ["pattern-v", "pattern-two", "pattern-seq", "lab-6v2", "lab-7v3"];
 
 /// The least success rate each kind of scene is held to (issue 15).
 pub fn target_of(scene: &str) -> f64 {
@@ -71,8 +72,11 @@ pub fn run(plan: &PatternsPlan<'_>, dir: &Path) -> Result<(Vec<PatternRow>, Vec<
         let missions = MissionPlan::new(scenario, plan.strategy.clone());
         let (n, m) = (missions.scenario.defender_count, missions.scenario.attacker_count);
         missions.strategy.check_team(n, m).map_err(|e| anyhow::anyhow!("{name}: {e}"))?;
-        let split = missions.scenario.start.swarms > 1;
-        let results = if split {
+        let sequential = missions.scenario.start.swarm_delay.is_some();
+        let split = missions.scenario.start.swarms > 1 && !sequential;
+        let results = if sequential {
+            run_sequential_trials(&missions, plan.seed, plan.trials, plan.threads, &|| bar.inc(1))?
+        } else if split {
             run_split_trials(&missions, plan.seed, plan.trials, plan.threads, &|| bar.inc(1))?
         } else {
             run_trials(&missions, plan.seed, plan.trials, plan.threads, &|| bar.inc(1))?
@@ -98,7 +102,9 @@ pub fn run(plan: &PatternsPlan<'_>, dir: &Path) -> Result<(Vec<PatternRow>, Vec<
             target: target_of(name),
         });
         // Fig. 10 for a pattern, Fig. 11 (in the lab's metres and seconds) for a lab scene.
-        if split {
+        if sequential {
+            written.extend(draw_sequential_run(&missions, name, plan.shown_seed, dir)?);
+        } else if split {
             written.extend(draw_split_run(&missions, name, plan.shown_seed, dir)?);
         } else {
             written.extend(draw_shown_run(&missions, name, plan.shown_seed, dir)?);
@@ -137,6 +143,34 @@ fn draw_split_run(missions: &MissionPlan, name: &str, seed: u64, dir: &Path) -> 
     trajectory.safe = run.start.groups[0].safe;
     trajectory.more_safe = run.start.groups[1..].iter().map(|g| g.safe).collect();
     trajectory.strings[0] = start_strings(&run.start, scenario.model.effective_barrier());
+    let mut written = figures::save(&trajectory, dir, &format!("{name}-trajectory"))?;
+    written.extend(figures::save(&MetricsFigure::of(title, &records, dt), dir, &format!("{name}-metrics"))?);
+    Ok(written)
+}
+
+/// The figures of a mission of sequential swarms (Fig. 10 (c)): the later swarm's trail
+/// from where it appeared, the team's metrics against the swarm it holds.
+fn draw_sequential_run(missions: &MissionPlan, name: &str, seed: u64, dir: &Path) -> Result<Vec<PathBuf>> {
+    let mut records: Vec<StepRecord> = Vec::new();
+    let run = missions.run_sequential(seed, |world| records.extend(world.combined_record()))?;
+    let scenario = &missions.scenario;
+    let dt = scenario.model.dt;
+    let title = format!(
+        "{name} ({} + {}, swarms {} s apart, seed {seed}): {} after {:.1} s",
+        scenario.defender_count,
+        scenario.attacker_count,
+        scenario.start.swarm_delay.unwrap_or_default(),
+        run.outcome.name(),
+        f64::from(run.world.step_count()) * dt
+    );
+    let trajectory = TrajectoryFigure::of(
+        title.clone(),
+        scenario.protected,
+        &run.start,
+        &records,
+        dt,
+        scenario.model.effective_barrier(),
+    );
     let mut written = figures::save(&trajectory, dir, &format!("{name}-trajectory"))?;
     written.extend(figures::save(&MetricsFigure::of(title, &records, dt), dir, &format!("{name}-metrics"))?);
     Ok(written)

@@ -307,16 +307,18 @@ impl TrajectoryFigure {
         label: &str,
     ) -> Result<(), String> {
         let indices = thinned_indices(frames.len(), 400);
-        let robots = frames.first().map_or(0, Vec::len);
+        // A robot missing from some frames (a swarm that appears later, pattern-seq) has
+        // its trail where it is present.
+        let robots = frames.iter().map(Vec::len).max().unwrap_or(0);
         let span = indices.len().saturating_sub(1).max(1) as f64;
         (0..robots).try_for_each(|robot| {
             let segments: Vec<_> = indices
                 .windows(2)
                 .enumerate()
-                .map(|(s, w)| {
-                    let (a, b) = (frames[w[0]][robot], frames[w[1]][robot]);
+                .filter_map(|(s, w)| {
+                    let (a, b) = (frames[w[0]].get(robot)?, frames[w[1]].get(robot)?);
                     let alpha = 0.12 + 0.88 * (s as f64 + 1.0) / span;
-                    PathElement::new(vec![(a.x, a.y), (b.x, b.y)], color.mix(alpha).stroke_width(2))
+                    Some(PathElement::new(vec![(a.x, a.y), (b.x, b.y)], color.mix(alpha).stroke_width(2)))
                 })
                 .collect();
             let series = chart.draw_series(segments).map_err(text)?;
