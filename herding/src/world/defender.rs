@@ -100,7 +100,7 @@ impl DefenderStage {
             Phase::Defending => ctx.model.action_bounds.clip(proposed),
             Phase::Guiding => {
                 let destination = match self.guiding.and_then(|g| g.reopened) {
-                    Some(reopening) => Disk { centre: reopening.toward, radius: ctx.safe.radius },
+                    Some(reopening) => Disk { centre: reopening.meet, radius: ctx.safe.radius },
                     None => ctx.safe,
                 };
                 stages::guiding_rate(&self.theta, &before, &observation.swarm, &destination, ctx)

@@ -1,14 +1,17 @@
 //! Sequential swarms (SPEC.md §11 pattern-seq; paper §V-F and Fig. 10 (c)): a later swarm
-//! appears `[start] swarm_delay_s` after the swarm the team holds is first surrounded. The
+//! appears `[start] swarm_delay_s` after the swarm the team holds is first surrounded, at
+//! its drawn place or, where the team could not stop it from there, pushed out along its
+//! bearing until it passes SPEC.md §11's kinematic check ([`place_to_pass_check`]). The
 //! team's guiding loop then re-opens toward it with a gap of π/3 ([`Reopening`]) and is
-//! guided toward it, carrying the swarm it holds; once the swarm met is inside the ring
-//! the two are one swarm, and the team's strategy decides again, for the merged swarm
-//! (a World of the team and every swarm so far, rebuilt from the robots' states and the
+//! guided, carrying the swarm it holds, to where it can be on the new swarm's way first
+//! ([`meeting_point`]); once the swarm met is within the loop's reach ([`MERGE_STANDOFF`])
+//! the two are one swarm, and the team's strategy decides again, for the merged swarm (a
+//! World of the team and every swarm so far, rebuilt from the robots' states and the
 //! defenders' estimates). Any number of later swarms, one after the other.
 //!
 //! ```text
-//! hold swarm 0 --surrounded, + delay--> swarm 1 appears --team guiding--> re-opened toward it
-//!   --swarm 1 inside the ring--> one World of the team and swarms 0 and 1 (defending) --> ...
+//! hold swarm 0 --surrounded, + delay--> swarm 1 appears --team guiding--> re-opened, to meet it
+//!   --swarm 1 within reach--> one World of the team and swarms 0 and 1 (defending) --> ...
 //! ```
 //!
 //! Until it merges, a swarm that appeared flocks on its own: it reacts to the team's
@@ -19,21 +22,83 @@ use std::f64::consts::PI;
 use crate::dynamics::Robot;
 use crate::formation::Formation;
 use crate::geometry::Disk;
-use crate::math::{Real, Vec2, bearing};
+use crate::math::{Real, Vec2, bearing, unit};
 use crate::outcome::breached;
 use crate::plant::Headings;
-use crate::scenario::{InitKind, InitialState, Scenario};
+use crate::scenario::{InitKind, InitialState, Scenario, barrier_can_block};
 
-use super::stages::{self, DefenderStrategy, LinkDelivery, Reopening};
+use super::stages::{self, DefenderStrategy, LinkDelivery, MissionContext, Reopening};
 use super::{Outcome, Phase, StepRecord, World, WorldOptions};
 
 /// The gap the loop re-opens to toward a swarm that appeared (paper §V-F: π/3).
 pub const REOPENED_GAP: Real = PI / 3.0;
 
-/// The swarm met merges with the held one when its centre comes this many ring radii
-/// (the defenders' mean distance from their centre) from the ring's centre
-/// **(choice: the paper says "once the two swarms merge")**.
-pub const MERGE_REACH: Real = 1.0;
+/// The swarm met merges with the held one when its centre comes within the ring's radius
+/// (the defenders' mean distance from their centre) plus this, m **(choice: the paper says
+/// "once the two swarms merge")**: 5.6 m is the largest distance at which an attacker
+/// comes to rest against the formation (SPEC.md §3: 2.6-5.6 m), so the swarm met is then
+/// held off by the loop as the held one is held in by it. It does not come nearer: an
+/// attacker keeps that distance from every defender and string, and the gap of π/3 is
+/// about one ring radius wide (3.5 m for 12 defenders), narrower than twice it.
+pub const MERGE_STANDOFF: Real = 5.6;
+
+/// A later swarm whose drawn place fails the kinematic check from where the team is when
+/// it appears is moved out along its bearing from p_p by this much at a time, m.
+const PUSH_OUT_STEP: Real = 0.5;
+/// At most this many such moves (200 m).
+const PUSH_OUT_MAX: usize = 400;
+/// The meeting point is searched along the swarm's way in steps of this length, m.
+const MEETING_STEP: Real = 0.25;
+
+/// Where a later swarm appears (SPEC.md §11: every start passes the kinematic check, and a
+/// later swarm's start is the moment it appears): at its drawn place if, from the team's
+/// centre `team` now, a barrier can stand in front of p_p before its nearest attacker
+/// reaches ρ_p ([`barrier_can_block`]); otherwise moved out along its bearing from p_p
+/// to the nearest place that passes (in steps of [`PUSH_OUT_STEP`]). Without this, a
+/// swarm drawn 25-30 m from p_p while the team holds the first swarm in the safe area
+/// 30-40 m out on another bearing cannot be stopped by any strategy.
+pub fn place_to_pass_check(attackers: &mut [Robot], team: Vec2, ctx: &MissionContext) {
+    let formation_speed = ctx.model.action_bounds.centroid_speed.min(ctx.defender_limits.v_max);
+    let outward = unit(centre_of(attackers) - ctx.protected.centre);
+    for _ in 0..PUSH_OUT_MAX {
+        let positions: Vec<Vec2> = attackers.iter().map(|a| a.position).collect();
+        if barrier_can_block(team, &ctx.protected, &positions, formation_speed, ctx.attacker_limits.v_max) {
+            return;
+        }
+        for a in attackers.iter_mut() {
+            a.position += outward * PUSH_OUT_STEP;
+        }
+    }
+}
+
+/// Where the loop is guided to meet a swarm that appeared (choice: the paper says only
+/// "guide the first swarm toward the newly appearing swarm"; the swarm is faster than
+/// the loop, so guiding toward where it is now would trail it): the first point of its
+/// way to p_p (a straight line from `swarm`, its centre, to ρ_p) that the loop, centred
+/// at `team` and reaching `reach` around it, covers at `team_speed` no later than the
+/// swarm gets there at `swarm_speed`; the end of the way (in front of p_p) if none.
+///
+/// ```text
+/// x(s) = swarm + s·unit(p_p − swarm),  s in [0, |p_p − swarm| − ρ_p]
+/// meet = x(s*),  s* = min { s : max(|x(s) − team| − reach, 0) / team_speed <= s / swarm_speed }
+/// ```
+pub fn meeting_point(
+    swarm: Vec2,
+    protected: &Disk,
+    team: Vec2,
+    reach: Real,
+    team_speed: Real,
+    swarm_speed: Real,
+) -> Vec2 {
+    let to_goal = protected.centre - swarm;
+    let way = (to_goal.norm() - protected.radius).max(0.0);
+    let along = unit(to_goal);
+    let tries = (way / MEETING_STEP).ceil() as usize;
+    (0..=tries)
+        .map(|k| (k as Real * MEETING_STEP).min(way))
+        .find(|&s| ((swarm + along * s - team).norm() - reach).max(0.0) / team_speed <= s / swarm_speed)
+        .map_or(swarm + along * way, |s| swarm + along * s)
+}
 
 /// A swarm that appeared and has not merged with the one the team holds.
 #[derive(Clone, Debug)]
@@ -122,18 +187,19 @@ impl SequentialWorld {
 
     /// One step: the next swarm appears when its time has come, the loop re-opens toward
     /// a swarm that appeared while the team guides, the team and every swarm move, and a
-    /// swarm inside the ring merges (`strategy` is reset for the merged mission). The step's
+    /// swarm within the loop's reach merges (`strategy` is reset for the merged mission). The step's
     /// record is [`combined_record`](Self::combined_record) (None on the step of a merge).
     pub fn step(&mut self, strategy: &mut dyn DefenderStrategy, links: &mut dyn LinkDelivery) {
         debug_assert!(self.outcome.is_none(), "stepping a finished mission");
         let due = self.surrounded_at.is_some_and(|at| self.world.step >= at + self.delay_steps);
         if self.arriving.is_none() && due && !self.waiting.is_empty() {
-            let attackers = self.waiting.remove(0);
+            let mut attackers = self.waiting.remove(0);
+            place_to_pass_check(&mut attackers, centre_of(&self.world.defenders), &self.world.context);
             let plant = &self.world.context.plant;
             let headings = Headings::at_start(plant, 0, 0.0, &attackers, self.world.context.protected.centre);
             self.arriving = Some(ArrivingSwarm { attackers, headings, appeared_at: self.world.step });
         }
-        let reopening = self.arriving.as_ref().map(|a| Reopening { toward: a.centre(), gap: REOPENED_GAP });
+        let reopening = self.arriving.as_ref().map(|a| self.reopening_toward(a.centre()));
         if reopening.is_some() && self.world.tracker().phase == Phase::Guiding {
             self.world.reopen(reopening);
         }
@@ -186,18 +252,34 @@ impl SequentialWorld {
             }
             None => {}
         }
-        if self.arriving.as_ref().is_some_and(|a| self.inside_ring(a.centre())) {
+        if self.arriving.as_ref().is_some_and(|a| self.within_merge_reach(a.centre())) {
             self.merge(strategy);
         }
     }
 
-    /// Whether `point` lies within the ring's reach: closer to the defenders' centre than
-    /// [`MERGE_REACH`] times their mean distance from it.
-    fn inside_ring(&self, point: Vec2) -> bool {
+    /// The loop re-opened toward a swarm centred at `toward`, guided to meet it.
+    fn reopening_toward(&self, toward: Vec2) -> Reopening {
+        let ctx = &self.world.context;
+        let (team, reach) = self.merge_reach();
+        let speed = ctx.model.guiding.speed_factor * ctx.attacker_limits.v_max.min(ctx.defender_limits.v_max);
+        let meet = meeting_point(toward, &ctx.protected, team, reach, speed, ctx.attacker_limits.v_max);
+        Reopening { toward, meet, gap: REOPENED_GAP }
+    }
+
+    /// Where a swarm merges with the held one: within the returned distance of the
+    /// defenders' centre (the first value), their mean distance from it plus
+    /// [`MERGE_STANDOFF`].
+    fn merge_reach(&self) -> (Vec2, Real) {
         let d = &self.world.defenders;
         let centre = centre_of(d);
         let radius = d.iter().map(|r| (r.position - centre).norm()).sum::<Real>() / d.len().max(1) as Real;
-        (point - centre).norm() <= MERGE_REACH * radius
+        (centre, radius + MERGE_STANDOFF)
+    }
+
+    /// Whether a swarm centred at `point` is within the ring's [`merge_reach`](Self::merge_reach).
+    fn within_merge_reach(&self, point: Vec2) -> bool {
+        let (centre, reach) = self.merge_reach();
+        (point - centre).norm() <= reach
     }
 
     /// The swarm that appeared joins the held one: one World of the team (its robots and

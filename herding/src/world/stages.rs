@@ -167,7 +167,8 @@ impl GuidingShape {
 /// paper §V-F: "the formation opening is therefore adjusted to π/3, allowing the defenders
 /// to guide the first swarm toward the newly appearing swarm while preventing it from
 /// escaping"): the chain keeps the swarm it holds and leaves a gap of `gap` facing
-/// `toward`, and the loop is guided toward `toward` instead of the safe area.
+/// `toward`, and the loop is guided to `meet` (where it can be on the swarm's way before
+/// the swarm is, [`crate::world::sequential::meeting_point`]) instead of the safe area.
 ///
 /// **The paper's π/3 is the gap, not the chain's central angle β of SPEC.md §5**: a chain
 /// of central angle π/3 spans a sixth of a circle and lets the swarm it held go
@@ -175,8 +176,10 @@ impl GuidingShape {
 /// the chain here spans β' = 2π − π/3.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Reopening {
-    /// The centre of the swarm met, m.
+    /// The centre of the swarm met, m: the gap faces it.
     pub toward: Vec2,
+    /// Where the loop is guided to meet it, m.
+    pub meet: Vec2,
     /// The gap of the chain facing it, rad (π/3).
     pub gap: Real,
 }

@@ -152,14 +152,22 @@ fn draw_split_run(missions: &MissionPlan, name: &str, seed: u64, dir: &Path) -> 
 /// from where it appeared, the team's metrics against the swarm it holds.
 fn draw_sequential_run(missions: &MissionPlan, name: &str, seed: u64, dir: &Path) -> Result<Vec<PathBuf>> {
     let mut records: Vec<StepRecord> = Vec::new();
-    let run = missions.run_sequential(seed, |world| records.extend(world.combined_record()))?;
+    // The steps the first later swarm appeared and merged, for the title.
+    let (mut appeared, mut merged) = (None, None);
+    let run = missions.run_sequential(seed, |world| {
+        records.extend(world.combined_record());
+        appeared = appeared.or(world.arriving.as_ref().map(|a| a.appeared_at));
+        merged = merged.or((world.merges > 0).then(|| world.step_count()));
+    })?;
     let scenario = &missions.scenario;
     let dt = scenario.model.dt;
+    let at = |step: Option<u32>| step.map_or("never".to_string(), |k| format!("at {:.1} s", f64::from(k) * dt));
     let title = format!(
-        "{name} ({} + {}, swarms {} s apart, seed {seed}): {} after {:.1} s",
+        "{name} ({} + {}, seed {seed}): swarm 2 appears {}, merges {}; {} after {:.1} s",
         scenario.defender_count,
         scenario.attacker_count,
-        scenario.start.swarm_delay.unwrap_or_default(),
+        at(appeared),
+        at(merged),
         run.outcome.name(),
         f64::from(run.world.step_count()) * dt
     );

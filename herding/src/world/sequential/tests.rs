@@ -22,7 +22,7 @@ fn a_gap_of_a_third_of_pi_keeps_the_swarm_a_chain_of_a_third_of_pi_lets_it_go() 
     // the widest way out is the gap, facing the swarm met.
     let (n, spacing) = (12, 0.0);
     let toward = Vec2::new(20.0, 0.0);
-    let gap = Reopening { toward, gap: REOPENED_GAP };
+    let gap = Reopening { toward, meet: toward, gap: REOPENED_GAP };
     let deployment = |opening: Real| Deployment { centroid: Vec2::zeros(), heading: 0.0, chord: 1.5, opening };
     let as_gap = slots(&deployment(gap.chain_angle()), n, spacing);
     let as_chain = slots(&deployment(PI / 3.0), n, spacing);
@@ -42,7 +42,10 @@ fn a_reopened_guiding_deployment_faces_the_swarm_met_with_the_gap() {
     let scenario = Scenario::builtin("pattern-seq").unwrap();
     let theta = Formation { centroid: Vec2::new(1.0, 2.0), heading: 2.5, chord: 1.5, opening: PI };
     let toward = Vec2::new(21.0, 2.0);
-    let frozen = stages::GuidingShape { swarm_radius: 1.0, reopened: Some(Reopening { toward, gap: REOPENED_GAP }) };
+    let frozen = stages::GuidingShape {
+        swarm_radius: 1.0,
+        reopened: Some(Reopening { toward, meet: toward, gap: REOPENED_GAP }),
+    };
     let d = stages::deployment_of(&theta, 1.0, Some(&frozen), 12, &scenario.model);
     assert!((d.opening - (2.0 * PI - PI / 3.0)).abs() < 1e-12);
     assert!(d.heading.abs() < 1e-12, "φ points at the swarm met: {}", d.heading);
@@ -100,4 +103,62 @@ fn a_later_swarm_appears_after_the_delay_is_met_by_the_reopened_loop_and_merges(
     assert_eq!(world.world.step, world.step_count());
     let all = world.combined_record().unwrap();
     assert_eq!(all.attackers.len(), 6);
+}
+
+#[test]
+fn the_meeting_point_is_the_first_place_on_the_swarms_way_the_loop_reaches_first() {
+    let protected = Disk { centre: Vec2::zeros(), radius: 2.0 };
+    let (reach, team_speed, swarm_speed) = (3.0, 1.5, 2.5);
+    let swarm = Vec2::new(30.0, 0.0);
+    let team = Vec2::new(10.0, 12.0);
+    let meet = meeting_point(swarm, &protected, team, reach, team_speed, swarm_speed);
+    let loop_time = |p: Vec2| ((p - team).norm() - reach).max(0.0) / team_speed;
+    let swarm_time = |p: Vec2| (p - swarm).norm() / swarm_speed;
+    assert!(meet.y.abs() < 1e-12 && meet.x < swarm.x && meet.x > protected.radius, "on the way: {meet:?}");
+    assert!(loop_time(meet) <= swarm_time(meet), "the loop is there first");
+    let earlier = meet + Vec2::new(MEETING_STEP, 0.0);
+    assert!(loop_time(earlier) > swarm_time(earlier), "and not a step earlier on the way");
+    // A loop that already covers the swarm meets it where it is.
+    assert_eq!(meeting_point(swarm, &protected, swarm + Vec2::new(1.0, 0.0), reach, team_speed, swarm_speed), swarm);
+    // One that cannot be anywhere on the way first is sent in front of p_p.
+    let far = meeting_point(swarm, &protected, Vec2::new(-200.0, 0.0), reach, team_speed, swarm_speed);
+    assert!((far - Vec2::new(protected.radius, 0.0)).norm() < 1e-12, "{far:?}");
+}
+
+#[test]
+fn a_later_swarm_that_fails_the_kinematic_check_appears_at_the_nearest_place_that_passes() {
+    let scenario = Scenario::builtin("pattern-seq").unwrap();
+    let start = scenario.sample_start(&mut mission_rng(3, START_STREAM), None, None);
+    let ctx = SequentialWorld::new(&scenario, &start, 3, WorldOptions::default()).world.context;
+    let formation_speed = ctx.model.action_bounds.centroid_speed.min(ctx.defender_limits.v_max);
+    let passes = |swarm: &[Robot], team: Vec2| {
+        let positions: Vec<Vec2> = swarm.iter().map(|a| a.position).collect();
+        barrier_can_block(team, &ctx.protected, &positions, formation_speed, ctx.attacker_limits.v_max)
+    };
+    // The team holds the first swarm 35 m out on one bearing; the second is drawn 26 m out
+    // 90 degrees round: the barrier would need 35.1/1.5 = 23.4 s, the swarm 24/2.5 = 9.6 s.
+    let team = ctx.protected.centre + Vec2::new(35.0, 0.0);
+    let drawn: Vec<Robot> = [(-0.5, 26.0), (0.5, 26.0), (0.0, 27.0)]
+        .map(|(x, y)| Robot::at_rest(ctx.protected.centre + Vec2::new(x, y)))
+        .into();
+    assert!(!passes(&drawn, team), "the drawn place cannot be defended from where the team is");
+    let mut placed = drawn.clone();
+    place_to_pass_check(&mut placed, team, &ctx);
+    assert!(passes(&placed, team), "the place it appears at can");
+    let shift = placed[0].position - drawn[0].position;
+    for (p, d) in placed.iter().zip(&drawn) {
+        assert!((p.position - d.position - shift).norm() < 1e-9, "the swarm moves as one");
+    }
+    let outward = unit(centre_of(&drawn) - ctx.protected.centre);
+    assert!((unit(shift) - outward).norm() < 1e-9, "out along its bearing from p_p");
+    let one_step_less: Vec<Robot> =
+        placed.iter().map(|a| Robot::at_rest(a.position - outward * PUSH_OUT_STEP)).collect();
+    assert!(!passes(&one_step_less, team), "and no further than needed");
+    // A swarm that passes where it was drawn appears there.
+    let mut near_team = drawn.clone();
+    place_to_pass_check(&mut near_team, ctx.protected.centre + Vec2::new(0.0, 12.0), &ctx);
+    assert_eq!(
+        near_team.iter().map(|a| a.position).collect::<Vec<_>>(),
+        drawn.iter().map(|a| a.position).collect::<Vec<_>>()
+    );
 }
