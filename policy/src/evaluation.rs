@@ -225,6 +225,18 @@ pub struct OutcomeCounts {
 }
 
 impl OutcomeCounts {
+    /// The CSV columns of [`csv_fields`](Self::csv_fields).
+    pub const CSV_COLUMNS: &str = "trials,delivered,breach,timeout,success_rate,ci95_lo,ci95_hi";
+
+    /// The counts as CSV fields, in the order of [`CSV_COLUMNS`](Self::CSV_COLUMNS).
+    pub fn csv_fields(&self) -> String {
+        let [lo, hi] = self.success_ci95;
+        format!(
+            "{},{},{},{},{:.4},{lo:.4},{hi:.4}",
+            self.trials, self.delivered, self.breach, self.timeout, self.success_rate
+        )
+    }
+
     /// The counts of `results`.
     pub fn of<'a>(results: impl IntoIterator<Item = &'a TrialResult>) -> Self {
         Self::of_outcomes(results.into_iter().map(|r| r.outcome))

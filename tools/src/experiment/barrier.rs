@@ -82,12 +82,9 @@ pub struct BarrierCell {
     pub lambda: f64,
     /// N of the missions.
     pub defenders: usize,
-    pub trials: u64,
-    pub delivered: u64,
-    pub breach: u64,
-    pub timeout: u64,
-    pub success_rate: f64,
-    pub success_ci95: [f64; 2],
+    /// Trials, their outcomes and the success rate (flattened into the JSON row).
+    #[serde(flatten)]
+    pub outcomes: OutcomeCounts,
     /// The paper's success rate, % (None outside its grid).
     pub paper_percent: Option<f64>,
 }
@@ -129,12 +126,7 @@ pub fn run(plan: &BarrierPlan<'_>) -> Result<Vec<BarrierCell>> {
                 variant: *variant,
                 lambda,
                 defenders,
-                trials: counts.trials,
-                delivered: counts.delivered,
-                breach: counts.breach,
-                timeout: counts.timeout,
-                success_rate: counts.success_rate,
-                success_ci95: counts.success_ci95,
+                outcomes: counts,
                 paper_percent: paper_value(variant, lambda),
             });
         }
@@ -148,7 +140,7 @@ fn find<'a>(cells: &'a [BarrierCell], variant: &Variant, lambda: f64) -> Option<
 }
 
 fn annotation(c: &BarrierCell) -> String {
-    percent_beside_paper(c.success_rate, c.paper_percent)
+    percent_beside_paper(c.outcomes.success_rate, c.paper_percent)
 }
 
 /// The Markdown table: rows the variants, columns λ_str, "ours (paper)" in %.
@@ -163,23 +155,15 @@ pub fn markdown(cells: &[BarrierCell], variants: &[Variant], lambdas: &[f64]) ->
 
 /// The cells as CSV.
 pub fn csv(cells: &[BarrierCell]) -> String {
-    let mut s = String::from(
-        "correction,extra_defenders,defenders,lambda,trials,delivered,breach,timeout,success_rate,ci95_lo,ci95_hi,paper_percent\n",
-    );
+    let mut s = format!("correction,extra_defenders,defenders,lambda,{},paper_percent\n", OutcomeCounts::CSV_COLUMNS);
     for c in cells {
         s += &format!(
-            "{},{},{},{},{},{},{},{},{:.4},{:.4},{:.4},{}\n",
+            "{},{},{},{},{},{}\n",
             c.variant.correction,
             c.variant.extra_defenders,
             c.defenders,
             c.lambda,
-            c.trials,
-            c.delivered,
-            c.breach,
-            c.timeout,
-            c.success_rate,
-            c.success_ci95[0],
-            c.success_ci95[1],
+            c.outcomes.csv_fields(),
             c.paper_percent.map_or(String::new(), |p| p.to_string())
         );
     }
@@ -206,7 +190,7 @@ pub fn write_results(
         columns: lambdas.iter().map(|l| format!("λ_str {l:.1}")).collect(),
         values: variants
             .iter()
-            .map(|v| lambdas.iter().map(|&l| find(cells, v, l).map(|c| c.success_rate)).collect())
+            .map(|v| lambdas.iter().map(|&l| find(cells, v, l).map(|c| c.outcomes.success_rate)).collect())
             .collect(),
         annotations: variants
             .iter()

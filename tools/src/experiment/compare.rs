@@ -127,22 +127,14 @@ pub fn run(
     written.extend(distance_figures(&results, dt, out)?);
     written.push(write(out, "table.md", &markdown(&results))?);
     written.push(write(out, "cells.json", &serde_json::to_string_pretty(&results)?)?);
-    let mut csv = String::from(
-        "condition,scenario,method,trials,delivered,breach,timeout,success_rate,ci95_lo,ci95_hi,mean_steps,decision_us_per_step\n",
-    );
+    let mut csv = format!("condition,scenario,method,{},mean_steps,decision_us_per_step\n", OutcomeCounts::CSV_COLUMNS);
     for r in &results {
         csv += &format!(
-            "{},{},{},{},{},{},{},{:.4},{:.4},{:.4},{:.1},{:.1}\n",
+            "{},{},{},{},{:.1},{:.1}\n",
             r.condition,
             r.scenario,
             r.method,
-            r.counts.trials,
-            r.counts.delivered,
-            r.counts.breach,
-            r.counts.timeout,
-            r.counts.success_rate,
-            r.counts.success_ci95[0],
-            r.counts.success_ci95[1],
+            r.counts.csv_fields(),
             r.mean_steps,
             r.decision_us_per_step
         );

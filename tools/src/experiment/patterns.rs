@@ -36,12 +36,9 @@ pub struct PatternRow {
     pub attackers: usize,
     /// "double-integrator" or "unicycle".
     pub plant: String,
-    pub trials: u64,
-    pub delivered: u64,
-    pub breach: u64,
-    pub timeout: u64,
-    pub success_rate: f64,
-    pub success_ci95: [f64; 2],
+    /// Trials, their outcomes and the success rate (flattened into the JSON row).
+    #[serde(flatten)]
+    pub outcomes: OutcomeCounts,
     /// Mean steps per mission (simulation steps: 0.1 s, or a lab's 1/15 s period).
     pub mean_steps: f64,
     /// Mean mission length in the scene's own seconds (lab seconds for a lab scene).
@@ -91,12 +88,7 @@ pub fn run(plan: &PatternsPlan<'_>, dir: &Path) -> Result<(Vec<PatternRow>, Vec<
             defenders: scenario.defender_count,
             attackers: scenario.attacker_count,
             plant: scenario.plant.name().to_string(),
-            trials: counts.trials,
-            delivered: counts.delivered,
-            breach: counts.breach,
-            timeout: counts.timeout,
-            success_rate: counts.success_rate,
-            success_ci95: counts.success_ci95,
+            outcomes: counts,
             mean_steps,
             mean_duration_s: scenario.lab.map_or(seconds, |lab| lab.seconds_in_lab(seconds)),
             target: target_of(name),
@@ -202,21 +194,21 @@ pub fn markdown(rows: &[PatternRow]) -> String {
         "| scene | team | plant | delivered | success (95 % CI) | target | breach | timeout | mean steps | mean length |\n|---|---|---|---|---|---|---|---|---|---|\n",
     );
     for r in rows {
-        let met = if r.success_rate >= r.target { "met" } else { "not met" };
+        let met = if r.outcomes.success_rate >= r.target { "met" } else { "not met" };
         s += &format!(
             "| {} | {} + {} | {} | {}/{} | {:.0} % ({:.0}-{:.0} %) | ≥ {:.0} % ({met}) | {} | {} | {:.0} | {:.1} s |\n",
             r.scene,
             r.defenders,
             r.attackers,
             r.plant,
-            r.delivered,
-            r.trials,
-            100.0 * r.success_rate,
-            100.0 * r.success_ci95[0],
-            100.0 * r.success_ci95[1],
+            r.outcomes.delivered,
+            r.outcomes.trials,
+            100.0 * r.outcomes.success_rate,
+            100.0 * r.outcomes.success_ci95[0],
+            100.0 * r.outcomes.success_ci95[1],
             100.0 * r.target,
-            r.breach,
-            r.timeout,
+            r.outcomes.breach,
+            r.outcomes.timeout,
             r.mean_steps,
             r.mean_duration_s
         );
@@ -245,12 +237,15 @@ mod tests {
             defenders: 7,
             attackers: 3,
             plant: "unicycle".into(),
-            trials: 50,
-            delivered: 43,
-            breach: 6,
-            timeout: 1,
-            success_rate: 0.86,
-            success_ci95: [0.74, 0.93],
+            outcomes: OutcomeCounts {
+                trials: 50,
+                delivered: 43,
+                surrounded: 0,
+                breach: 6,
+                timeout: 1,
+                success_rate: 0.86,
+                success_ci95: [0.74, 0.93],
+            },
             mean_steps: 939.0,
             mean_duration_s: 62.6,
             target: 0.95,

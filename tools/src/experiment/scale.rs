@@ -85,12 +85,9 @@ pub struct ScaleRow {
     pub defenders: usize,
     pub attackers: usize,
     pub decider: String,
-    pub trials: u64,
-    pub delivered: u64,
-    pub breach: u64,
-    pub timeout: u64,
-    pub success_rate: f64,
-    pub success_ci95: [f64; 2],
+    /// Trials, their outcomes and the success rate (flattened into the JSON row).
+    #[serde(flatten)]
+    pub outcomes: OutcomeCounts,
     /// Mean steps per episode.
     pub mean_steps: f64,
     /// Mean compute time of an episode, s.
@@ -132,12 +129,7 @@ fn row_of(scenario: &str, defenders: usize, attackers: usize, decider: Decider, 
         defenders,
         attackers,
         decider: decider.label(),
-        trials: counts.trials,
-        delivered: counts.delivered,
-        breach: counts.breach,
-        timeout: counts.timeout,
-        success_rate: counts.success_rate,
-        success_ci95: counts.success_ci95,
+        outcomes: counts,
         mean_steps,
         runtime_per_episode_s: episode_s,
         runtime_per_step_ms: per_step(episode_s),
@@ -192,9 +184,9 @@ pub fn markdown(rows: &[ScaleRow]) -> String {
             r.runtime_per_episode_s,
             r.runtime_per_step_ms,
             r.decision_per_step_ms,
-            100.0 * r.success_rate,
-            100.0 * r.success_ci95[0],
-            100.0 * r.success_ci95[1]
+            100.0 * r.outcomes.success_rate,
+            100.0 * r.outcomes.success_ci95[0],
+            100.0 * r.outcomes.success_ci95[1]
         );
         if let Some(p) = r.paper {
             s += &format!(
@@ -213,23 +205,18 @@ pub fn markdown(rows: &[ScaleRow]) -> String {
 
 /// The rows as CSV.
 pub fn csv(rows: &[ScaleRow]) -> String {
-    let mut s = String::from(
-        "scenario,defenders,attackers,strategy,trials,delivered,breach,timeout,success_rate,ci95_lo,ci95_hi,mean_steps,runtime_per_episode_s,runtime_per_step_ms,decision_per_step_ms,paper_success_percent\n",
+    let mut s = format!(
+        "scenario,defenders,attackers,strategy,{},mean_steps,runtime_per_episode_s,runtime_per_step_ms,decision_per_step_ms,paper_success_percent\n",
+        OutcomeCounts::CSV_COLUMNS
     );
     for r in rows {
         s += &format!(
-            "{},{},{},{},{},{},{},{},{:.4},{:.4},{:.4},{:.1},{:.5},{:.5},{:.5},{}\n",
+            "{},{},{},{},{},{:.1},{:.5},{:.5},{:.5},{}\n",
             r.scenario,
             r.defenders,
             r.attackers,
             r.decider,
-            r.trials,
-            r.delivered,
-            r.breach,
-            r.timeout,
-            r.success_rate,
-            r.success_ci95[0],
-            r.success_ci95[1],
+            r.outcomes.csv_fields(),
             r.mean_steps,
             r.runtime_per_episode_s,
             r.runtime_per_step_ms,
@@ -274,7 +261,7 @@ mod tests {
     fn a_row_takes_the_papers_definition_of_runtime_per_step() {
         let results = [trial(0, herding::Outcome::Delivered, 400), trial(1, herding::Outcome::Breach, 200)];
         let row = row_of("scale-50v20", 50, 20, Decider::Policy(TransferMode::Paper), &results);
-        assert_eq!((row.trials, row.delivered, row.breach), (2, 1, 1));
+        assert_eq!((row.outcomes.trials, row.outcomes.delivered, row.outcomes.breach), (2, 1, 1));
         assert!((row.mean_steps - 300.0).abs() < 1e-9);
         assert!((row.runtime_per_episode_s - 0.06).abs() < 1e-9);
         assert!((row.runtime_per_step_ms - 0.2).abs() < 1e-9);
