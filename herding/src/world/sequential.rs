@@ -44,11 +44,11 @@ pub const MERGE_STANDOFF: Real = 5.6;
 
 /// A later swarm whose drawn place fails the kinematic check from where the team is when
 /// it appears is moved out along its bearing from p_p by this much at a time, m.
-const PUSH_OUT_STEP: Real = 0.5;
+pub const PUSH_OUT_STEP: Real = 0.5;
 /// At most this many such moves (200 m).
-const PUSH_OUT_MAX: usize = 400;
+pub const PUSH_OUT_MAX: usize = 400;
 /// The meeting point is searched along the swarm's way in steps of this length, m.
-const MEETING_STEP: Real = 0.25;
+pub const MEETING_STEP: Real = 0.25;
 
 /// Where a later swarm appears (SPEC.md §11: every start passes the kinematic check, and a
 /// later swarm's start is the moment it appears): at its drawn place if, from the team's
