@@ -79,6 +79,17 @@ fn within_box(a: Vec2, b: Vec2, c: Vec2) -> bool {
 /// Whether the closed segments [p1, p2] and [q1, q2] intersect (touching endpoints and
 /// collinear overlaps count).
 pub fn segments_intersect(p1: Vec2, p2: Vec2, q1: Vec2, q2: Vec2) -> bool {
+    // Bounding boxes further apart than any slack of `within_box`: no intersection (the
+    // common case, decided without the four orientations).
+    let (dp, dq) = (p2 - p1, q2 - q1);
+    let margin = 1e-9 * (1.0 + dp.x.abs() + dp.y.abs() + dq.x.abs() + dq.y.abs());
+    if p1.x.max(p2.x) + margin < q1.x.min(q2.x)
+        || q1.x.max(q2.x) + margin < p1.x.min(p2.x)
+        || p1.y.max(p2.y) + margin < q1.y.min(q2.y)
+        || q1.y.max(q2.y) + margin < p1.y.min(p2.y)
+    {
+        return false;
+    }
     let o1 = orientation(p1, p2, q1);
     let o2 = orientation(p1, p2, q2);
     let o3 = orientation(q1, q2, p1);

@@ -17,6 +17,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::geometry::Disk;
 use std::f64::consts::PI;
+use std::sync::LazyLock;
 
 use crate::math::{Real, Vec2, heading_vector, unit};
 
@@ -90,17 +91,23 @@ pub fn guiding_velocity(
     if contact(reference).is_infinite() {
         return reference;
     }
-    let candidates: Vec<Vec2> = candidate_velocities(guiding_speed).collect();
-    let nearest_admissible = candidates
-        .iter()
-        .filter(|&&v| contact(v).is_infinite())
-        .map(|&v| (v, (v - reference).norm()))
-        .min_by(|a, b| a.1.total_cmp(&b.1));
+    // The admissible candidate nearest v_ref, the first of equals: a candidate no nearer
+    // than the best so far cannot replace it, so its contact time is not needed.
+    let mut nearest_admissible: Option<(Vec2, Real)> = None;
+    for v in candidate_velocities(guiding_speed) {
+        let distance = (v - reference).norm();
+        if nearest_admissible.is_some_and(|(_, best)| distance.total_cmp(&best).is_ge()) {
+            continue;
+        }
+        if contact(v).is_infinite() {
+            nearest_admissible = Some((v, distance));
+        }
+    }
     if let Some((v, _)) = nearest_admissible {
         return v;
     }
     std::iter::once(reference)
-        .chain(candidates.iter().copied())
+        .chain(candidate_velocities(guiding_speed))
         .map(|v| (v, CONTACT_PENALTY / contact(v).max(MIN_CONTACT_TIME) + (v - reference).norm()))
         .min_by(|a, b| a.1.total_cmp(&b.1))
         .map_or(reference, |(v, _)| v)
@@ -121,12 +128,16 @@ pub fn reference_velocity(swarm_centre: Vec2, safe: &Disk, guiding_speed: Real) 
     guiding_speed * slowdown * unit(to_safe)
 }
 
+/// The candidate headings e(2π m/72), computed once (every defender asks for them every
+/// guiding step).
+static CANDIDATE_UNIT_HEADINGS: LazyLock<[Vec2; CANDIDATE_HEADINGS]> =
+    LazyLock::new(|| std::array::from_fn(|m| heading_vector(2.0 * PI * m as Real / CANDIDATE_HEADINGS as Real)));
+
 /// The 72 × 5 candidate velocities v_g s e(2π m/72).
 fn candidate_velocities(guiding_speed: Real) -> impl Iterator<Item = Vec2> {
-    (0..CANDIDATE_HEADINGS).flat_map(move |m| {
-        let heading = heading_vector(2.0 * PI * m as Real / CANDIDATE_HEADINGS as Real);
-        CANDIDATE_SPEED_FRACTIONS.into_iter().map(move |s| guiding_speed * s * heading)
-    })
+    CANDIDATE_UNIT_HEADINGS
+        .iter()
+        .flat_map(move |&heading| CANDIDATE_SPEED_FRACTIONS.into_iter().map(move |s| guiding_speed * s * heading))
 }
 
 /// The first time t ∈ [0, `lookahead`] at which a point at `offset` from a disk's centre,
@@ -272,5 +283,42 @@ mod tests {
         assert!(cost(v) <= cost(0.2 * vec2(0.0, 1.0)) + 1e-12, "{v}");
         assert!(candidate_velocities(1.0).all(|c| cost(v) <= cost(c) + 1e-12));
         assert!(contact(v) > 1.0);
+    }
+
+    proptest::proptest! {
+        #[test]
+        fn the_pruned_search_picks_what_the_exhaustive_one_picks(
+            centre in (-10.0f64..10.0, -10.0f64..10.0),
+            swarm in (-10.0f64..10.0, -10.0f64..10.0),
+            hazards in proptest::collection::vec((-12.0f64..12.0, -12.0f64..12.0, 0.5f64..4.0), 1..5),
+        ) {
+            // The search as it was: every candidate's contact time, then the nearest admissible.
+            let (centre, swarm) = (vec2(centre.0, centre.1), vec2(swarm.0, swarm.1));
+            let mut disks: Vec<Disk> = hazards.iter().map(|&(x, y, r)| Disk { centre: vec2(x, y), radius: r }).collect();
+            let protected = disks.pop().expect("one hazard at least");
+            let cfg = GuidingConfig::default();
+            let v = guiding_velocity(centre, LOOP_RADIUS, swarm, &safe(), &protected, &disks, 1.0, &cfg);
+            let inflated: Vec<Disk> = disks
+                .iter()
+                .chain(std::iter::once(&protected))
+                .map(|d| Disk { centre: d.centre, radius: d.radius + LOOP_RADIUS })
+                .collect();
+            let contact = |v: Vec2| {
+                inflated.iter().map(|h| time_to_contact(centre - h.centre, v, h.radius, cfg.lookahead)).fold(Real::INFINITY, Real::min)
+            };
+            let reference = reference_velocity(swarm, &safe(), 1.0);
+            let exhaustive = if contact(reference).is_infinite() {
+                Some(reference)
+            } else {
+                candidate_velocities(1.0)
+                    .filter(|&c| contact(c).is_infinite())
+                    .map(|c| (c, (c - reference).norm()))
+                    .min_by(|a, b| a.1.total_cmp(&b.1))
+                    .map(|(c, _)| c)
+            };
+            if let Some(expected) = exhaustive {
+                proptest::prop_assert_eq!(v, expected);
+            }
+        }
     }
 }
