@@ -138,19 +138,25 @@ fn terms_with(
 /// u_a before saturation.
 fn avoidance_term(i: usize, inputs: &ControlInputs<'_>, gains: &ControlGains) -> Vec2 {
     let me = inputs.defenders[i].position;
-    let fallback = heading_vector(2.0 * PI * i as Real / inputs.defenders.len() as Real);
+    let fallback = || heading_vector(2.0 * PI * i as Real / inputs.defenders.len() as Real);
     let repulsion = |distance: Real| kernel_derivative(distance, gains.avoid_inner, gains.avoid_outer).abs();
+    // Clearly out of reach by the squared distance, without its square root (the margin
+    // keeps the test on the rounded distance below exact).
+    let out_of_reach = inputs.comm_radius * inputs.comm_radius * (1.0 + 1e-9);
     let mut total = Vec2::zeros();
     for (j, other) in inputs.defenders.iter().enumerate() {
         if j == i {
             continue;
         }
         let away = me - other.position;
+        if away.norm_squared() > out_of_reach {
+            continue;
+        }
         let r = away.norm();
         if r > inputs.comm_radius {
             continue;
         }
-        let direction = if r < COINCIDENT { fallback } else { away / r };
+        let direction = if r < COINCIDENT { fallback() } else { away / r };
         total += repulsion(r) * direction;
     }
     for obstacle in inputs.obstacles {
@@ -158,7 +164,7 @@ fn avoidance_term(i: usize, inputs: &ControlInputs<'_>, gains: &ControlGains) ->
         let from_centre = away.norm();
         // Outward normal at the nearest surface point (inside the disk too, so the
         // repulsion pushes out; there the distance is negative and g' sits on its plateau).
-        let direction = if from_centre < COINCIDENT { fallback } else { away / from_centre };
+        let direction = if from_centre < COINCIDENT { fallback() } else { away / from_centre };
         total += repulsion(from_centre - obstacle.radius) * direction;
     }
     gains.k_a * total

@@ -92,18 +92,24 @@ pub fn guiding_velocity(
         return reference;
     }
     // The admissible candidate nearest v_ref, the first of equals: a candidate no nearer
-    // than the best so far cannot replace it, so its contact time is not needed.
-    let mut nearest_admissible: Option<(Vec2, Real)> = None;
+    // than the best so far cannot replace it, so its contact time is not needed. One whose
+    // squared distance is clearly larger is not even measured (the margin keeps the test
+    // on the rounded distances exact).
+    let mut nearest_admissible: Option<(Vec2, Real, Real)> = None;
     for v in candidate_velocities(guiding_speed) {
+        let squared = (v - reference).norm_squared();
+        if nearest_admissible.is_some_and(|(_, _, best_squared)| squared > best_squared * (1.0 + 1e-9)) {
+            continue;
+        }
         let distance = (v - reference).norm();
-        if nearest_admissible.is_some_and(|(_, best)| distance.total_cmp(&best).is_ge()) {
+        if nearest_admissible.is_some_and(|(_, best, _)| distance.total_cmp(&best).is_ge()) {
             continue;
         }
         if contact(v).is_infinite() {
-            nearest_admissible = Some((v, distance));
+            nearest_admissible = Some((v, distance, squared));
         }
     }
-    if let Some((v, _)) = nearest_admissible {
+    if let Some((v, _, _)) = nearest_admissible {
         return v;
     }
     std::iter::once(reference)
