@@ -12,7 +12,7 @@ use std::time::Duration;
 
 use herding::Outcome;
 use herding::attackers::AttackerParams;
-use herding::scenario::InitKind;
+use herding::scenario::{InitKind, SwarmArrival};
 use herding::world::MissionSummary;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -139,55 +139,48 @@ fn each_seed(
     })
 }
 
-/// [`run_trials`] for a scenario whose swarms come one after the other
-/// ([`MissionPlan::run_sequential`]): the summary is the whole mission's (the World of the
-/// merged swarms carries the steps and totals over).
-pub fn run_sequential_trials(
+/// [`run_trials`] for a scenario of any [`SwarmArrival`]: one swarm as [`run_trials`];
+/// swarms one after the other by [`MissionPlan::run_sequential`] (the summary is the whole
+/// mission's: the World of the merged swarms carries the steps and totals over); swarms at
+/// once by [`MissionPlan::run_split`] (the mission's outcome and steps; the defending steps
+/// and the first surround are the last sub-group's, the closest defenders and the
+/// crossings over every sub-group).
+pub fn run_trials_of_any_arrival(
     plan: &MissionPlan,
     first_seed: u64,
     trials: usize,
     threads: usize,
     progress: &(dyn Fn() + Sync),
 ) -> Result<Vec<TrialResult>, MissionError> {
-    each_seed(first_seed, trials, threads, progress, |seed| {
-        let run = plan.run_sequential(seed, |_| {})?;
-        let summary = run.world.world.summary();
-        Ok(TrialResult::of(seed, run.outcome, run.start.init, &summary, run.stepping, Duration::ZERO))
-    })
-}
-
-/// [`run_trials`] for a scenario that splits its team over several swarms
-/// ([`MissionPlan::run_split`]): per trial the mission's outcome and steps; the defending
-/// steps and the first surround are the last sub-group's (the mission's), the closest
-/// defenders and the crossings over every sub-group.
-pub fn run_split_trials(
-    plan: &MissionPlan,
-    first_seed: u64,
-    trials: usize,
-    threads: usize,
-    progress: &(dyn Fn() + Sync),
-) -> Result<Vec<TrialResult>, MissionError> {
-    each_seed(first_seed, trials, threads, progress, |seed| {
-        let run = plan.run_split(seed, |_| {})?;
-        let summaries: Vec<_> = run.world.groups.iter().map(|w| w.summary()).collect();
-        Ok(TrialResult {
-            seed,
-            outcome: run.outcome,
-            steps: run.world.step,
-            defending_steps: summaries.iter().map(|s| s.defending_steps).max().unwrap_or(0),
-            init: run.start.init,
-            first_surround_step: summaries
-                .iter()
-                .map(|s| s.first_surround_step)
-                .collect::<Option<Vec<_>>>()
-                .and_then(|v| v.into_iter().max()),
-            min_defender_distance: summaries.iter().map(|s| s.min_defender_distance).fold(f64::INFINITY, f64::min),
-            barrier_crossings: summaries.iter().map(|s| s.barrier_crossings).sum(),
-            attacker_params: run.start.attacker_params,
-            stepping: run.stepping,
-            deciding: Duration::ZERO,
-        })
-    })
+    match plan.scenario.start.arrival() {
+        SwarmArrival::Single => run_trials(plan, first_seed, trials, threads, progress),
+        SwarmArrival::OneAfterAnother => each_seed(first_seed, trials, threads, progress, |seed| {
+            let run = plan.run_sequential(seed, |_| {})?;
+            let summary = run.world.world.summary();
+            Ok(TrialResult::of(seed, run.outcome, run.start.init, &summary, run.stepping, Duration::ZERO))
+        }),
+        SwarmArrival::AtOnce => each_seed(first_seed, trials, threads, progress, |seed| {
+            let run = plan.run_split(seed, |_| {})?;
+            let summaries: Vec<_> = run.world.groups.iter().map(|w| w.summary()).collect();
+            Ok(TrialResult {
+                seed,
+                outcome: run.outcome,
+                steps: run.world.step,
+                defending_steps: summaries.iter().map(|s| s.defending_steps).max().unwrap_or(0),
+                init: run.start.init,
+                first_surround_step: summaries
+                    .iter()
+                    .map(|s| s.first_surround_step)
+                    .collect::<Option<Vec<_>>>()
+                    .and_then(|v| v.into_iter().max()),
+                min_defender_distance: summaries.iter().map(|s| s.min_defender_distance).fold(f64::INFINITY, f64::min),
+                barrier_crossings: summaries.iter().map(|s| s.barrier_crossings).sum(),
+                attacker_params: run.start.attacker_params,
+                stepping: run.stepping,
+                deciding: Duration::ZERO,
+            })
+        }),
+    }
 }
 
 /// `f(0..count)` on a pool of `threads` workers; the results in index order, or the

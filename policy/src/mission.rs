@@ -14,7 +14,7 @@ use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 use herding::Outcome;
-use herding::scenario::{HiddenSource, InitKind, InitialState, Scenario};
+use herding::scenario::{HiddenSource, InitKind, InitialState, Scenario, SwarmArrival};
 use herding::world::sequential::SequentialWorld;
 use herding::world::split::SplitWorld;
 use herding::world::{
@@ -221,7 +221,7 @@ pub struct SplitRun {
 /// over K swarms, one sub-group each" or "meets K swarms one after the other".
 pub fn several_swarms(scenario: &Scenario) -> String {
     let k = scenario.start.swarms;
-    if scenario.start.swarm_delay.is_some() {
+    if scenario.start.arrival() == SwarmArrival::OneAfterAnother {
         format!("meets {k} swarms one after the other")
     } else {
         format!("splits its team over {k} swarms, one sub-group each")

@@ -174,6 +174,29 @@ pub struct StartDistribution {
     pub max_attempts: usize,
 }
 
+/// How the attackers of a start come: one swarm, several at once (the team splits into
+/// sub-groups, pattern-two) or several one after the other (pattern-seq).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum SwarmArrival {
+    /// One swarm (K = 1).
+    Single,
+    /// K swarms there from the start, one sub-group each ([`crate::world::split`]).
+    AtOnce,
+    /// K swarms, each after the one held is surrounded ([`crate::world::sequential`]).
+    OneAfterAnother,
+}
+
+impl StartDistribution {
+    /// How its attackers come, from `swarms` and `swarm_delay`.
+    pub fn arrival(&self) -> SwarmArrival {
+        match (self.swarms, self.swarm_delay) {
+            (0 | 1, _) => SwarmArrival::Single,
+            (_, None) => SwarmArrival::AtOnce,
+            (_, Some(_)) => SwarmArrival::OneAfterAnother,
+        }
+    }
+}
+
 /// How a sampled swarm is laid out about its centre.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum SwarmShape {

@@ -17,7 +17,7 @@ use std::f64::consts::PI;
 use super::assignment::min_cost_assignment;
 use super::{
     ExplicitStart, GroupStart, HiddenSource, InitKind, InitialState, ObstaclePlacement, SafePlacement, Scenario,
-    SwarmShape,
+    SwarmArrival, SwarmShape,
 };
 use crate::attackers::AttackerParams;
 use crate::dynamics::Robot;
@@ -137,8 +137,8 @@ fn draw(s: &Scenario, rng: &mut impl rand::Rng, init: Option<InitKind>, attacker
     };
     // The team faces the swarm, or with several swarms at once their mean centre (it splits
     // after); with sequential swarms, the first (the others are not there yet).
-    let sequential = st.swarm_delay.is_some();
-    let (ahead, side, target) = if swarms.len() > 1 && !sequential {
+    let arrival = st.arrival();
+    let (ahead, side, target) = if arrival == SwarmArrival::AtOnce {
         let mean = swarms.iter().map(|(_, c)| *c).sum::<Vec2>() / swarms.len() as Real;
         let b = bearing(mean - p_p);
         (heading_vector(b), heading_vector(b + PI / 2.0), mean)
@@ -164,12 +164,12 @@ fn draw(s: &Scenario, rng: &mut impl rand::Rng, init: Option<InitKind>, attacker
         .iter()
         .map(|o| Disk { centre: obstacle_centre(s, rng, &o.placement, psi, swarm_centre, &safe), radius: o.radius })
         .collect();
-    let groups = if swarms.len() > 1 && !sequential {
+    let groups = if arrival == SwarmArrival::AtOnce {
         split_team(s, rng, &formation, kind, &defenders, &attackers, &blocks, &swarms)
     } else {
         Vec::new()
     };
-    let waves = if sequential { later_swarms(&blocks) } else { Vec::new() };
+    let waves = if arrival == SwarmArrival::OneAfterAnother { later_swarms(&blocks) } else { Vec::new() };
     let state =
         InitialState { formation, defenders, attackers, attacker_params, safe, obstacles, init: kind, groups, waves };
     Attempt { state, swarm_centre }

@@ -9,10 +9,11 @@
 use std::path::{Path, PathBuf};
 
 use anyhow::Result;
+use herding::scenario::SwarmArrival;
 use herding::world::StepRecord;
 use herding::world::split::SplitWorld;
 use herding_policy::choice::Strategy;
-use herding_policy::evaluation::{OutcomeCounts, run_sequential_trials, run_split_trials, run_trials};
+use herding_policy::evaluation::{OutcomeCounts, run_trials_of_any_arrival};
 use herding_policy::mission::MissionPlan;
 use serde::Serialize;
 
@@ -69,15 +70,7 @@ pub fn run(plan: &PatternsPlan<'_>, dir: &Path) -> Result<(Vec<PatternRow>, Vec<
         let missions = MissionPlan::new(scenario, plan.strategy.clone());
         let (n, m) = (missions.scenario.defender_count, missions.scenario.attacker_count);
         missions.strategy.check_team(n, m).map_err(|e| anyhow::anyhow!("{name}: {e}"))?;
-        let sequential = missions.scenario.start.swarm_delay.is_some();
-        let split = missions.scenario.start.swarms > 1 && !sequential;
-        let results = if sequential {
-            run_sequential_trials(&missions, plan.seed, plan.trials, plan.threads, &|| bar.inc(1))?
-        } else if split {
-            run_split_trials(&missions, plan.seed, plan.trials, plan.threads, &|| bar.inc(1))?
-        } else {
-            run_trials(&missions, plan.seed, plan.trials, plan.threads, &|| bar.inc(1))?
-        };
+        let results = run_trials_of_any_arrival(&missions, plan.seed, plan.trials, plan.threads, &|| bar.inc(1))?;
         let counts = OutcomeCounts::of(&results);
         let n = results.len().max(1) as f64;
         let mean_steps = results.iter().map(|r| f64::from(r.steps)).sum::<f64>() / n;
@@ -94,13 +87,11 @@ pub fn run(plan: &PatternsPlan<'_>, dir: &Path) -> Result<(Vec<PatternRow>, Vec<
             target: target_of(name),
         });
         // Fig. 10 for a pattern, Fig. 11 (in the lab's metres and seconds) for a lab scene.
-        if sequential {
-            written.extend(draw_sequential_run(&missions, name, plan.shown_seed, dir)?);
-        } else if split {
-            written.extend(draw_split_run(&missions, name, plan.shown_seed, dir)?);
-        } else {
-            written.extend(draw_shown_run(&missions, name, plan.shown_seed, dir)?);
-        }
+        written.extend(match missions.scenario.start.arrival() {
+            SwarmArrival::OneAfterAnother => draw_sequential_run(&missions, name, plan.shown_seed, dir)?,
+            SwarmArrival::AtOnce => draw_split_run(&missions, name, plan.shown_seed, dir)?,
+            SwarmArrival::Single => draw_shown_run(&missions, name, plan.shown_seed, dir)?,
+        });
     }
     bar.finish_and_clear();
     Ok((rows, written))
