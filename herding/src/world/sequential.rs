@@ -191,7 +191,7 @@ impl SequentialWorld {
     /// record is [`combined_record`](Self::combined_record) (None on the step of a merge).
     pub fn step(&mut self, strategy: &mut dyn DefenderStrategy, links: &mut dyn LinkDelivery) {
         debug_assert!(self.outcome.is_none(), "stepping a finished mission");
-        let due = self.surrounded_at.is_some_and(|at| self.world.step >= at + self.delay_steps);
+        let due = self.surrounded_at.is_some_and(|at| self.world.step >= at.saturating_add(self.delay_steps));
         if self.arriving.is_none() && due && !self.waiting.is_empty() {
             let mut attackers = self.waiting.remove(0);
             place_to_pass_check(&mut attackers, centre_of(&self.world.defenders), &self.world.context);
@@ -242,8 +242,14 @@ impl SequentialWorld {
         let more_to_come = self.arriving.is_some() || !self.waiting.is_empty();
         match self.world.outcome {
             Some(Outcome::Delivered) if more_to_come => {
-                self.world.outcome = None;
+                // The delivery does not end the mission, its time limits still do (the
+                // World checks them only when nothing else decided the step).
                 let now = self.world.step;
+                if stages::timed_out(self.world.tracker().defending_steps, now, &self.world.context.model) {
+                    self.outcome = Some(Outcome::Timeout);
+                    return;
+                }
+                self.world.outcome = None;
                 self.surrounded_at = Some(now.saturating_sub(self.delay_steps));
             }
             Some(outcome) => {

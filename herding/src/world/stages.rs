@@ -425,7 +425,7 @@ pub fn decide_outcome(
 }
 
 /// The time limits of SPEC.md §6: T_def defending steps or T_max steps.
-fn timed_out(defending_steps: u32, step: u32, model: &ModelParams) -> bool {
+pub(crate) fn timed_out(defending_steps: u32, step: u32, model: &ModelParams) -> bool {
     defending_steps >= model.defending_limit || step >= model.mission_limit
 }
 

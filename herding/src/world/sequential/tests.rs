@@ -162,3 +162,21 @@ fn a_later_swarm_that_fails_the_kinematic_check_appears_at_the_nearest_place_tha
         drawn.iter().map(|a| a.position).collect::<Vec<_>>()
     );
 }
+
+#[test]
+fn a_delay_longer_than_any_mission_means_the_later_swarm_never_comes() {
+    // 1e300 s is u32::MAX steps: the due step saturates instead of overflowing.
+    let scenario = Scenario::builtin_with("pattern-seq", &["start.swarm_delay_s=1e300".to_string()]).unwrap();
+    let start = scenario.sample_start(&mut mission_rng(1, START_STREAM), None, None);
+    let mut world = SequentialWorld::new(&scenario, &start, 1, WorldOptions::default());
+    let mut strategy = ScriptedStrategy::default();
+    strategy.reset(&world.world.context);
+    let limit = scenario.model.mission_limit;
+    while world.outcome.is_none() && world.step_count() <= limit {
+        world.step(&mut strategy, &mut PerfectLinks);
+    }
+    assert!(world.surrounded_at.is_some(), "the first swarm was surrounded");
+    assert!(world.arriving.is_none() && world.waiting.len() == 1, "the second never came");
+    // Delivered while a swarm is still to come, the mission still ends at T_max.
+    assert_eq!((world.outcome, world.step_count()), (Some(Outcome::Timeout), limit));
+}
