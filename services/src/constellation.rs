@@ -33,6 +33,7 @@ use herding_runtime::fault::FaultSpecError;
 use herding_runtime::{FaultPlan, FaultSpec, KeepAwake, RestartPolicy, WaitMode};
 use serde::{Deserialize, Serialize};
 
+use crate::hosts::{Host, Link, Placement};
 use crate::links::LossyLinks;
 
 /// The embedded default constellation (`scenarios/constellation.toml`).
@@ -229,6 +230,9 @@ pub struct Constellation {
     /// parameter's range (p_c equal), as `herd experiment` does (default: all equal).
     #[serde(default)]
     pub perturb_estimates: Option<f64>,
+    /// Which `[[host]]` this `herd run` is (`herd run --host NAME`); only with `[[host]]`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub this_host: Option<String>,
     /// `[timing]`: pacing, rate, step limit, waits and scheduling of the stages.
     #[serde(default)]
     pub timing: Timing,
@@ -241,6 +245,13 @@ pub struct Constellation {
     /// `[observe]`: the flight recorder and the live view (`herd run --record`, `--live`).
     #[serde(default, skip_serializing_if = "Observe::is_off")]
     pub observe: Observe,
+    /// `[[host]]`: the constellation spread over several hosts, their topics carried by
+    /// Zenoh (none: every stage on this host). See [`crate::hosts`].
+    #[serde(default, rename = "host", skip_serializing_if = "Vec::is_empty")]
+    pub hosts: Vec<Host>,
+    /// `[link]`: how the hosts' bridges reach each other (with `[[host]]`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub link: Option<Link>,
 }
 
 /// `[observe]`: who watches the run. Both are served by one observer process that
@@ -462,7 +473,46 @@ impl Constellation {
                 self.strategy.name()
             )));
         }
-        self.mission_at(origin).map(|_| ())
+        let mission = self.mission_at(origin)?;
+        // A file may leave this_host to `herd run --host`: its hosts are checked as seen
+        // from the first.
+        let first = self.hosts.first().map(|h| h.name.as_str());
+        self.placement_as(self.this_host.as_deref().or(first), mission.defenders()).map_err(invalid)?;
+        Ok(())
+    }
+
+    /// Which stages of this constellation run on this host (all of them without
+    /// `[[host]]`), for a team of `defenders`.
+    pub fn placement(&self, defenders: usize) -> Result<Placement, ConstellationError> {
+        self.placement_as(self.this_host.as_deref(), defenders)
+            .map_err(|message| ConstellationError::Invalid { origin: self.name.clone(), message })
+    }
+
+    fn placement_as(&self, this: Option<&str>, defenders: usize) -> Result<Placement, String> {
+        let exchange = self.timing.estimate_exchange;
+        let observer = !self.observe.is_off();
+        if self.hosts.is_empty() {
+            if let Some(this) = &self.this_host {
+                return Err(format!("this_host = {this:?} needs [[host]] entries saying which stage runs where"));
+            }
+            if self.link.is_some() {
+                return Err("[link] needs [[host]] entries saying which stage runs where".into());
+            }
+            return Ok(Placement::single_host(defenders, exchange, observer));
+        }
+        let Some(this) = this else {
+            let names: Vec<&str> = self.hosts.iter().map(|h| h.name.as_str()).collect();
+            return Err(format!(
+                "[[host]] needs this_host (or `herd run --host NAME`): which of {} this is",
+                names.join(", ")
+            ));
+        };
+        if let Some(link) = &self.link
+            && link.user.is_some() != link.password_file.is_some()
+        {
+            return Err("[link] user and password_file go together (Zenoh's user/password authentication)".into());
+        }
+        Placement::of(&self.hosts, this, defenders, exchange, observer)
     }
 
     /// The mission of this constellation (scenario, start, context, fault plan).
@@ -713,5 +763,27 @@ mod tests {
         }
         let err = Constellation::parse("scenario = \"train\"\n[observe]\nrecrd = \"x\"\n", "u.toml").unwrap_err();
         assert!(err.to_string().contains("recrd"), "{err}");
+    }
+
+    #[test]
+    fn the_two_host_example_places_every_stage_on_one_host() {
+        let text = include_str!("../../scenarios/constellation-two-hosts.toml");
+        let mut c = Constellation::parse(text, "two-hosts").unwrap();
+        let e = c.placement(8).unwrap_err().to_string();
+        assert!(e.contains("needs this_host (or `herd run --host NAME`): which of base, robots"), "{e}");
+        c.this_host = Some("robots".into());
+        let robots = c.placement(8).unwrap();
+        assert!(robots.is_bridged() && !robots.has_plant());
+        assert_eq!(robots.local_defenders(), (0..8).collect::<Vec<_>>());
+        // The resolved copy every process reads says which host it is.
+        let resolved = Constellation::parse(&c.to_toml(), "resolved").unwrap();
+        assert_eq!(resolved.placement(8).unwrap(), robots);
+        let mut alone = Constellation::default_embedded();
+        alone.this_host = Some("base".into());
+        let e = alone.validate("x").unwrap_err().to_string();
+        assert!(e.contains("this_host = \"base\" needs [[host]] entries"), "{e}");
+        let mut half = c.clone();
+        half.link.as_mut().unwrap().password_file = None;
+        assert!(half.validate("x").unwrap_err().to_string().contains("user and password_file go together"));
     }
 }

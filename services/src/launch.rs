@@ -14,9 +14,9 @@ use herding_runtime::{
 };
 
 use crate::constellation::{
-    Constellation, ConstellationError, EXCHANGE_PROCESS, EstimateExchange, OBSERVER_PROCESS, Timing, TimingMode,
-    defender_name,
+    Constellation, ConstellationError, EXCHANGE_PROCESS, OBSERVER_PROCESS, Timing, TimingMode, defender_name,
 };
+use crate::hosts::BRIDGE_PROCESS;
 use crate::stage::monitor::files;
 use crate::stage::observer;
 use crate::stage::plant::PlantSummary;
@@ -24,6 +24,8 @@ use crate::stats::ProcessStats;
 
 /// The stage programs, as built by cargo into one target folder.
 pub const PROGRAMS: [&str; 7] = ["plant", "sensing", "defender", "controller", "monitor", "exchange", "observer"];
+/// What a host's bridge writes into the run folder when it ends (`[[host]]`).
+pub const BRIDGE_SUMMARY: &str = "bridge.json";
 /// The resolved constellation's file name in the run folder.
 pub const RESOLVED_FILE: &str = "constellation.toml";
 /// How long the other processes may take to end after the plant finished.
@@ -131,10 +133,12 @@ pub fn launch(constellation: &Constellation, out: &Path, bin_dir: &Path) -> Resu
         };
         return Err(LaunchError::MissingModel { model, reason: e.to_string() });
     }
+    let placement = constellation.placement(mission.defenders())?;
     let mut programs = Vec::new();
     for name in PROGRAMS {
         programs.push(program(bin_dir, name)?);
     }
+    let bridge = if placement.is_bridged() { Some(program(bin_dir, BRIDGE_PROCESS)?) } else { None };
     std::fs::create_dir_all(out).map_err(output_error(out))?;
     let out = out.canonicalize().map_err(output_error(out))?;
     for stale in [
@@ -143,6 +147,7 @@ pub fn launch(constellation: &Constellation, out: &Path, bin_dir: &Path) -> Resu
         PathBuf::from("trajectory.csv"),
         PathBuf::from(observer::files::SUMMARY),
         PathBuf::from(observer::files::LIVE),
+        PathBuf::from(BRIDGE_SUMMARY),
     ] {
         let _ = std::fs::remove_file(out.join(stale));
     }
@@ -150,27 +155,40 @@ pub fn launch(constellation: &Constellation, out: &Path, bin_dir: &Path) -> Resu
     let resolved = out.join(RESOLVED_FILE);
     std::fs::write(&resolved, constellation.to_toml()).map_err(output_error(&resolved))?;
 
-    let n = mission.defenders();
     let common =
         ["--constellation".to_string(), resolved.display().to_string(), "--out".into(), out.display().to_string()];
     let spec = |name: String, program: &Path, restart: RestartPolicy| {
         ChildSpec::new(name, program).args(common.clone()).restart(restart)
     };
     let policy = constellation.restart;
+    let here = |name: &str| placement.runs_here(name);
+    let mut children = Vec::new();
     // A restarted plant would start the mission over: it is never restarted.
-    let mut children = vec![spec("plant".into(), &programs[0], RestartPolicy::NEVER)];
-    children.push(spec("sensing".into(), &programs[1], policy));
-    if constellation.timing.estimate_exchange == EstimateExchange::Relay {
+    if here("plant") {
+        children.push(spec("plant".into(), &programs[0], RestartPolicy::NEVER));
+    }
+    if here("sensing") {
+        children.push(spec("sensing".into(), &programs[1], policy));
+    }
+    if here(EXCHANGE_PROCESS) {
         children.push(spec(EXCHANGE_PROCESS.into(), &programs[5], policy));
     }
-    for i in 0..n {
+    for i in placement.local_defenders() {
         children.push(spec(defender_name(i), &programs[2], policy).args(["--index".to_string(), i.to_string()]));
     }
-    children.push(spec("controller".into(), &programs[3], policy));
-    children.push(spec("monitor".into(), &programs[4], policy));
-    if !constellation.observe.is_off() {
+    if here("controller") {
+        children.push(spec("controller".into(), &programs[3], policy));
+    }
+    if here("monitor") {
+        children.push(spec("monitor".into(), &programs[4], policy));
+    }
+    if placement.has_observer() {
         // A restarted recorder would start its file over: it is never restarted.
         children.push(spec(OBSERVER_PROCESS.into(), &programs[6], RestartPolicy::NEVER));
+    }
+    if let Some(bridge) = &bridge {
+        // A restarted bridge reconnects (the other hosts hold the messages it missed as lost).
+        children.push(spec(BRIDGE_PROCESS.into(), bridge, policy));
     }
 
     let prefix = RunPrefix::unique("run");
@@ -181,7 +199,7 @@ pub fn launch(constellation: &Constellation, out: &Path, bin_dir: &Path) -> Resu
     let mut supervisor = Supervisor::new(config, children)?;
     // Each process kills itself on its own step (StageProcess::inject_faults), so that
     // a kill lands on its step in lockstep too; the supervisor logs it and restarts.
-    supervisor.expect_kills(mission.faults.kills().to_vec());
+    supervisor.expect_kills(mission.faults.kills().iter().filter(|k| placement.runs_here(&k.process)).cloned());
     // Held from before the first child starts (its start-up connects and warms up) to
     // after the last has ended.
     let method = constellation.timing.keep_cores_awake;
@@ -193,7 +211,8 @@ pub fn launch(constellation: &Constellation, out: &Path, bin_dir: &Path) -> Resu
         let _ = supervisor.shutdown();
         return Err(e.into());
     }
-    let plant_file = out.join("plant.json");
+    // The host of the plant ends with the mission; another ends when its bridge saw the end.
+    let plant_file = out.join(if placement.has_plant() { "plant.json" } else { BRIDGE_SUMMARY });
     let mut plant_done_at: Option<MonotonicTime> = None;
     supervisor.run_until(|_| {
         if plant_done_at.is_none() && plant_file.exists() {

@@ -30,9 +30,12 @@
 //! - [`trajectory`]: the exact trajectory CSV; [`links`]: lossy links for the in-process World;
 //! - [`record`]: the messages as recorded (MCAP channels, JSON schemas) and [`scene`], the
 //!   Foxglove scene of a step, written by the observer process (`[observe]`: the flight
-//!   recorder and the live view); [`replay`]: a recording's decisions re-run.
+//!   recorder and the live view); [`replay`]: a recording's decisions re-run;
+//! - [`hosts`]: a constellation spread over several hosts (`[[host]]`), which stage runs
+//!   where and what the Zenoh bridge of a host (crate `herding-bridge`) stands in for.
 
 pub mod constellation;
+pub mod hosts;
 pub mod launch;
 pub mod links;
 pub mod messages;

@@ -6,6 +6,7 @@ use herding_runtime::topic::TopicError;
 use herding_runtime::{RuntimeNode, Topic, TopicQos};
 
 use crate::constellation::EstimateExchange;
+use crate::hosts::Placement;
 use crate::messages::{
     CommandMsg, DecisionMsg, EstimateBatchMsg, EstimateMsg, ObservationMsg, StepReportMsg, WorldStateMsg,
 };
@@ -32,6 +33,9 @@ pub mod names {
 const STEPS_BEHIND: usize = 16;
 /// Subscribers per topic kept for the observer (`[observe]`).
 const OBSERVER: usize = 1;
+/// Ports and nodes per topic kept for a host's Zenoh bridge (`[[host]]`: one publisher
+/// standing in for the publishers on other hosts, one subscriber for the readers there).
+const BRIDGE: usize = 1;
 /// Spare ports and nodes per topic (a restarted process, its not yet removed predecessor).
 const SPARE: usize = 3;
 
@@ -45,16 +49,15 @@ pub fn process_count(defenders: usize, exchange: EstimateExchange) -> usize {
 /// The QoS of a topic with `publishers` and `subscribers` among the stages, room for
 /// the observer, and spares.
 fn qos(publishers: usize, subscribers: usize, defenders: usize) -> TopicQos {
-    let mut q = TopicQos::for_counts(publishers + SPARE, subscribers + OBSERVER + SPARE, STEPS_BEHIND);
-    q.max_nodes = process_count(defenders, EstimateExchange::Relay) + SPARE;
+    let mut q =
+        TopicQos::for_counts(publishers + BRIDGE + SPARE, subscribers + OBSERVER + BRIDGE + SPARE, STEPS_BEHIND);
+    q.max_nodes = process_count(defenders, EstimateExchange::Relay) + BRIDGE + SPARE;
     q
 }
 
 /// The constellation's topics, opened by one process.
 #[derive(Debug)]
 pub struct Ports {
-    /// Observer processes that subscribe to every topic (the recorder and live view: 0 or 1).
-    pub observers: usize,
     /// WorldState(k): plant -> sensing, controller, monitor.
     pub world_state: Topic<WorldStateMsg>,
     /// Observation(k): sensing -> defenders, plant, monitor.
@@ -74,22 +77,16 @@ pub struct Ports {
 
 impl Ports {
     /// Opens (or creates) every topic for a constellation of `defenders` defenders
-    /// whose estimates travel by `exchange`, watched by `observers` observers (each
-    /// topic has room for one more subscriber than the stages need, whether or not it
-    /// is used, so that every process opens it with the same limits).
-    pub fn open(
-        node: &RuntimeNode,
-        defenders: usize,
-        exchange: EstimateExchange,
-        observers: usize,
-    ) -> Result<Self, TopicError> {
+    /// whose estimates travel by `exchange` (each topic has room for the observer and a
+    /// bridge, whether or not they run, so that every process opens it with the same
+    /// limits).
+    pub fn open(node: &RuntimeNode, defenders: usize, exchange: EstimateExchange) -> Result<Self, TopicError> {
         let n = defenders;
         let estimate_batch = match exchange {
             EstimateExchange::Direct => None,
             EstimateExchange::Relay => Some(Topic::open_or_create(node, names::ESTIMATE_BATCH, &qos(1, n + 1, n))?),
         };
         Ok(Self {
-            observers,
             world_state: Topic::open_or_create(node, names::WORLD_STATE, &qos(1, 3, n))?,
             // The exchange subscribes too (one more than the direct exchange needs).
             observation: Topic::open_or_create(node, names::OBSERVATION, &qos(1, n + 3, n))?,
@@ -101,29 +98,24 @@ impl Ports {
         })
     }
 
-    /// Whether every process has connected its subscribers and publishers (the plant
-    /// starts step 0 only then, so no message of the first step is missed), the
-    /// observer's included.
-    pub fn all_connected(&self, defenders: usize) -> bool {
-        let n = defenders;
-        let o = self.observers;
-        let (estimate_readers, exchange_reader, relayed) = match &self.estimate_batch {
-            // The exchange and the monitor read the estimates; the defenders and the
-            // monitor read the batches.
-            Some(batch) => (2, 1, batch.publisher_count() >= 1 && batch.subscriber_count() > n + o),
-            // The defenders and the monitor.
-            None => (n + 1, 0, true),
+    /// Whether every process of this host has opened its ports (the plant starts step 0
+    /// only then, so no message of the first step is missed): the stages placed here,
+    /// the bridge standing in for those on other hosts, and the observer.
+    pub fn all_connected(&self, placement: &Placement) -> bool {
+        let at_least = |topic: &str, publishers: usize, subscribers: usize| {
+            let (p, s) = placement.expected(topic);
+            publishers >= p && subscribers >= s
         };
-        self.world_state.subscriber_count() >= 3 + o
-            && self.observation.subscriber_count() >= n + 2 + exchange_reader + o
-            && self.observation.publisher_count() >= 1
-            && self.estimate.subscriber_count() >= estimate_readers + o
-            && self.estimate.publisher_count() >= n
-            && relayed
-            && self.decision.subscriber_count() >= 3 + o
-            && self.decision.publisher_count() >= n
-            && self.command.subscriber_count() >= 2 + o
-            && self.command.publisher_count() >= 1
-            && self.step_report.subscriber_count() > o
+        let batch = self
+            .estimate_batch
+            .as_ref()
+            .is_none_or(|t| at_least(names::ESTIMATE_BATCH, t.publisher_count(), t.subscriber_count()));
+        at_least(names::WORLD_STATE, self.world_state.publisher_count(), self.world_state.subscriber_count())
+            && at_least(names::OBSERVATION, self.observation.publisher_count(), self.observation.subscriber_count())
+            && at_least(names::ESTIMATE, self.estimate.publisher_count(), self.estimate.subscriber_count())
+            && batch
+            && at_least(names::DECISION, self.decision.publisher_count(), self.decision.subscriber_count())
+            && at_least(names::COMMAND, self.command.publisher_count(), self.command.subscriber_count())
+            && at_least(names::STEP_REPORT, self.step_report.publisher_count(), self.step_report.subscriber_count())
     }
 }

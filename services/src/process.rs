@@ -13,6 +13,7 @@ use herding_runtime::supervisor::ChildContext;
 use herding_runtime::{Connect, FaultEvent, HeartbeatPublisher, RuntimeNode};
 
 use crate::constellation::{Constellation, Mission};
+use crate::hosts::Placement;
 use crate::ports::Ports;
 use crate::stats::ProcessStats;
 
@@ -39,6 +40,8 @@ pub struct StageProcess {
     pub constellation: Constellation,
     /// The mission derived from it (the same in every process).
     pub mission: Mission,
+    /// Which stages run on this host (all of them without `[[host]]`).
+    pub placement: Placement,
     /// Who this process is (`HERD_*` from the supervisor): run prefix, name, restarts.
     pub child: ChildContext,
     /// The run's output folder (`--out`).
@@ -66,12 +69,23 @@ impl StageProcess {
         let child = ChildContext::from_env().context("a stage process runs under `herd run`")?;
         let node = RuntimeNode::create(&child.prefix, &child.name)?;
         let heartbeat = child.heartbeat(&node)?;
-        let observers = usize::from(!constellation.observe.is_off());
-        let ports = Ports::open(&node, mission.defenders(), constellation.timing.estimate_exchange, observers)?;
+        let placement = constellation.placement(mission.defenders())?;
+        let ports = Ports::open(&node, mission.defenders(), constellation.timing.estimate_exchange)?;
         let mut stats = ProcessStats::new(&child.name, child.restarts);
         stats.scheduling = apply_scheduling(&child.name, constellation.timing.realtime_priority);
         let kill_step = mission.faults.kill_steps_of(&child.name).get(child.restarts as usize).copied();
-        Ok(Self { constellation, mission, out: args.out.clone(), stats, ports, heartbeat, node, child, kill_step })
+        Ok(Self {
+            constellation,
+            mission,
+            placement,
+            out: args.out.clone(),
+            stats,
+            ports,
+            heartbeat,
+            node,
+            child,
+            kill_step,
+        })
     }
 
     /// Waits until every process of the constellation has opened its ports, then
@@ -79,7 +93,7 @@ impl StageProcess {
     /// does not map shared memory. `false` if SIGINT or SIGTERM came first.
     pub fn connect(&self, ports: &[&dyn Connect]) -> Result<bool> {
         let connect_by = MonotonicTime::now() + CONNECT_TIMEOUT;
-        while !self.ports.all_connected(self.mission.defenders()) {
+        while !self.ports.all_connected(&self.placement) {
             if connect_by.has_passed() {
                 bail!("not every process of the constellation opened its ports within {CONNECT_TIMEOUT:?}");
             }

@@ -29,6 +29,7 @@ mod equivalence;
 mod errors;
 mod faults;
 mod hardening;
+mod hosts;
 mod isolation;
 mod observer;
 mod realtime;

@@ -120,7 +120,8 @@ pub struct SupervisorConfig {
     pub prefix: RunPrefix,
     /// How long all children may take to report ready (default 10 s).
     pub ready_timeout: Duration,
-    /// A ready child silent for longer is killed and restarted (default 5 s; `None`: off).
+    /// A ready child silent for longer, once the start signal went out (every child was
+    /// ready), is killed and restarted (default 5 s; `None`: off).
     pub heartbeat_timeout: Option<Duration>,
     /// After SIGTERM, how long children may take to exit before SIGKILL (default 2 s).
     pub shutdown_grace: Duration,

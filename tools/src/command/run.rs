@@ -7,6 +7,10 @@
 //! process's statistics under `processes/`. Exit code: 0 delivered (or the `--steps`
 //! limit reached), 1 breach or timeout, 2 an error, 3 the budget was required
 //! (`--require-budget`) and missed, 130 interrupted.
+//!
+//! A constellation spread over several hosts (`[[host]]`) runs `herd run FILE --host NAME`
+//! on each: the plant's host writes the files above, another host its `bridge.json` and
+//! the statistics of its processes, and exits with the mission's end as its bridge saw it.
 
 use std::path::PathBuf;
 
@@ -16,7 +20,8 @@ use herding_runtime::fault::PacketLossSpec;
 use herding_runtime::supervisor::{SupervisorError, SupervisorStatus};
 use herding_runtime::{AwakeReport, FaultSpec, KeepAwake, LatencySummary};
 use herding_services::constellation::{Constellation, EstimateExchange, TimingMode};
-use herding_services::launch::{LaunchError, launch, programs_next_to_current_exe};
+use herding_services::hosts::{BridgeSummary, Placement};
+use herding_services::launch::{BRIDGE_SUMMARY, LaunchError, RunResult, launch, programs_next_to_current_exe};
 use herding_services::stage::monitor::files;
 use herding_services::stage::observer::{self, ObserverSummary};
 use herding_services::summary::MissionReport;
@@ -99,6 +104,11 @@ pub struct RunArgs {
     /// Give the address as `--live=ADDR`.
     #[arg(long, value_name = "ADDR", num_args = 0..=1, require_equals = true, default_missing_value = "127.0.0.1:8765")]
     pub live: Option<String>,
+    /// Which of the constellation's `[[host]]` entries this machine is (overrides the
+    /// file's this_host): it starts the stages placed here and a bridge that carries the
+    /// topics to the other hosts over Zenoh. Run `herd run FILE --host NAME` on each host.
+    #[arg(long, value_name = "NAME")]
+    pub host: Option<String>,
 }
 
 /// The constellation of the arguments: the file (or the embedded default) with the
@@ -155,6 +165,9 @@ pub fn constellation_of(args: &RunArgs) -> Result<Constellation> {
     if let Some(address) = &args.live {
         c.observe.live = Some(address.clone());
     }
+    if let Some(host) = &args.host {
+        c.this_host = Some(host.clone());
+    }
     c.validate("the command line")?;
     Ok(c)
 }
@@ -203,6 +216,10 @@ pub fn run(args: &RunArgs) -> Result<Verdict> {
         other => other?,
     };
     let out = args.out.as_path();
+    let placement = constellation.placement(mission.defenders())?;
+    if !placement.has_plant() {
+        return host_without_plant(&constellation, &placement, &result, out);
+    }
     let summary = MissionReport::of_run(&constellation, &mission, &result);
     let run = summary.run.as_ref().context("a run's report has its run details")?;
     let path = out.join("summary.json");
@@ -277,6 +294,55 @@ pub fn run(args: &RunArgs) -> Result<Verdict> {
             "the constellation did not finish the mission ({other}; supervisor: {:?}); see the processes' messages above",
             run.cleanup.status
         ),
+    }
+}
+
+/// The end of a run on a host without the plant (`[[host]]`): what its stages and its
+/// bridge did, and the mission's end as the bridge saw it (the outcome, trajectory and
+/// latency are written on the plant's host).
+fn host_without_plant(
+    constellation: &Constellation,
+    placement: &Placement,
+    result: &RunResult,
+    out: &std::path::Path,
+) -> Result<Verdict> {
+    let host = constellation.this_host.as_deref().unwrap_or("?");
+    let bridge = BridgeSummary::read(out);
+    let mut report = format!(
+        "{}: host {host} ran {} and its bridge, {} restart(s)\n",
+        constellation.name,
+        placement.stages().join(", "),
+        result.supervisor.restarts.len()
+    );
+    let outcome = match &bridge {
+        Ok(b) => {
+            let count = |m: &std::collections::BTreeMap<String, u64>| m.values().sum::<u64>();
+            report.push_str(&format!(
+                "the mission ended {} at step {} (as the bridge saw it; the outcome and trajectory are on the plant's \
+                 host); link: {} messages sent, {} received, {} refused\n",
+                b.outcome.as_deref().unwrap_or("without an end"),
+                b.last_step,
+                count(&b.sent),
+                count(&b.received),
+                b.rejected
+            ));
+            report.push_str(&wrote([&out.join(BRIDGE_SUMMARY)]));
+            b.outcome.clone().unwrap_or_default()
+        }
+        Err(e) => {
+            report.push_str(&format!("warning: the bridge left no summary ({e:#})\n"));
+            String::new()
+        }
+    };
+    print(&report)?;
+    if result.supervisor.status == SupervisorStatus::Terminated {
+        eprintln!("interrupted; the processes were stopped and cleaned up");
+        return Ok(Verdict::Interrupted);
+    }
+    match outcome.as_str() {
+        "delivered" | "step-limit" => Ok(Verdict::Success),
+        "breach" | "timeout" => Ok(Verdict::MissionFailed),
+        other => bail!("host {host} did not see the mission end ({other:?}); see the processes' messages above"),
     }
 }
 

@@ -78,6 +78,9 @@ pub struct Supervisor {
     slots: Vec<Slot>,
     ports: Option<Ports>,
     started: MonotonicTime,
+    /// When the start signal went out: a ready child may be silent until then (it waits
+    /// at the gate, or for the first input of a run that has not begun).
+    announced: Option<MonotonicTime>,
     last_node_scan: MonotonicTime,
     run_step: Option<u64>,
     pending_kills: Vec<KillSpec>,
@@ -129,6 +132,7 @@ impl Supervisor {
             slots,
             ports: Some(Ports { heartbeats, start, _topic: topic, node }),
             started: now,
+            announced: None,
             last_node_scan: now,
             run_step: None,
             pending_kills: vec![],
@@ -191,6 +195,7 @@ impl Supervisor {
                 if let Some(ports) = self.ports.as_mut() {
                     ports.start.announce(self.slots.len())?;
                 }
+                self.announced.get_or_insert_with(MonotonicTime::now);
                 self.footprint.merge(&RunFootprint::collect(&self.config.prefix));
                 return Ok(());
             }
@@ -416,12 +421,16 @@ impl Supervisor {
     fn enforce_timeouts(&mut self) {
         let now = MonotonicTime::now();
         let (heartbeat, ready) = (self.config.heartbeat_timeout, self.config.ready_timeout);
+        let announced = self.announced;
         for slot in &mut self.slots {
             let Some(process) = &slot.process else {
                 continue;
             };
             let reason = match slot.phase {
-                Phase::Ready if heartbeat.is_some_and(|t| now.saturating_since(slot.last_beat) > t) => {
+                Phase::Ready
+                    if let (Some(t), Some(start)) = (heartbeat, announced)
+                        && now.saturating_since(slot.last_beat.max(start)) > t =>
+                {
                     DeathCause::HeartbeatTimeout
                 }
                 Phase::Starting { since } if now.saturating_since(since) > ready => DeathCause::ReadyTimeout,
