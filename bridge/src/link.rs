@@ -13,7 +13,7 @@ use std::os::unix::fs::OpenOptionsExt;
 use std::path::{Path, PathBuf};
 
 use herding_services::constellation::Constellation;
-use herding_services::hosts::{DataTransport, Host};
+use herding_services::hosts::{DataTransport, Host, Link};
 use thiserror::Error;
 
 /// Why a host's Zenoh session could not be configured or opened.
@@ -32,14 +32,9 @@ pub enum LinkError {
         /// Its value.
         value: String,
     },
-    /// The password file could not be read, or is empty.
-    #[error("[link] password_file {path}: {reason}")]
-    Password {
-        /// The file.
-        path: String,
-        /// What went wrong.
-        reason: String,
-    },
+    /// The user name or the password file is unusable.
+    #[error("{0}")]
+    Password(String),
     /// A file of the session could not be written.
     #[error("cannot write {path}: {source}")]
     Write {
@@ -71,16 +66,14 @@ impl std::fmt::Debug for Credentials {
 impl Credentials {
     /// `user` with the first line of `password_file`.
     pub fn read(user: &str, password_file: &Path) -> Result<Self, LinkError> {
-        let error = |reason: String| LinkError::Password { path: password_file.display().to_string(), reason };
-        let text = std::fs::read_to_string(password_file).map_err(|e| error(e.to_string()))?;
-        let password = text.lines().next().unwrap_or("").trim().to_string();
-        if password.is_empty() {
-            return Err(error("the first line (the password) is empty".into()));
-        }
-        if user.is_empty() || user.contains(':') || password.contains(':') {
-            return Err(error("the user and password may not be empty or hold ':'".into()));
-        }
-        Ok(Self { user: user.to_string(), password })
+        let link = Link { user: Some(user.into()), password_file: Some(password_file.into()), ..Link::default() };
+        Self::of(&link)?.ok_or_else(|| LinkError::Password("no user".into()))
+    }
+
+    /// The credentials `[link]` names, if any.
+    pub fn of(link: &Link) -> Result<Option<Self>, LinkError> {
+        let credentials = link.credentials().map_err(LinkError::Password)?;
+        Ok(credentials.map(|(user, password)| Self { user, password }))
     }
 }
 
@@ -132,10 +125,7 @@ impl SessionPlan {
         if !crate::keys::valid_key(&key) {
             return Err(LinkError::BadKey { what: "[link] key (default herd/<name>)", value: key });
         }
-        let credentials = match (&link.user, &link.password_file) {
-            (Some(user), Some(file)) => Some(Credentials::read(user, file)?),
-            _ => None,
-        };
+        let credentials = Credentials::of(&link)?;
         Ok(Self { host, others, listen, connect, data: link.data, key, credentials })
     }
 }
@@ -171,12 +161,16 @@ pub fn config(
     set("connect/endpoints", serde_json::json!(connect))?;
     // Keep trying the other hosts (a host may start later, and a lossy link may lose the
     // handshake); a session lost to silence is opened again the same way.
-    set("connect/timeout_ms", (-1).into())?;
+    // Opening waits a second for the other hosts, then goes on connecting in the background.
+    set("connect/timeout_ms", 1000.into())?;
     set("connect/exit_on_failure", false.into())?;
     set(
         "connect/retry",
         serde_json::json!({"period_init_ms": 200, "period_max_ms": 1000, "period_increase_factor": 2}),
     )?;
+    // A lost handshake datagram is retried after a second, not Zenoh's default ten.
+    set("transport/unicast/open_timeout", 1000.into())?;
+    set("transport/unicast/accept_timeout", 1000.into())?;
     // A new session of the same bridge binds its ports while the old one closes.
     set("listen/exit_on_failure", false.into())?;
     set("listen/retry", serde_json::json!({"period_init_ms": 100, "period_max_ms": 500, "period_increase_factor": 2}))?;
@@ -227,6 +221,7 @@ mod tests {
         assert!(Credentials::read("team", &file).unwrap_err().to_string().contains("is empty"));
         let e = Credentials::read("team", &dir.join("missing")).unwrap_err().to_string();
         assert!(e.contains("password_file") && e.contains("missing"), "{e}");
+        assert!(Credentials::read("a:b", &file).is_err());
         let dictionary = dir.join("users");
         config(&endpoints("127.0.0.1:0", DataTransport::Udp), &[], 2, Some(&c), &dictionary).unwrap();
         use std::os::unix::fs::PermissionsExt;

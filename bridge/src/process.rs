@@ -4,13 +4,15 @@
 //!    each topic a stage here writes and one elsewhere reads, a publisher for each topic
 //!    a stage elsewhere writes and one here reads), its Zenoh session and its one
 //!    subscription (`<key>/to/<this host>/**`), and connects its ports here.
-//! 2. It tells the other hosts, every 100 ms, that this host is connected, and reports
-//!    ready to its supervisor only once every other host said the same and its session
+//! 2. It tells the other hosts, every 100 ms, that this host is connected and which hosts
+//!    it hears, and reports ready to its supervisor only once every other host is heard
+//!    here, says it is connected and hears this host, and its session
 //!    has its links to each (TCP, and UDP for the messages): the plant's host
 //!    starts step 0 when its supervisor has every child ready, so no host misses step 0.
-//!    A host whose status does not come within 1.5 s gets a new session: over UDP, a
-//!    lost declaration (a subscription, or a key mapping later messages refer to) would
-//!    cut the route for good, and a new session declares everything again.
+//!    A host whose status does not come within 3 s (or whose links are not all up by
+//!    then, before the run) gets a new session from the host that connects to it: over
+//!    UDP, a lost declaration (a subscription, or a key mapping later messages refer to)
+//!    would cut the route for good, and a new session declares everything again.
 //! 3. It forwards: each local message of a stage here to every host that reads its topic,
 //!    each message from another host (checked) into this host's shared memory.
 //! 4. It ends a second after the mission's end: a terminal observation (here, or from
@@ -45,8 +47,9 @@ use crate::link::{self, SessionPlan};
 
 /// How often a bridge sends its status and beats.
 const STATUS_PERIOD: Duration = Duration::from_millis(100);
-/// A host not heard from for this long gets a new session.
-const REOPEN_AFTER: Duration = Duration::from_millis(1500);
+/// A host not heard from for this long (or, before the run, without its links) gets a
+/// new session from the host that connects to it.
+const REOPEN_AFTER: Duration = Duration::from_secs(3);
 /// A host not heard from for this long is taken for gone.
 const SILENCE_LIMIT: Duration = Duration::from_secs(10);
 /// How long a bridge goes on after the end, for the last messages and statuses.
@@ -146,7 +149,10 @@ pub fn run(args: &StageArgs) -> Result<()> {
     };
     let run_id = p.node.prefix().numeric_id();
     let started = MonotonicTime::now();
+    // Per other host: when its status last came, when it last said it hears this host,
+    // and whether it said its processes are connected.
     let mut heard: BTreeMap<String, MonotonicTime> = BTreeMap::new();
+    let mut hears_us: BTreeMap<String, MonotonicTime> = BTreeMap::new();
     let mut connected: BTreeMap<String, bool> = BTreeMap::new();
     let mut opened_at = started;
     let mut status_due = started;
@@ -188,6 +194,9 @@ pub fn run(args: &StageArgs) -> Result<()> {
                         Ok(s) => {
                             *summary.statuses.entry(from.to_string()).or_default() += 1;
                             heard.insert(from.to_string(), MonotonicTime::now());
+                            if s.hears.contains(&here) {
+                                hears_us.insert(from.to_string(), MonotonicTime::now());
+                            }
                             *connected.entry(from.to_string()).or_default() |= s.connected;
                             if let Some(e) = s.end {
                                 end.get_or_insert(e);
@@ -227,7 +236,12 @@ pub fn run(args: &StageArgs) -> Result<()> {
         let now = MonotonicTime::now();
         if status_due.has_passed() {
             status_due = now + STATUS_PERIOD;
-            let status = HostStatus { connected: true, end, step };
+            let recent = |t: Option<&MonotonicTime>| {
+                t.is_some_and(|t| *t > opened_at && now.saturating_since(*t) < REOPEN_AFTER)
+            };
+            let hears: Vec<String> =
+                plan.others.iter().filter(|h| recent(heard.get(&h.name))).map(|h| h.name.clone()).collect();
+            let status = HostStatus { connected: true, hears, end, step };
             let bytes = serde_json::to_vec(&status).expect("a status serialises");
             for h in &plan.others {
                 zenoh
@@ -246,14 +260,17 @@ pub fn run(args: &StageArgs) -> Result<()> {
             // over UDP a declaration (and the key mappings later messages refer to) may be
             // lost for good. A new session declares everything again.
             let silent = plan.others.iter().any(|h| {
-                let last = heard.get(&h.name).copied().unwrap_or(started);
-                now.saturating_since(last.max(opened_at)) > REOPEN_AFTER
+                let since =
+                    |t: Option<&MonotonicTime>| now.saturating_since(t.copied().unwrap_or(started).max(opened_at));
+                since(heard.get(&h.name)) > REOPEN_AFTER || since(hears_us.get(&h.name)) > REOPEN_AFTER
             });
             // Before the run, the links must be complete too.
             let incomplete = !ready
                 && now.saturating_since(opened_at) > REOPEN_AFTER
                 && !zenoh.has_links(plan.others.len(), plan.data);
-            if (silent || incomplete) && end.is_none() {
+            // The hosts that connect open new sessions (the first host only listens: a
+            // new session of a connecting host is a fresh start for both).
+            if (silent || incomplete) && end.is_none() && !plan.connect.is_empty() {
                 zenoh.close_in_background();
                 zenoh = Zenoh::open(config.clone(), &inbox)?;
                 opened_at = MonotonicTime::now();
@@ -261,21 +278,27 @@ pub fn run(args: &StageArgs) -> Result<()> {
             }
         }
         if !ready {
-            if plan.others.iter().all(|h| connected.get(&h.name).copied().unwrap_or(false))
-                && zenoh.has_links(plan.others.len(), plan.data)
-            {
+            // Both ways: each other host connected, heard here, and hearing us.
+            let both_ways = |h: &&herding_services::hosts::Host| {
+                connected.get(&h.name).copied().unwrap_or(false)
+                    && heard.get(&h.name).is_some_and(|t| *t > opened_at)
+                    && hears_us.get(&h.name).is_some_and(|t| *t > opened_at)
+            };
+            if plan.others.iter().all(|h| both_ways(&h)) && zenoh.has_links(plan.others.len(), plan.data) {
                 p.ready()?;
                 ready = true;
             } else if now.saturating_since(started) > START_LIMIT {
-                let missing: Vec<&str> = plan
-                    .others
-                    .iter()
-                    .filter(|h| !connected.get(&h.name).copied().unwrap_or(false))
-                    .map(|h| h.name.as_str())
-                    .collect();
+                let missing: Vec<&str> =
+                    plan.others.iter().filter(|h| !both_ways(h)).map(|h| h.name.as_str()).collect();
+                if missing.is_empty() {
+                    bail!(
+                        "every host answered both ways, but the session's TCP and UDP links to each did not come up within \
+                         {START_LIMIT:?} (is UDP at their [[host]] addresses let through?)"
+                    );
+                }
                 bail!(
-                    "host(s) {} not connected within {START_LIMIT:?} (start `herd run --host NAME` there, check \
-                     their [[host]] addresses and the team's credentials)",
+                    "host(s) {} not heard both ways within {START_LIMIT:?} (start `herd run --host NAME` there, \
+                     check their [[host]] addresses and the team's credentials)",
                     missing.join(", ")
                 );
             }

@@ -89,7 +89,31 @@ pub enum DataTransport {
     Tcp,
 }
 
+/// The password in `file`: its first line, trimmed; an error says what is wrong (not
+/// the password).
+pub fn read_password_file(file: &std::path::Path) -> Result<String, String> {
+    let text = std::fs::read_to_string(file).map_err(|e| format!("{}: {e}", file.display()))?;
+    let password = text.lines().next().unwrap_or("").trim().to_string();
+    if password.is_empty() {
+        return Err(format!("{}: the first line (the password) is empty", file.display()));
+    }
+    if password.contains(':') {
+        return Err(format!("{}: the password may not hold ':'", file.display()));
+    }
+    Ok(password)
+}
+
 impl Link {
+    /// The team's user name and password, where `[link]` names them.
+    pub fn credentials(&self) -> Result<Option<(String, String)>, String> {
+        let (Some(user), Some(file)) = (&self.user, &self.password_file) else { return Ok(None) };
+        if user.is_empty() || user.contains(':') {
+            return Err(format!("[link] user = {user:?} may not be empty or hold ':'"));
+        }
+        let password = read_password_file(file).map_err(|e| format!("[link] password_file {e}"))?;
+        Ok(Some((user.clone(), password)))
+    }
+
     /// The key expression prefix of a constellation named `name`.
     pub fn key_of(&self, name: &str) -> String {
         self.key.clone().unwrap_or_else(|| format!("herd/{name}"))
@@ -300,6 +324,8 @@ impl Placement {
 pub struct HostStatus {
     /// Whether every process of the host has connected its ports.
     pub connected: bool,
+    /// The hosts whose statuses reach this one (in its current session, lately).
+    pub hears: Vec<String>,
     /// The mission's end as the host saw it (a terminal `messages::status`), once it ended.
     pub end: Option<u32>,
     /// The last step the host forwarded or received.

@@ -55,6 +55,9 @@ pub enum LaunchError {
         /// Why loading it failed.
         reason: String,
     },
+    /// The team's credentials (`[link] user`, `password_file`) cannot be read.
+    #[error("{0}")]
+    Credentials(String),
     /// The output folder or a file in it could not be created or written.
     #[error("cannot prepare the output folder {path}: {source}")]
     Output {
@@ -139,6 +142,9 @@ pub fn launch(constellation: &Constellation, out: &Path, bin_dir: &Path) -> Resu
         programs.push(program(bin_dir, name)?);
     }
     let bridge = if placement.is_bridged() { Some(program(bin_dir, BRIDGE_PROCESS)?) } else { None };
+    if let Some(link) = constellation.link.as_ref().filter(|_| placement.is_bridged()) {
+        link.credentials().map_err(LaunchError::Credentials)?;
+    }
     std::fs::create_dir_all(out).map_err(output_error(out))?;
     let out = out.canonicalize().map_err(output_error(out))?;
     for stale in [
