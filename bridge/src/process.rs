@@ -4,9 +4,10 @@
 //!    each topic a stage here writes and one elsewhere reads, a publisher for each topic
 //!    a stage elsewhere writes and one here reads), its Zenoh session and its one
 //!    subscription (`<key>/to/<this host>/**`), and connects its ports here.
-//! 2. It tells the other hosts, every 100 ms, that this host is connected and which hosts
-//!    it hears, and reports ready to its supervisor only once every other host is heard
-//!    here, says it is connected and hears this host, and its session
+//! 2. Once every process here has connected (it sends nothing before), it tells the
+//!    other hosts, every 100 ms, which hosts it hears, and reports ready to its
+//!    supervisor only once every other host is heard here and hears this host, and its
+//!    session
 //!    has its links to each (TCP, and UDP for the messages): the plant's host
 //!    starts step 0 when its supervisor has every child ready, so no host misses step 0.
 //!    A host whose status does not come within 3 s (or whose links are not all up by
@@ -149,13 +150,13 @@ pub fn run(args: &StageArgs) -> Result<()> {
     };
     let run_id = p.node.prefix().numeric_id();
     let started = MonotonicTime::now();
-    // Per other host: when its status last came, when it last said it hears this host,
-    // and whether it said its processes are connected.
+    // Per other host (whose processes have all connected, or it would send no status):
+    // when its status last came, and when it last said it hears this host.
     let mut heard: BTreeMap<String, MonotonicTime> = BTreeMap::new();
     let mut hears_us: BTreeMap<String, MonotonicTime> = BTreeMap::new();
-    let mut connected: BTreeMap<String, bool> = BTreeMap::new();
     let mut opened_at = started;
     let mut status_due = started;
+    let mut links_up = false;
     let mut ready = false;
     let mut end: Option<u32> = None;
     let mut ended_at: Option<MonotonicTime> = None;
@@ -197,7 +198,6 @@ pub fn run(args: &StageArgs) -> Result<()> {
                             if s.hears.contains(&here) {
                                 hears_us.insert(from.to_string(), MonotonicTime::now());
                             }
-                            *connected.entry(from.to_string()).or_default() |= s.connected;
                             if let Some(e) = s.end {
                                 end.get_or_insert(e);
                             }
@@ -241,7 +241,7 @@ pub fn run(args: &StageArgs) -> Result<()> {
             };
             let hears: Vec<String> =
                 plan.others.iter().filter(|h| recent(heard.get(&h.name))).map(|h| h.name.clone()).collect();
-            let status = HostStatus { connected: true, hears, end, step };
+            let status = HostStatus { hears, end, step };
             let bytes = serde_json::to_vec(&status).expect("a status serialises");
             for h in &plan.others {
                 zenoh
@@ -256,6 +256,8 @@ pub fn run(args: &StageArgs) -> Result<()> {
             if ready {
                 p.beat(step)?;
             }
+            // Asked once a period: listing the links allocates.
+            links_up = zenoh.has_links(plan.others.len(), plan.data);
             // A host we do not hear from may not have our subscription, or we theirs:
             // over UDP a declaration (and the key mappings later messages refer to) may be
             // lost for good. A new session declares everything again.
@@ -265,26 +267,24 @@ pub fn run(args: &StageArgs) -> Result<()> {
                 since(heard.get(&h.name)) > REOPEN_AFTER || since(hears_us.get(&h.name)) > REOPEN_AFTER
             });
             // Before the run, the links must be complete too.
-            let incomplete = !ready
-                && now.saturating_since(opened_at) > REOPEN_AFTER
-                && !zenoh.has_links(plan.others.len(), plan.data);
+            let incomplete = !ready && now.saturating_since(opened_at) > REOPEN_AFTER && !links_up;
             // The hosts that connect open new sessions (the first host only listens: a
             // new session of a connecting host is a fresh start for both).
             if (silent || incomplete) && end.is_none() && !plan.connect.is_empty() {
                 zenoh.close_in_background();
                 zenoh = Zenoh::open(config.clone(), &inbox)?;
                 opened_at = MonotonicTime::now();
+                links_up = false;
                 summary.reopened += 1;
             }
         }
         if !ready {
-            // Both ways: each other host connected, heard here, and hearing us.
+            // Both ways: each other host heard here, and hearing us.
             let both_ways = |h: &&herding_services::hosts::Host| {
-                connected.get(&h.name).copied().unwrap_or(false)
-                    && heard.get(&h.name).is_some_and(|t| *t > opened_at)
+                heard.get(&h.name).is_some_and(|t| *t > opened_at)
                     && hears_us.get(&h.name).is_some_and(|t| *t > opened_at)
             };
-            if plan.others.iter().all(|h| both_ways(&h)) && zenoh.has_links(plan.others.len(), plan.data) {
+            if plan.others.iter().all(|h| both_ways(&h)) && links_up {
                 p.ready()?;
                 ready = true;
             } else if now.saturating_since(started) > START_LIMIT {

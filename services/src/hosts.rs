@@ -145,7 +145,7 @@ pub struct Placement {
 }
 
 /// Who publishes and who reads each topic (ARCHITECTURE.md's message table).
-fn readers_and_writers(topic: &str, defenders: usize, exchange: EstimateExchange) -> (Vec<String>, Vec<String>) {
+fn writers_and_readers(topic: &str, defenders: usize, exchange: EstimateExchange) -> (Vec<String>, Vec<String>) {
     let all: Vec<String> = (0..defenders).map(defender_name).collect();
     let one = |s: &str| vec![s.to_string()];
     let with = |mut v: Vec<String>, more: &[&str]| {
@@ -292,38 +292,57 @@ impl Placement {
         stage_names(self.defenders, self.exchange).into_iter().filter(|s| self.runs_here(s)).collect()
     }
 
-    /// What the bridge of this host does with `topic`.
-    pub fn bridge_role(&self, topic: &str) -> BridgeRole {
+    /// How many stages write and read `topic`, in all and on this host.
+    fn census(&self, topic: &str) -> Census {
+        let (writers, readers) = writers_and_readers(topic, self.defenders, self.exchange);
+        let here = |v: &[String]| v.iter().filter(|s| self.runs_here(s)).count();
+        Census {
+            writers: writers.len(),
+            readers: readers.len(),
+            writers_here: here(&writers),
+            readers_here: here(&readers),
+        }
+    }
+
+    fn role_of(&self, c: &Census) -> BridgeRole {
         if !self.bridged {
             return BridgeRole::default();
         }
-        let (writers, readers) = readers_and_writers(topic, self.defenders, self.exchange);
-        let here = |v: &[String]| v.iter().filter(|s| self.runs_here(s)).count();
-        let (writers_here, readers_here) = (here(&writers), here(&readers));
         BridgeRole {
-            sends: writers_here > 0 && readers_here < readers.len(),
-            receives: writers_here < writers.len() && readers_here > 0,
+            sends: c.writers_here > 0 && c.readers_here < c.readers,
+            receives: c.writers_here < c.writers && c.readers_here > 0,
         }
+    }
+
+    /// What the bridge of this host does with `topic`.
+    pub fn bridge_role(&self, topic: &str) -> BridgeRole {
+        self.role_of(&self.census(topic))
     }
 
     /// The publishers and subscribers `topic` has on this host once every process here
     /// opened its ports: the stages here, the bridge standing in for those elsewhere
     /// (one port each way), and the observer (a subscriber of every topic).
     pub fn expected(&self, topic: &str) -> (usize, usize) {
-        let (writers, readers) = readers_and_writers(topic, self.defenders, self.exchange);
-        let here = |v: &[String]| v.iter().filter(|s| self.runs_here(s)).count();
-        let role = self.bridge_role(topic);
-        let observer = usize::from(self.observer && !writers.is_empty());
-        (here(&writers) + usize::from(role.receives), here(&readers) + usize::from(role.sends) + observer)
+        let c = self.census(topic);
+        let role = self.role_of(&c);
+        let observer = usize::from(self.observer && c.writers > 0);
+        (c.writers_here + usize::from(role.receives), c.readers_here + usize::from(role.sends) + observer)
     }
 }
 
-/// One host's status, put for every other host every 100 ms by its bridge.
+/// The stages that write and read one topic, in all and on one host.
+struct Census {
+    writers: usize,
+    readers: usize,
+    writers_here: usize,
+    readers_here: usize,
+}
+
+/// One host's status, put for every other host every 100 ms by its bridge once every
+/// process of the host has connected its ports.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct HostStatus {
-    /// Whether every process of the host has connected its ports.
-    pub connected: bool,
     /// The hosts whose statuses reach this one (in its current session, lately).
     pub hears: Vec<String>,
     /// The mission's end as the host saw it (a terminal `messages::status`), once it ended.
