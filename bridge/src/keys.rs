@@ -39,16 +39,7 @@ pub fn carried<'a>(key: &str, to: &str, received: &'a str) -> Option<Carried<'a>
     }
 }
 
-/// Whether `name` may be a chunk of a key expression (a host name): letters, digits,
-/// `-` and `_`.
-pub fn valid_chunk(name: &str) -> bool {
-    !name.is_empty() && name.chars().all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_')
-}
-
-/// Whether `key` may be a constellation key: chunks of [`valid_chunk`] joined by `/`.
-pub fn valid_key(key: &str) -> bool {
-    key.split('/').all(valid_chunk)
-}
+pub use herding_services::hosts::{valid_chunk, valid_key};
 
 #[cfg(test)]
 mod tests {

@@ -512,6 +512,14 @@ impl Constellation {
         {
             return Err("[link] user and password_file go together (Zenoh's user/password authentication)".into());
         }
+        if let Some(key) = self.link.as_ref().and_then(|l| l.key.as_ref())
+            && !crate::hosts::valid_key(key)
+        {
+            return Err(format!(
+                "[link] key = {key:?} cannot be a Zenoh key expression here (letters, digits, - and _, chunks joined \
+                 by /)"
+            ));
+        }
         Placement::of(&self.hosts, this, defenders, exchange, observer)
     }
 
@@ -785,5 +793,8 @@ mod tests {
         let mut half = c.clone();
         half.link.as_mut().unwrap().password_file = None;
         assert!(half.validate("x").unwrap_err().to_string().contains("user and password_file go together"));
+        let mut wild = c.clone();
+        wild.link.as_mut().unwrap().key = Some("herd/*".into());
+        assert!(wild.validate("x").unwrap_err().to_string().contains("[link] key = \"herd/*\" cannot be"));
     }
 }

@@ -120,6 +120,17 @@ impl Link {
     }
 }
 
+/// Whether `name` may be a chunk of a key expression (a host name): letters, digits,
+/// `-` and `_`.
+pub fn valid_chunk(name: &str) -> bool {
+    !name.is_empty() && name.chars().all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_')
+}
+
+/// Whether `key` may be a constellation key: chunks of [`valid_chunk`] joined by `/`.
+pub fn valid_key(key: &str) -> bool {
+    key.split('/').all(valid_chunk)
+}
+
 /// Every stage process of a constellation of `defenders` defenders (no observer, no bridge).
 fn stage_names(defenders: usize, exchange: EstimateExchange) -> Vec<String> {
     let mut names = vec!["plant".to_string(), "sensing".to_string()];
@@ -211,8 +222,7 @@ impl Placement {
         let mut names = BTreeSet::new();
         let mut placed: Vec<Option<&str>> = vec![None; stages.len()];
         for host in hosts {
-            let chunk = |c: char| c.is_ascii_alphanumeric() || c == '-' || c == '_';
-            if host.name.is_empty() || !host.name.chars().all(chunk) {
+            if !valid_chunk(&host.name) {
                 return Err(format!(
                     "[[host]] name {:?} must be letters, digits, - and _ (it is part of Zenoh keys)",
                     host.name
