@@ -207,21 +207,36 @@ pub fn attacker_commands(inputs: &AttackerInputs<'_>, params: &AttackerParams) -
 /// every team.
 fn nearest_formation_point<'a>(p: Vec2, teams: impl Iterator<Item = &'a Barrier<'a>>) -> Option<Vec2> {
     let mut best: Option<(Real, Vec2)> = None;
-    let mut consider = |q: Vec2| {
+    let consider = |best: &mut Option<(Real, Vec2)>, q: Vec2| {
         let d2 = (p - q).norm_squared();
         if best.is_none_or(|(b, _)| d2 < b) {
-            best = Some((d2, q));
+            *best = Some((d2, q));
         }
     };
     for team in teams {
         for &q in team.defenders {
-            consider(q);
+            consider(&mut best, q);
         }
         for (a, b) in team.strings.segments(team.defenders) {
-            consider(nearest_point_on_segment(p, a, b));
+            if best.is_some_and(|(nearest, _)| segment_clearly_farther(p, a, b, nearest)) {
+                continue;
+            }
+            consider(&mut best, nearest_point_on_segment(p, a, b));
         }
     }
     best.map(|(_, q)| q)
+}
+
+/// Whether every point of [a, b] is clearly farther from `p` than the squared distance
+/// `than`, by the segment's bounding box: its nearest point could not be taken. The
+/// margins are wider than any rounding of that point and of its squared distance, so the
+/// choice is the one the exact comparison makes.
+#[inline]
+fn segment_clearly_farther(p: Vec2, a: Vec2, b: Vec2, than: Real) -> bool {
+    let margin = 1e-9 * (1.0 + p.x.abs() + p.y.abs() + a.x.abs() + a.y.abs() + b.x.abs() + b.y.abs());
+    let dx = ((a.x.min(b.x) - p.x).max(p.x - a.x.max(b.x)) - margin).max(0.0);
+    let dy = ((a.y.min(b.y) - p.y).max(p.y - a.y.max(b.y)) - margin).max(0.0);
+    dx * dx + dy * dy > than * (1.0 + 1e-9)
 }
 
 /// The point of [a, b] nearest to `p` (a when a = b).
@@ -386,6 +401,45 @@ mod tests {
         let expected = params.k_ad * kernel(2.0, 0.9, 10.0) - params.k_ap;
         assert!((seen[0] - vec2(0.0, expected)).norm() < 1e-9, "the other team's string, 2 m below: {}", seen[0]);
         assert!((alone[0] - vec2(0.0, -params.k_ap)).norm() < 1e-3, "its own team is far: {}", alone[0]);
+    }
+
+    /// The search without the bounding-box pruning.
+    fn every_formation_point_considered(p: Vec2, defenders: &[Vec2], strings: &Strings) -> Option<Vec2> {
+        let points = defenders
+            .iter()
+            .copied()
+            .chain(strings.segments(defenders).map(|(a, b)| nearest_point_on_segment(p, a, b)));
+        let mut best: Option<(Real, Vec2)> = None;
+        for q in points.collect::<Vec<_>>() {
+            let d2 = (p - q).norm_squared();
+            if best.is_none_or(|(b, _)| d2 < b) {
+                best = Some((d2, q));
+            }
+        }
+        best.map(|(_, q)| q)
+    }
+
+    proptest::proptest! {
+        #[test]
+        fn the_pruned_nearest_point_is_the_exhaustive_one_to_the_last_bit(
+            ring in proptest::collection::vec((-20.0f64..20.0, -20.0f64..20.0), 2..30),
+            present in proptest::collection::vec(proptest::bool::weighted(0.8), 30),
+            on_segment in 0usize..30,
+            along in 0.0f64..1.0,
+            free in (-25.0f64..25.0, -25.0f64..25.0),
+        ) {
+            let defenders: Vec<Vec2> = ring.iter().map(|&(x, y)| vec2(x, y)).collect();
+            let n = defenders.len();
+            let strings = Strings { present: present[..n].to_vec() };
+            let barrier = Barrier { defenders: &defenders, strings: &strings };
+            // A free point, and one on (or a rounding away from) a string.
+            let (a, b) = (defenders[on_segment % n], defenders[(on_segment + 1) % n]);
+            for p in [vec2(free.0, free.1), a + (b - a) * along] {
+                let pruned = nearest_formation_point(p, std::iter::once(&barrier));
+                let exhaustive = every_formation_point_considered(p, &defenders, &strings);
+                proptest::prop_assert_eq!(pruned, exhaustive);
+            }
+        }
     }
 
     #[test]

@@ -15,9 +15,9 @@ use serde::{Deserialize, Serialize};
 
 use std::collections::HashMap;
 use std::f64::consts::PI;
+use std::hash::{BuildHasherDefault, Hasher};
 
 use crate::attackers::kernel_derivative;
-use crate::connectivity::cliques::maximal_cliques_containing;
 use crate::connectivity::fiedler::{CliqueConnectivity, edge_weight};
 use crate::connectivity::{ProtectedGraph, barrier_derivative};
 use crate::dynamics::Robot;
@@ -118,7 +118,29 @@ pub fn team_control_terms(inputs: &ControlInputs<'_>, gains: &ControlGains) -> V
 
 /// The cliques of one step already solved, by their member bitset: None for one whose λ2
 /// provably reaches δ2 (it contributes zero).
-type CliqueSolutions = HashMap<u64, Option<CliqueConnectivity>>;
+type CliqueSolutions = HashMap<u64, Option<CliqueConnectivity>, BuildHasherDefault<BitsetHasher>>;
+
+/// A hasher for member bitsets: one multiplication (Fibonacci hashing). The map is only
+/// looked up, never iterated, so its hash order cannot reach a result; the default
+/// SipHash cost more than the lookups saved.
+#[derive(Default)]
+struct BitsetHasher(u64);
+
+impl Hasher for BitsetHasher {
+    fn finish(&self) -> u64 {
+        self.0
+    }
+
+    fn write(&mut self, bytes: &[u8]) {
+        for &byte in bytes {
+            self.write_u64(u64::from(byte));
+        }
+    }
+
+    fn write_u64(&mut self, bits: u64) {
+        self.0 = (self.0 ^ bits).wrapping_mul(0x9e37_79b9_7f4a_7c15).rotate_left(29);
+    }
+}
 
 fn terms_with(
     i: usize,
@@ -177,11 +199,11 @@ fn connectivity_term(
     gains: &ControlGains,
     solutions: &mut CliqueSolutions,
 ) -> Vec2 {
-    if gains.k_c == 0.0 || i >= inputs.graph.adjacency.len() {
+    if gains.k_c == 0.0 || i >= inputs.graph.len() {
         return Vec2::zeros();
     }
     let mut total = Vec2::zeros();
-    for clique in maximal_cliques_containing(i, &inputs.graph.adjacency) {
+    for &clique in inputs.graph.cliques_containing(i) {
         if clique.count_ones() < 2 {
             continue;
         }

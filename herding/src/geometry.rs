@@ -131,8 +131,18 @@ pub fn inside_polygon(p: Vec2, vertices: &[Vec2]) -> bool {
     if n < 3 {
         return false;
     }
-    let near_edge = (0..n).any(|i| distance_point_segment(p, vertices[i], vertices[(i + 1) % n]).0 <= EDGE_BAND);
-    !near_edge && winding_number(p, vertices) != 0
+    // The winding number first: a point it finds outside needs no distances. An edge whose
+    // bounding box is clearly farther than the band cannot be within it (the margin, scaled
+    // with the coordinates, is wider than any rounding of the distance).
+    let margin = 2.0 * EDGE_BAND * (1.0 + p.x.abs() + p.y.abs());
+    let near = |a: Vec2, b: Vec2| {
+        let clearly_apart = p.x < a.x.min(b.x) - margin
+            || p.x > a.x.max(b.x) + margin
+            || p.y < a.y.min(b.y) - margin
+            || p.y > a.y.max(b.y) + margin;
+        !clearly_apart && distance_point_segment(p, a, b).0 <= EDGE_BAND
+    };
+    winding_number(p, vertices) != 0 && !(0..n).any(|i| near(vertices[i], vertices[(i + 1) % n]))
 }
 
 /// The exact measure (rad, in [0, 2π]) of the union of circular intervals given

@@ -47,9 +47,23 @@ pub struct EstimateMessage {
 /// The neighbour rule of SPEC.md §9: two defenders hear each other when |p_j − p_i| <= r_com.
 /// Every place that decides who is a neighbour (the estimate's d_i, who receives it, whom a
 /// defender process waits for, the communication graph) asks this function.
+///
+/// Clearly inside or outside by the squared distance, without the square root (the 1e-9
+/// band keeps the answer that of the rounded distance: a world step asks this some 5,000
+/// times at N = 50).
 #[inline]
 pub fn within_comm_radius(a: Vec2, b: Vec2, comm_radius: Real) -> bool {
-    (a - b).norm() <= comm_radius
+    let squared = (a - b).norm_squared();
+    let radius_squared = comm_radius * comm_radius;
+    if comm_radius >= 0.0 {
+        if squared > radius_squared * (1.0 + 1e-9) {
+            return false;
+        }
+        if squared < radius_squared * (1.0 - 1e-9) {
+            return true;
+        }
+    }
+    squared.sqrt() <= comm_radius
 }
 
 /// The defenders within r_com of defender `i` (excluding i), in index order, among the

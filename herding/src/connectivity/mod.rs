@@ -18,12 +18,31 @@ use crate::negotiation::within_comm_radius;
 /// The most defenders a [`ProtectedGraph`] holds: one bit of a u64 per defender.
 pub const MAX_GRAPH_SIZE: usize = 64;
 
-/// Adjacency as one u64 bitset per defender (N <= 64), kept between steps for hysteresis.
-#[derive(Clone, Debug, Default, PartialEq, Eq)]
+/// Adjacency as one u64 bitset per defender (N <= 64), kept between steps for hysteresis,
+/// with the maximal cliques through each defender.
+///
+/// The cliques are found again only when an edge entered or left: with the hysteresis a
+/// held formation keeps its graph for many steps, and the clique search of 50 defenders
+/// is a tenth of a world step.
+#[derive(Clone, Debug, Default)]
 pub struct ProtectedGraph {
     /// Bit j of entry i is set when the edge (i, j) is protected (symmetric, no self-loops).
-    pub adjacency: Vec<u64>,
+    adjacency: Vec<u64>,
+    /// `cliques[clique_starts[i]..clique_starts[i + 1]]`: what
+    /// [`maximal_cliques_containing`](cliques::maximal_cliques_containing) gives for i, in
+    /// its order.
+    cliques: Vec<u64>,
+    clique_starts: Vec<usize>,
 }
+
+impl PartialEq for ProtectedGraph {
+    /// Two graphs are equal when their edges are (the cliques follow from them).
+    fn eq(&self, other: &Self) -> bool {
+        self.adjacency == other.adjacency
+    }
+}
+
+impl Eq for ProtectedGraph {}
 
 impl ProtectedGraph {
     /// Updates the edges from the current positions: (i, j) enters when r_ij <= enter_fraction·r_com
@@ -33,15 +52,26 @@ impl ProtectedGraph {
     /// the graph starts afresh (no edges kept). Defenders beyond [`MAX_GRAPH_SIZE`] get no edges.
     pub fn update(&mut self, positions: &[Vec2], comm_radius: Real, enter_fraction: Real) {
         let n = positions.len().min(MAX_GRAPH_SIZE);
+        let before = self.clique_starts.len() == n + 1;
+        let mut changed = !before;
         if self.adjacency.len() != n {
             self.adjacency = vec![0; n];
         }
         let enter_radius = enter_fraction * comm_radius;
+        // Clearly beyond r_com by the squared distance, without its square root (the margin
+        // keeps the test on the rounded distance exact).
+        let out_of_reach = comm_radius * comm_radius * (1.0 + 1e-9);
         for i in 0..n {
             for j in (i + 1)..n {
-                let r = (positions[i] - positions[j]).norm();
+                let squared = (positions[i] - positions[j]).norm_squared();
                 let edge = self.adjacency[i] & (1 << j) != 0;
-                let keep = if r > comm_radius { false } else { edge || r <= enter_radius };
+                let keep = if squared > out_of_reach {
+                    false
+                } else {
+                    let r = squared.sqrt();
+                    if r > comm_radius { false } else { edge || r <= enter_radius }
+                };
+                changed |= keep != edge;
                 if keep {
                     self.adjacency[i] |= 1 << j;
                     self.adjacency[j] |= 1 << i;
@@ -50,6 +80,45 @@ impl ProtectedGraph {
                     self.adjacency[j] &= !(1 << i);
                 }
             }
+        }
+        if changed {
+            self.find_cliques();
+        }
+    }
+
+    /// The maximal cliques through every vertex, for the current edges.
+    fn find_cliques(&mut self) {
+        self.cliques.clear();
+        self.clique_starts.clear();
+        self.clique_starts.push(0);
+        for vertex in 0..self.adjacency.len() {
+            self.cliques.extend(cliques::maximal_cliques_containing(vertex, &self.adjacency));
+            self.clique_starts.push(self.cliques.len());
+        }
+    }
+
+    /// Bit j of entry i is set when the edge (i, j) is protected (symmetric, no self-loops).
+    pub fn adjacency(&self) -> &[u64] {
+        &self.adjacency
+    }
+
+    /// The number of defenders in the graph.
+    pub fn len(&self) -> usize {
+        self.adjacency.len()
+    }
+
+    /// Whether the graph has no defender.
+    pub fn is_empty(&self) -> bool {
+        self.adjacency.is_empty()
+    }
+
+    /// The maximal cliques (member bitsets) containing `vertex`, in the order of
+    /// [`maximal_cliques_containing`](cliques::maximal_cliques_containing); none for a
+    /// vertex outside the graph.
+    pub fn cliques_containing(&self, vertex: usize) -> &[u64] {
+        match (self.clique_starts.get(vertex), self.clique_starts.get(vertex + 1)) {
+            (Some(&start), Some(&end)) => &self.cliques[start..end],
+            _ => &[],
         }
     }
 
@@ -135,12 +204,42 @@ mod tests {
     }
 
     #[test]
+    fn the_kept_cliques_are_those_of_the_current_edges() {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+        let mut graph = ProtectedGraph::default();
+        let mut positions: Vec<Vec2> =
+            (0..20).map(|_| vec2(rng.random_range(0.0..12.0), rng.random_range(0.0..12.0))).collect();
+        let mut recomputed = 0;
+        for step in 0..300 {
+            // A random walk, and a change of team size now and then.
+            if step % 97 == 96 {
+                positions.truncate(positions.len() - 3);
+            }
+            for p in &mut positions {
+                *p += vec2(rng.random_range(-0.3..0.3), rng.random_range(-0.3..0.3));
+            }
+            let before = graph.adjacency().to_vec();
+            graph.update(&positions, 5.0, 0.8);
+            recomputed += usize::from(before != graph.adjacency());
+            for vertex in 0..=positions.len() {
+                assert_eq!(
+                    graph.cliques_containing(vertex),
+                    cliques::maximal_cliques_containing(vertex, graph.adjacency()),
+                    "step {step}, vertex {vertex}"
+                );
+            }
+        }
+        assert!(recomputed > 10 && recomputed < 290, "edges changed at {recomputed} of 300 steps");
+    }
+
+    #[test]
     fn team_size_change_resets_the_graph() {
         let mut graph = ProtectedGraph::default();
         graph.update(&line(&[1.0, 1.0]), 5.0, 0.8);
-        assert_eq!(graph.adjacency, vec![0b110, 0b101, 0b011]);
+        assert_eq!(graph.adjacency(), [0b110, 0b101, 0b011]);
         graph.update(&line(&[4.5]), 5.0, 0.8);
-        assert_eq!(graph.adjacency, vec![0, 0]);
+        assert_eq!(graph.adjacency(), [0, 0]);
     }
 
     #[test]

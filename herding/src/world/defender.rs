@@ -141,13 +141,16 @@ pub fn received_by(
     mut delivered: impl FnMut(usize) -> bool,
 ) -> Vec<EstimateMessage> {
     let me = observation.defenders[receiver].position;
-    messages
-        .iter()
-        .filter(|m| m.sender != receiver)
-        .filter(|m| within_comm_radius(observation.defenders[m.sender].position, me, comm_radius))
-        .filter(|m| delivered(m.sender))
-        .copied()
-        .collect()
+    let mut received = Vec::with_capacity(messages.len());
+    received.extend(
+        messages
+            .iter()
+            .filter(|m| m.sender != receiver)
+            .filter(|m| within_comm_radius(observation.defenders[m.sender].position, me, comm_radius))
+            .filter(|m| delivered(m.sender))
+            .copied(),
+    );
+    received
 }
 
 /// The θ_i a restarted defender rejoins with: the mean of the estimates its neighbours
