@@ -6,7 +6,7 @@ use std::f64::consts::PI;
 use serde::{Deserialize, Serialize};
 
 use crate::dynamics::Robot;
-use crate::geometry::Disk;
+use crate::geometry::{Disk, box_gap_squared};
 use crate::math::{Real, Vec2, unit};
 use crate::strings::Strings;
 
@@ -234,9 +234,7 @@ fn nearest_formation_point<'a>(p: Vec2, teams: impl Iterator<Item = &'a Barrier<
 #[inline]
 fn segment_clearly_farther(p: Vec2, a: Vec2, b: Vec2, than: Real) -> bool {
     let margin = 1e-9 * (1.0 + p.x.abs() + p.y.abs() + a.x.abs() + a.y.abs() + b.x.abs() + b.y.abs());
-    let dx = ((a.x.min(b.x) - p.x).max(p.x - a.x.max(b.x)) - margin).max(0.0);
-    let dy = ((a.y.min(b.y) - p.y).max(p.y - a.y.max(b.y)) - margin).max(0.0);
-    dx * dx + dy * dy > than * (1.0 + 1e-9)
+    box_gap_squared(p, a, b, margin) > than * (1.0 + 1e-9)
 }
 
 /// The point of [a, b] nearest to `p` (a when a = b).

@@ -103,6 +103,16 @@ pub fn segments_intersect(p1: Vec2, p2: Vec2, q1: Vec2, q2: Vec2) -> bool {
         || (o4 == 0 && within_box(q1, q2, p2))
 }
 
+/// The squared distance from `p` to the bounding box of [a, b] grown by `margin` on every
+/// side (0 inside it): a lower bound of the squared distance to the segment, less the
+/// margin, for tests that must not be fooled by rounding.
+#[inline]
+pub fn box_gap_squared(p: Vec2, a: Vec2, b: Vec2, margin: Real) -> Real {
+    let dx = ((a.x.min(b.x) - p.x).max(p.x - a.x.max(b.x)) - margin).max(0.0);
+    let dy = ((a.y.min(b.y) - p.y).max(p.y - a.y.max(b.y)) - margin).max(0.0);
+    dx * dx + dy * dy
+}
+
 /// The winding number of the closed polygon `vertices` around `p` (counter-clockwise
 /// positive). `p` must not lie on an edge.
 pub fn winding_number(p: Vec2, vertices: &[Vec2]) -> i32 {
@@ -135,13 +145,8 @@ pub fn inside_polygon(p: Vec2, vertices: &[Vec2]) -> bool {
     // bounding box is clearly farther than the band cannot be within it (the margin, scaled
     // with the coordinates, is wider than any rounding of the distance).
     let margin = 2.0 * EDGE_BAND * (1.0 + p.x.abs() + p.y.abs());
-    let near = |a: Vec2, b: Vec2| {
-        let clearly_apart = p.x < a.x.min(b.x) - margin
-            || p.x > a.x.max(b.x) + margin
-            || p.y < a.y.min(b.y) - margin
-            || p.y > a.y.max(b.y) + margin;
-        !clearly_apart && distance_point_segment(p, a, b).0 <= EDGE_BAND
-    };
+    let near =
+        |a: Vec2, b: Vec2| box_gap_squared(p, a, b, margin) == 0.0 && distance_point_segment(p, a, b).0 <= EDGE_BAND;
     winding_number(p, vertices) != 0 && !(0..n).any(|i| near(vertices[i], vertices[(i + 1) % n]))
 }
 

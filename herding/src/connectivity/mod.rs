@@ -52,8 +52,8 @@ impl ProtectedGraph {
     /// the graph starts afresh (no edges kept). Defenders beyond [`MAX_GRAPH_SIZE`] get no edges.
     pub fn update(&mut self, positions: &[Vec2], comm_radius: Real, enter_fraction: Real) {
         let n = positions.len().min(MAX_GRAPH_SIZE);
-        let before = self.clique_starts.len() == n + 1;
-        let mut changed = !before;
+        // Cliques found for another team size must be found again.
+        let mut changed = self.clique_starts.len() != n + 1;
         if self.adjacency.len() != n {
             self.adjacency = vec![0; n];
         }
