@@ -157,7 +157,7 @@ fn draw(s: &Scenario, rng: &mut impl rand::Rng, init: Option<InitKind>, attacker
         chord: uniform(rng, st.chord),
         opening: uniform(rng, st.opening),
     };
-    let defenders = place_defenders(s, rng, &formation, &attackers);
+    let defenders = place_defenders(s, rng, &formation, start_swarm_radius(&attackers, &blocks, arrival));
     let safe = place_safe(s, rng, psi);
     let obstacles = s
         .obstacles
@@ -322,10 +322,29 @@ fn uniform_at([lo, hi]: [Real; 2], t: Real) -> Real {
     lo + (hi - lo).max(0.0) * t
 }
 
-/// The defenders about their slots, re-labelled by minimum-cost assignment, at rest.
-fn place_defenders(s: &Scenario, rng: &mut impl rand::Rng, formation: &Formation, attackers: &[Robot]) -> Vec<Robot> {
+/// The swarm radius that the team's start deployment is sized for: the one swarm's; with
+/// several swarms at once, the largest of theirs (the team is one formation of a single
+/// swarm's size that then splits, not a ring round all swarms together, whose radius would
+/// be their distance apart); with sequential swarms, the first's (the others are not
+/// there yet).
+fn start_swarm_radius(attackers: &[Robot], blocks: &[usize], arrival: SwarmArrival) -> Real {
+    let mut first = 0;
+    let radii = blocks.iter().map(|&m| {
+        let radius = SwarmEstimate::exact(&attackers[first..first + m]).radius;
+        first += m;
+        radius
+    });
+    match arrival {
+        SwarmArrival::Single => SwarmEstimate::exact(attackers).radius,
+        SwarmArrival::AtOnce => radii.fold(0.0, Real::max),
+        SwarmArrival::OneAfterAnother => radii.take(1).fold(0.0, Real::max),
+    }
+}
+
+/// The defenders about their slots of a deployment sized for `swarm_radius`, re-labelled by
+/// minimum-cost assignment, at rest.
+fn place_defenders(s: &Scenario, rng: &mut impl rand::Rng, formation: &Formation, swarm_radius: Real) -> Vec<Robot> {
     let n = s.defender_count;
-    let swarm_radius = SwarmEstimate::exact(attackers).radius;
     let deployment = deploy(formation, swarm_radius, &s.model.transfer_context(n), &s.model.transfer);
     let targets = slots(&deployment, n, s.model.slot_spacing);
     let jitter = s.start.slot_jitter;
@@ -638,6 +657,19 @@ mod tests {
             }
             let apart = wrap_angle(bearings[1] - bearings[0]).abs();
             assert!((55f64.to_radians()..=125f64.to_radians()).contains(&apart), "swarms {apart} rad apart");
+            // Before the split the team is one formation of a single swarm's size: each
+            // defender within the jitter box of a slot of the deployment for the larger
+            // swarm, not of a ring round both swarms (whose radius is their distance apart).
+            let radius = |j: std::ops::Range<usize>| SwarmEstimate::exact(&start.attackers[j]).radius;
+            let largest = radius(0..3).max(radius(3..6));
+            let context = s.model.transfer_context(16);
+            let team_slots =
+                slots(&deploy(&start.formation, largest, &context, &s.model.transfer), 16, s.model.slot_spacing);
+            for d in &start.defenders {
+                let near = |t: &Vec2| (d.position - t).abs().max() <= s.start.slot_jitter + 1e-9;
+                assert!(team_slots.iter().any(near), "a defender away from the team's slots");
+            }
+            assert!(SwarmEstimate::exact(&start.attackers).radius > 2.0 * largest, "both swarms span more than one");
         }
         assert_eq!(proportional_sizes(16, &[3, 3]), vec![8, 8]);
         assert_eq!(proportional_sizes(12, &[4, 2]), vec![8, 4]);
