@@ -22,7 +22,7 @@ use crate::connectivity::fiedler::{CliqueConnectivity, edge_weight};
 use crate::connectivity::{ProtectedGraph, barrier_derivative};
 use crate::dynamics::Robot;
 use crate::geometry::Disk;
-use crate::math::{Real, Vec2, clip_norm, heading_vector};
+use crate::math::{Real, Vec2, clearly_beyond, clip_norm, heading_vector};
 
 /// Below this distance a repulsion has no direction and uses e(2π i/N) (SPEC.md §9).
 const COINCIDENT: Real = 1e-6;
@@ -162,16 +162,14 @@ fn avoidance_term(i: usize, inputs: &ControlInputs<'_>, gains: &ControlGains) ->
     let me = inputs.defenders[i].position;
     let fallback = || heading_vector(2.0 * PI * i as Real / inputs.defenders.len() as Real);
     let repulsion = |distance: Real| kernel_derivative(distance, gains.avoid_inner, gains.avoid_outer).abs();
-    // Clearly out of reach by the squared distance, without its square root (the margin
-    // keeps the test on the rounded distance below exact).
-    let out_of_reach = inputs.comm_radius * inputs.comm_radius * (1.0 + 1e-9);
     let mut total = Vec2::zeros();
     for (j, other) in inputs.defenders.iter().enumerate() {
         if j == i {
             continue;
         }
         let away = me - other.position;
-        if away.norm_squared() > out_of_reach {
+        // Clearly out of reach by the squared distance: no square root.
+        if clearly_beyond(away.norm_squared(), inputs.comm_radius) {
             continue;
         }
         let r = away.norm();

@@ -57,9 +57,63 @@ pub fn clip_norm(v: Vec2, max_norm: Real) -> Vec2 {
     if n > max_norm && n > 0.0 { v * (max_norm / n) } else { v }
 }
 
+/// The relative band around r² within which a squared distance does not decide on its own
+/// which side of r a distance lies: outside it, the comparison of the squared distance with
+/// r² gives the answer of the rounded distance (its square root), so hot loops can skip the
+/// root (the neighbour tests of a 50-defender step ask some 5,000 times).
+const SQUARED_DISTANCE_BAND: Real = 1e-9;
+
+/// Whether a distance whose square is `squared` is clearly beyond `radius` (≥ 0): the
+/// rounded distance is then beyond it too. False does not mean within: test the distance.
+#[inline]
+pub fn clearly_beyond(squared: Real, radius: Real) -> bool {
+    squared > radius * radius * (1.0 + SQUARED_DISTANCE_BAND)
+}
+
+/// Whether a distance whose square is `squared` is clearly within `radius` (≥ 0): the
+/// rounded distance is then within it too. False does not mean beyond: test the distance.
+#[inline]
+pub fn clearly_within(squared: Real, radius: Real) -> bool {
+    squared < radius * radius * (1.0 - SQUARED_DISTANCE_BAND)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_squared_distance_screens_agree_with_the_rounded_distance() {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+        let (mut beyond, mut within) = (0, 0);
+        for _ in 0..100_000 {
+            let radius: Real = rng.random_range(0.1..10.0);
+            // Distances next to the radius (a few ulps to 1e-8 off), where rounding decides.
+            let d = radius * (1.0 + rng.random_range(-1e-8..1e-8));
+            let squared = (heading_vector(rng.random_range(0.0..6.3)) * d).norm_squared();
+            let distance = squared.sqrt();
+            if clearly_beyond(squared, radius) {
+                assert!(distance > radius, "{distance} called beyond {radius}");
+                beyond += 1;
+            }
+            if clearly_within(squared, radius) {
+                assert!(distance <= radius, "{distance} called within {radius}");
+                within += 1;
+            }
+        }
+        assert!(beyond > 10_000 && within > 10_000, "both screens decide most cases: {beyond}, {within}");
+        // Squared distances a few ulps from r², where a comparison without the band fails.
+        for _ in 0..10_000 {
+            let radius: Real = rng.random_range(0.1..10.0);
+            let r_squared = radius * radius;
+            for ulps in -8i64..=8 {
+                let squared = Real::from_bits((r_squared.to_bits() as i64 + ulps) as u64);
+                assert!(!clearly_beyond(squared, radius) || squared.sqrt() > radius);
+                assert!(!clearly_within(squared, radius) || squared.sqrt() <= radius);
+            }
+        }
+        assert!(!clearly_beyond(25.0, 5.0) && !clearly_within(25.0, 5.0), "on the radius: test the distance");
+    }
 
     #[test]
     fn wrap_maps_into_half_open_interval() {

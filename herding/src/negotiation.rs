@@ -14,7 +14,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::formation::bounds::rate_as_increment;
 use crate::formation::{Formation, FormationBounds, FormationRate};
-use crate::math::{Real, Vec2, wrap_angle};
+use crate::math::{Real, Vec2, clearly_beyond, clearly_within, wrap_angle};
 
 /// Index of φ in [`Formation::to_array`].
 const HEADING: usize = 2;
@@ -48,18 +48,17 @@ pub struct EstimateMessage {
 /// Every place that decides who is a neighbour (the estimate's d_i, who receives it, whom a
 /// defender process waits for, the communication graph) asks this function.
 ///
-/// Clearly inside or outside by the squared distance, without the square root (the 1e-9
-/// band keeps the answer that of the rounded distance: a world step asks this some 5,000
-/// times at N = 50).
+/// Clearly inside or outside by the squared distance, without the square root
+/// ([`clearly_beyond`], [`clearly_within`]: a world step asks this some 5,000 times at
+/// N = 50).
 #[inline]
 pub fn within_comm_radius(a: Vec2, b: Vec2, comm_radius: Real) -> bool {
     let squared = (a - b).norm_squared();
-    let radius_squared = comm_radius * comm_radius;
     if comm_radius >= 0.0 {
-        if squared > radius_squared * (1.0 + 1e-9) {
+        if clearly_beyond(squared, comm_radius) {
             return false;
         }
-        if squared < radius_squared * (1.0 - 1e-9) {
+        if clearly_within(squared, comm_radius) {
             return true;
         }
     }

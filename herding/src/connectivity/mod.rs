@@ -12,7 +12,7 @@ pub mod fiedler;
 use std::collections::VecDeque;
 use std::f64::consts::PI;
 
-use crate::math::{Real, Vec2};
+use crate::math::{Real, Vec2, clearly_beyond};
 use crate::negotiation::within_comm_radius;
 
 /// The most defenders a [`ProtectedGraph`] holds: one bit of a u64 per defender.
@@ -58,14 +58,12 @@ impl ProtectedGraph {
             self.adjacency = vec![0; n];
         }
         let enter_radius = enter_fraction * comm_radius;
-        // Clearly beyond r_com by the squared distance, without its square root (the margin
-        // keeps the test on the rounded distance exact).
-        let out_of_reach = comm_radius * comm_radius * (1.0 + 1e-9);
         for i in 0..n {
             for j in (i + 1)..n {
                 let squared = (positions[i] - positions[j]).norm_squared();
                 let edge = self.adjacency[i] & (1 << j) != 0;
-                let keep = if squared > out_of_reach {
+                // Clearly beyond r_com by the squared distance: no square root.
+                let keep = if clearly_beyond(squared, comm_radius) {
                     false
                 } else {
                     let r = squared.sqrt();
