@@ -4,6 +4,7 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
 use super::*;
+use crate::guiding::GuidingConfig;
 use crate::math::vec2;
 
 fn train_text() -> &'static str {
@@ -56,13 +57,17 @@ fn every_builtin_parses_and_validates() {
             let seconds = |steps: u32, dt: Real| f64::from(steps) * dt;
             assert!((seconds(m.defending_limit, m.dt) - seconds(d.defending_limit, d.dt)).abs() < 1e-3, "{name}");
             assert!((seconds(m.mission_limit, m.dt) - seconds(d.mission_limit, d.dt)).abs() < 1e-3, "{name}");
+            // The unicycles' loop is guided slower (the file says why).
+            assert_eq!(m.guiding.speed_factor, 0.5, "{name}");
             let rest = ModelParams {
                 dt: d.dt,
                 defending_limit: d.defending_limit,
                 mission_limit: d.mission_limit,
+                guiding: d.guiding,
                 ..m.clone()
             };
             assert_eq!(rest, d, "{name}: the other constants at their defaults");
+            assert_eq!(GuidingConfig { speed_factor: d.guiding.speed_factor, ..m.guiding }, d.guiding, "{name}");
         }
     }
 }
