@@ -63,11 +63,10 @@ fn every_builtin_parses_and_validates() {
                 dt: d.dt,
                 defending_limit: d.defending_limit,
                 mission_limit: d.mission_limit,
-                guiding: d.guiding,
+                guiding: GuidingConfig { speed_factor: d.guiding.speed_factor, ..m.guiding },
                 ..m.clone()
             };
             assert_eq!(rest, d, "{name}: the other constants at their defaults");
-            assert_eq!(GuidingConfig { speed_factor: d.guiding.speed_factor, ..m.guiding }, d.guiding, "{name}");
         }
     }
 }
