@@ -230,6 +230,13 @@ fn model_values_are_checked() {
     assert_eq!(with(&["model.dt=1.0"]).unwrap().model.dt, 1.0);
     assert_eq!(invalid_field(with(&["model.mission_limit=10"])), "model.mission_limit");
     assert_eq!(invalid_field(with(&["model.sensing.position_sigma_max=-1"])), "model.sensing.position_sigma_max");
+    for bad in ["-1", "0", "nan", "inf", "1.5", "1e300"] {
+        let field = invalid_field(with(&[&format!("model.guiding.speed_factor={bad}")]));
+        assert_eq!(field, "model.guiding.speed_factor", "{bad}");
+    }
+    assert_eq!(invalid_field(with(&["model.guiding.lookahead=0"])), "model.guiding.lookahead");
+    assert_eq!(invalid_field(with(&["model.guiding.loop_margin=-0.5"])), "model.guiding.loop_margin");
+    assert_eq!(with(&["model.guiding.speed_factor=1"]).unwrap().model.guiding.speed_factor, 1.0);
     let s = with(&["model.sensing.kalman=false", "model.dt=0.05"]).unwrap();
     assert!(!s.model.sensing.kalman);
     assert_eq!(s.model.dt, 0.05);

@@ -466,6 +466,13 @@ impl Checker<'_> {
         self.non_negative("model.action_bounds.heading_rate", a.heading_rate)?;
         self.non_negative("model.action_bounds.chord_rate", a.chord_rate)?;
         self.non_negative("model.action_bounds.opening_rate", a.opening_rate)?;
+        let g = &m.guiding;
+        // v_g = speed_factor · min(v_a, v_d): the loop cannot be guided faster than the slower side.
+        if self.positive("model.guiding.speed_factor", g.speed_factor)? > 1.0 {
+            return Err(self.invalid("model.guiding.speed_factor", g.speed_factor, "must be at most 1"));
+        }
+        self.positive("model.guiding.lookahead", g.lookahead)?;
+        self.non_negative("model.guiding.loop_margin", g.loop_margin)?;
         let b = &m.formation_bounds;
         self.positive_range("model.formation_bounds.chord_min/chord_max", [b.chord_min, b.chord_max])?;
         self.positive_range("model.formation_bounds.opening_min/opening_max", [b.opening_min, b.opening_max])?;
