@@ -19,7 +19,8 @@ const JUNK: &str = "not a constellation message";
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ProbeReport {
-    /// Peers the probe's session was connected to at the end.
+    /// The most peers the probe's session was connected to at once while it read (a
+    /// count taken at the end alone would miss a peer whose run ended first).
     pub peers: usize,
     /// Messages read under the key, not counting the probe's own puts.
     pub samples: u64,
@@ -62,7 +63,12 @@ pub fn run(probe: &Probe<'_>) -> Result<ProbeReport, LinkError> {
     let mut report = ProbeReport::default();
     let start = Instant::now();
     let mut put_due = start;
+    let mut count_due = start;
     while start.elapsed() < probe.duration {
+        if Instant::now() >= count_due {
+            count_due += Duration::from_millis(100);
+            report.peers = report.peers.max(session.info().peers_zid().wait().count());
+        }
         if let Ok(Some(sample)) = subscriber.recv_timeout(Duration::from_millis(10)) {
             if sample.payload().to_bytes().as_ref() == JUNK.as_bytes() {
                 report.own_puts_read += 1;
@@ -85,7 +91,7 @@ pub fn run(probe: &Probe<'_>) -> Result<ProbeReport, LinkError> {
             }
         }
     }
-    report.peers = session.info().peers_zid().wait().count();
+    report.peers = report.peers.max(session.info().peers_zid().wait().count());
     let _ = std::fs::remove_file(&dictionary);
     let _ = session.close().wait();
     Ok(report)

@@ -7,11 +7,12 @@
 //! 2. Once every process here has connected (it sends nothing before), it tells the
 //!    other hosts, every 100 ms, which hosts it hears, and reports ready to its
 //!    supervisor only once every other host is heard here and hears this host, and its
-//!    session
-//!    has its links to each (TCP, and UDP for the messages): the plant's host
-//!    starts step 0 when its supervisor has every child ready, so no host misses step 0.
+//!    session has its links to each (TCP, and UDP for the messages) or the run's messages
+//!    already cross it: the plant's host starts step 0 when its supervisor has every
+//!    child ready, so no host misses step 0.
 //!    A host whose status does not come within 3 s (or whose links are not all up by
-//!    then, before the run) gets a new session from the host that connects to it: over
+//!    then, before any message of the run has crossed: once the run goes on, a new
+//!    session would only cut it) gets a new session from the host that connects to it: over
 //!    UDP, a lost declaration (a subscription, or a key mapping later messages refer to)
 //!    would cut the route for good, and a new session declares everything again.
 //! 3. It forwards: each local message of a stage here to every host that reads its topic,
@@ -157,6 +158,8 @@ pub fn run(args: &StageArgs) -> Result<()> {
     let mut opened_at = started;
     let mut status_due = started;
     let mut links_up = false;
+    // Whether messages of the run have crossed this bridge (the run has begun).
+    let mut running = false;
     let mut ready = false;
     let mut end: Option<u32> = None;
     let mut ended_at: Option<MonotonicTime> = None;
@@ -266,11 +269,27 @@ pub fn run(args: &StageArgs) -> Result<()> {
                     |t: Option<&MonotonicTime>| now.saturating_since(t.copied().unwrap_or(started).max(opened_at));
                 since(heard.get(&h.name)) > REOPEN_AFTER || since(hears_us.get(&h.name)) > REOPEN_AFTER
             });
-            // Before the run, the links must be complete too.
-            let incomplete = !ready && now.saturating_since(opened_at) > REOPEN_AFTER && !links_up;
+            // Before the run, the links must be complete too. Once messages cross, the run
+            // has begun elsewhere: a new session then would only cut it (over a lossy link
+            // the next one may be as incomplete, and a new one every 3 s loses most steps).
+            running = running || !summary.received.is_empty() || !summary.sent.is_empty();
+            let incomplete = !ready && !running && now.saturating_since(opened_at) > REOPEN_AFTER && !links_up;
             // The hosts that connect open new sessions (the first host only listens: a
             // new session of a connecting host is a fresh start for both).
             if (silent || incomplete) && end.is_none() && !plan.connect.is_empty() {
+                let age = |t: Option<&MonotonicTime>| {
+                    t.map_or("never".to_string(), |t| format!("{:.1} s ago", now.saturating_since(*t).as_secs_f64()))
+                };
+                for h in &plan.others {
+                    eprintln!(
+                        "bridge: new session (step {step}, session {:.1} s old, links {}): {} last heard {}, last heard us {}",
+                        now.saturating_since(opened_at).as_secs_f64(),
+                        if links_up { "up" } else { "incomplete" },
+                        h.name,
+                        age(heard.get(&h.name)),
+                        age(hears_us.get(&h.name)),
+                    );
+                }
                 zenoh.close_in_background();
                 zenoh = Zenoh::open(config.clone(), &inbox)?;
                 opened_at = MonotonicTime::now();
@@ -284,7 +303,7 @@ pub fn run(args: &StageArgs) -> Result<()> {
                 heard.get(&h.name).is_some_and(|t| *t > opened_at)
                     && hears_us.get(&h.name).is_some_and(|t| *t > opened_at)
             };
-            if plan.others.iter().all(|h| both_ways(&h)) && links_up {
+            if plan.others.iter().all(|h| both_ways(&h)) && (links_up || running) {
                 p.ready()?;
                 ready = true;
             } else if now.saturating_since(started) > START_LIMIT {

@@ -257,11 +257,14 @@ fn a_lossy_link_loses_its_share_and_a_peer_without_credentials_is_refused() {
     let (base_out, robots_out) = (dir.join("base"), dir.join("robots"));
     let robots = run_host(&hosts, &hosts.robots, &file, "robots", &robots_out);
     let base = run_host(&hosts, &hosts.base, &file, "base", &base_out);
-    // While the run goes on: an outsider without credentials reads and puts for 4 s, a
-    // team member reads for 2 s.
-    std::thread::sleep(Duration::from_secs(3));
-    let outsider = probe_report(probe(&hosts, None, true, 4.0));
-    let member = probe_report(probe(&hosts, Some(&dir.join("team.password")), false, 2.0));
+    // While the run goes on, side by side: an outsider without credentials reads and puts
+    // for 4 s, a team member reads for 6 s. The member's handshake crosses the lossy link
+    // too, and a lost segment costs it a retransmission of up to a second or a new
+    // connection attempt, so it is given the time for several (2 s were once not enough).
+    std::thread::sleep(Duration::from_secs(2));
+    let outsider = probe(&hosts, None, true, 4.0);
+    let member = probe(&hosts, Some(&dir.join("team.password")), false, 6.0);
+    let (outsider, member) = (probe_report(outsider), probe_report(member));
     let base = wait_limited(base, Duration::from_secs(120));
     let robots = wait_limited(robots, Duration::from_secs(60));
     // A realtime mission over a lossy link may end before its step limit: a breach
