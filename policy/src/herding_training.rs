@@ -496,7 +496,9 @@ fn prepare(plan: &TrainingPlan) -> Result<(TrainingRun<HerdingEnv>, CheckpointMe
         network: NetworkShape { hidden: config.hidden, ..NetworkShape::default() },
         state_bounds: env.encoder().bounds.features.to_vec(),
         action_scale: env.action_map().bounds.scale().to_vec(),
-        team_size: plan.scenario.defender_count,
+        // The team the actor saw: every episode's state and action pass through the
+        // formation transfer onto N_π (SPEC.md §9), whatever team the scenario fields.
+        team_size: plan.scenario.model.trained_team_size,
         reward_variant: plan.reward,
         algorithm: config.learner.algorithm,
         seed: config.seed,

@@ -136,6 +136,26 @@ fn a_missing_model_is_a_one_line_error() {
 }
 
 #[test]
+fn a_checkpoint_names_the_team_its_actor_saw_not_the_scenarios() {
+    // 6 defenders, mapped onto the scenario's model.trained_team_size of 8 (SPEC.md §9):
+    // the actor learned on 8, and a checkpoint saying 6 made every later use of it warn
+    // that it meets a team it never saw.
+    let _guard = shared();
+    let dir = temp_dir("team-size");
+    let out = dir.to_str().unwrap();
+    let output = tiny_train(out, &["--set", "defenders.count=6"]);
+    assert_eq!(output.status.code(), Some(0), "{}", String::from_utf8_lossy(&output.stderr));
+    let meta: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("model/metadata.json")).unwrap()).unwrap();
+    assert_eq!(meta["team_size"], 8);
+    let model = dir.join("model");
+    let output = herd(&["sim", "--set", "defenders.count=6", "--model", model.to_str().unwrap(), "--out", out]);
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert!(!stderr.contains("never saw"), "{stderr}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
 fn training_variants_run_and_a_bad_variant_is_a_one_line_error() {
     let _guard = shared();
     let dir = temp_dir("variants");
