@@ -158,8 +158,6 @@ pub fn run(args: &StageArgs) -> Result<()> {
     let mut opened_at = started;
     let mut status_due = started;
     let mut links_up = false;
-    // Whether messages of the run have crossed this bridge (the run has begun).
-    let mut running = false;
     let mut ready = false;
     let mut end: Option<u32> = None;
     let mut ended_at: Option<MonotonicTime> = None;
@@ -272,8 +270,8 @@ pub fn run(args: &StageArgs) -> Result<()> {
             // Before the run, the links must be complete too. Once messages cross, the run
             // has begun elsewhere: a new session then would only cut it (over a lossy link
             // the next one may be as incomplete, and a new one every 3 s loses most steps).
-            running = running || !summary.received.is_empty() || !summary.sent.is_empty();
-            let incomplete = !ready && !running && now.saturating_since(opened_at) > REOPEN_AFTER && !links_up;
+            let incomplete =
+                !ready && !run_has_begun(&summary) && now.saturating_since(opened_at) > REOPEN_AFTER && !links_up;
             // The hosts that connect open new sessions (the first host only listens: a
             // new session of a connecting host is a fresh start for both).
             if (silent || incomplete) && end.is_none() && !plan.connect.is_empty() {
@@ -303,7 +301,7 @@ pub fn run(args: &StageArgs) -> Result<()> {
                 heard.get(&h.name).is_some_and(|t| *t > opened_at)
                     && hears_us.get(&h.name).is_some_and(|t| *t > opened_at)
             };
-            if plan.others.iter().all(|h| both_ways(&h)) && (links_up || running) {
+            if plan.others.iter().all(|h| both_ways(&h)) && (links_up || run_has_begun(&summary)) {
                 p.ready()?;
                 ready = true;
             } else if now.saturating_since(started) > START_LIMIT {
@@ -396,6 +394,11 @@ impl Zenoh {
             let _ = self.session.close().wait();
         });
     }
+}
+
+/// Whether messages of the run have crossed this bridge, either way (the run has begun).
+fn run_has_begun(summary: &BridgeSummary) -> bool {
+    !summary.received.is_empty() || !summary.sent.is_empty()
 }
 
 fn reject(summary: &mut BridgeSummary, why: String) {
