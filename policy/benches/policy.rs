@@ -1,6 +1,7 @@
-//! Criterion benches: actor inference through burn on both backends, for one state (a
-//! defender process) and for the 8 and 50 states of a team in one batch (the in-process
-//! World), and one training update at batch 64 for DDPG and TD3 on both backends.
+//! Criterion benches: actor inference through burn on every backend of the build (flex;
+//! ndarray too with `--features ndarray`), for one state (a defender process) and for the
+//! 8 and 50 states of a team in one batch (the in-process World), and one training update
+//! at batch 64 for DDPG and TD3 on each backend.
 //! For p50/p99 of inference run `cargo run --release -p herding-policy --example latency`.
 // criterion's macros generate the undocumented `benches` and `main`.
 #![allow(missing_docs)]
@@ -40,7 +41,7 @@ fn random_batch(rng: &mut ChaCha8Rng) -> Batch {
 fn inference(c: &mut Criterion) {
     let mut rng = ChaCha8Rng::seed_from_u64(1);
     let states: Vec<f32> = (0..50).flat_map(|_| random_state(&mut rng)).collect();
-    for backend in [ComputeBackend::Flex, ComputeBackend::NdArray] {
+    for &backend in ComputeBackend::ALL {
         let actor = ActorInference::from_actor(&Actor::new(NetworkShape::default(), 1, &backend.device()));
         c.bench_function(&format!("actor_inference_one_state_{backend:?}"), |b| {
             b.iter(|| black_box(actor.act(black_box(&states[..12]))[0]))
@@ -56,7 +57,7 @@ fn inference(c: &mut Criterion) {
 fn training_step(c: &mut Criterion) {
     let mut rng = ChaCha8Rng::seed_from_u64(2);
     let batch = random_batch(&mut rng);
-    for backend in [ComputeBackend::Flex, ComputeBackend::NdArray] {
+    for &backend in ComputeBackend::ALL {
         for (name, config) in [("ddpg", LearnerConfig::ddpg()), ("td3", LearnerConfig::td3())] {
             let mut learner = Learner::new(NetworkShape::default(), config, backend, 3);
             c.bench_function(&format!("train_step_{name}_batch64_{backend:?}"), |b| {

@@ -1,7 +1,8 @@
-//! Prints p50/p99 latencies: actor inference through burn (flex, ndarray) over 10k calls on
-//! one state and on batches of 8 and 50 states, and one DDPG/TD3 update at batch 64 per backend.
+//! Prints p50/p99 latencies: actor inference through burn (flex; ndarray too with
+//! `--features ndarray`) over 10k calls on one state and on batches of 8 and 50 states, and
+//! one DDPG/TD3 update at batch 64 per backend.
 //!
-//! `cargo run --release -p herding-policy --example latency`
+//! `cargo run --release -p herding-policy --example latency [--features ndarray]`
 
 use std::time::Instant;
 
@@ -39,7 +40,7 @@ fn main() {
     let flat: Vec<f32> = states.concat();
     let mut k = 0;
     let mut sink = 0.0f32;
-    for backend in [ComputeBackend::Flex, ComputeBackend::NdArray] {
+    for &backend in ComputeBackend::ALL {
         let actor = ActorInference::from_actor(&Actor::new(NetworkShape::default(), 1, &backend.device()));
         report(
             &format!("actor inference, one state, {backend:?}"),
@@ -68,7 +69,7 @@ fn main() {
         };
         replay.push(t);
     }
-    for backend in [ComputeBackend::Flex, ComputeBackend::NdArray] {
+    for &backend in ComputeBackend::ALL {
         for (name, config) in [("DDPG", LearnerConfig::ddpg()), ("TD3", LearnerConfig::td3())] {
             let mut learner = Learner::new(NetworkShape::default(), config, backend, 3);
             let batch = replay.sample(64, &mut rng);

@@ -78,7 +78,7 @@ mod tests {
 
     #[test]
     fn a_row_of_a_batch_is_bit_identical_to_the_state_alone() {
-        for backend in [ComputeBackend::Flex, ComputeBackend::NdArray] {
+        for &backend in ComputeBackend::ALL {
             let actor = Actor::new(NetworkShape::default(), 11, &backend.device());
             let inference = ActorInference::from_actor(&actor);
             for rows in [2, 3, 8, 11, 17, 50, 64] {

@@ -49,7 +49,9 @@ impl Default for NetworkShape {
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum ComputeBackend {
-    /// burn-ndarray (deprecated upstream since 0.22, kept as the reference backend).
+    /// burn-ndarray (deprecated upstream since 0.22, kept as the reference backend; built
+    /// with this crate's `ndarray` feature).
+    #[cfg(feature = "ndarray")]
     NdArray,
     /// burn-flex, burn's pure-Rust CPU backend; measured faster here (see the
     /// `policy` bench), hence the default.
@@ -58,9 +60,17 @@ pub enum ComputeBackend {
 }
 
 impl ComputeBackend {
+    /// Every backend of this build, the default first.
+    pub const ALL: &'static [ComputeBackend] = &[
+        ComputeBackend::Flex,
+        #[cfg(feature = "ndarray")]
+        ComputeBackend::NdArray,
+    ];
+
     /// The plain (no autodiff) device of this backend; `.autodiff()` it for training.
     pub fn device(self) -> Device {
         match self {
+            #[cfg(feature = "ndarray")]
             #[allow(deprecated)]
             ComputeBackend::NdArray => Device::ndarray(),
             ComputeBackend::Flex => Device::flex(),
