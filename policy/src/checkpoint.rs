@@ -313,6 +313,23 @@ mod tests {
         assert!(shipped.dir.display().to_string().contains("embedded"));
     }
 
+    #[test]
+    fn every_model_folder_of_the_repository_loads_with_its_metadata() {
+        let models = Path::new(env!("CARGO_MANIFEST_DIR")).join("../models");
+        let mut folders: Vec<PathBuf> =
+            std::fs::read_dir(&models).unwrap().map(|e| e.unwrap().path()).filter(|p| p.is_dir()).collect();
+        folders.sort();
+        assert!(folders.len() >= 3, "models/ holds {folders:?}");
+        for dir in folders {
+            let loaded = load_checkpoint(&dir, ComputeBackend::default()).unwrap_or_else(|e| panic!("{e}"));
+            let meta = &loaded.metadata;
+            assert_eq!(meta.network, NetworkShape::default(), "{}", dir.display());
+            assert_eq!(meta.team_size, 8, "{}: N_pi of the transfer", dir.display());
+            assert!(meta.command_line.contains("train"), "{}: how to train it again", dir.display());
+            assert!(dir.join("README.md").is_file(), "{} has no README.md", dir.display());
+        }
+    }
+
     fn scratch_dir(name: &str) -> PathBuf {
         let dir = std::env::temp_dir().join(format!("herding-policy-{}-{name}", std::process::id()));
         let _ = std::fs::remove_dir_all(&dir);
