@@ -41,7 +41,7 @@ trainer=$!
 # A checkpoint writes metadata.json, actor.bpk, then critics.bpk.
 until [ -f "$wanted/critics.bpk" ] || ! kill -0 "$trainer" 2>/dev/null; do sleep 10; done
 sleep 5 # let the last file be written in full
-kill -INT "$trainer" 2>/dev/null || true
+kill "$trainer" 2>/dev/null || true # SIGTERM: a background job of a script ignores SIGINT
 wait "$trainer" || true
 [ -f "$wanted/actor.bpk" ] || { echo "train-policy-scale.sh: the resumed run ended before $wanted" >&2; exit 1; }
 
