@@ -163,13 +163,16 @@ fn avoidance_term(i: usize, inputs: &ControlInputs<'_>, gains: &ControlGains) ->
     let fallback = || heading_vector(2.0 * PI * i as Real / inputs.defenders.len() as Real);
     let repulsion = |distance: Real| kernel_derivative(distance, gains.avoid_inner, gains.avoid_outer).abs();
     let mut total = Vec2::zeros();
+    // g' is exactly 0 beyond r_hi, and adding a zero term leaves the sum as it is (it
+    // starts at +0 and never becomes −0), so a neighbour beyond both r_hi and r_com is
+    // skipped by the squared distance, without the square root.
+    let reach = inputs.comm_radius.min(gains.avoid_outer);
     for (j, other) in inputs.defenders.iter().enumerate() {
         if j == i {
             continue;
         }
         let away = me - other.position;
-        // Clearly out of reach by the squared distance: no square root.
-        if clearly_beyond(away.norm_squared(), inputs.comm_radius) {
+        if clearly_beyond(away.norm_squared(), reach) {
             continue;
         }
         let r = away.norm();

@@ -59,13 +59,15 @@ pub fn mean_formation(estimates: &[Formation]) -> Formation {
 
 /// Minimum distance between any two defenders, m (+∞ for fewer than two).
 pub fn min_pairwise_distance(positions: &[Vec2]) -> Real {
+    // The square root is monotone and correctly rounded: the root of the least square is
+    // the least root, to the last bit, with one root instead of N(N − 1)/2.
     let mut best = Real::INFINITY;
     for (i, a) in positions.iter().enumerate() {
         for b in &positions[i + 1..] {
-            best = best.min((a - b).norm());
+            best = best.min((a - b).norm_squared());
         }
     }
-    best
+    best.sqrt()
 }
 
 /// Mean |p_i − p_i*|, m, over the pairs present in both slices (0 for none).

@@ -79,6 +79,22 @@ where
         .filter_map(move |(j, p)| own.filter(|&own| j != i && within_comm_radius(p, own, comm_radius)).map(|_| j))
 }
 
+/// [`neighbours_within`] of every defender of the team's `positions`, each pair measured
+/// once (the rule is symmetric): entry i lists i's neighbours in index order.
+pub fn neighbour_table(positions: &[Vec2], comm_radius: Real) -> Vec<Vec<usize>> {
+    let n = positions.len();
+    let mut table: Vec<Vec<usize>> = (0..n).map(|_| Vec::with_capacity(n.saturating_sub(1))).collect();
+    for i in 0..n {
+        for j in i + 1..n {
+            if within_comm_radius(positions[j], positions[i], comm_radius) {
+                table[i].push(j);
+                table[j].push(i);
+            }
+        }
+    }
+    table
+}
+
 /// θ_i(k+1) for one defender from its own θ_i(k), its own rate π(s_i(k)), and the
 /// messages that arrived from its neighbours this step (`own_neighbour_count` is d_i).
 /// The p_c part of the rate is rotated by θ_i's own φ; the φ difference is wrapped.
@@ -103,7 +119,12 @@ pub fn negotiate(
         let weight = step_cap.min(1.0 / (1 + own_neighbour_count.max(message.neighbour_count)) as Real);
         for (c, other) in message.theta.to_array().into_iter().enumerate() {
             let difference = other - current[c];
-            let difference = if c == HEADING { wrap_angle(difference) } else { difference };
+            let difference = match c {
+                // wrap_angle(±0) is +0: a neighbour that agrees skips the remainder.
+                HEADING if difference == 0.0 => 0.0,
+                HEADING => wrap_angle(difference),
+                _ => difference,
+            };
             next[c] += weight * difference;
         }
     }
@@ -302,5 +323,19 @@ mod tests {
             thetas = consensus_step(&thetas, &positions, 5.0, &bounds);
         }
         assert!(max_deviation_from(&thetas, target) < 1e-6);
+    }
+
+    #[test]
+    fn the_neighbour_table_lists_what_neighbours_within_lists() {
+        let mut rng = ChaCha8Rng::seed_from_u64(11);
+        for n in [0, 1, 2, 9, 50] {
+            let positions: Vec<Vec2> =
+                (0..n).map(|_| vec2(rng.random_range(-12.0..12.0), rng.random_range(-12.0..12.0))).collect();
+            let table = neighbour_table(&positions, 5.0);
+            for (i, listed) in table.iter().enumerate() {
+                let expected: Vec<usize> = neighbours_within(i, positions.iter().copied(), 5.0).collect();
+                assert_eq!(listed, &expected, "defender {i} of {n}");
+            }
+        }
     }
 }

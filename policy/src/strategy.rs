@@ -6,7 +6,7 @@
 //! one batch ([`DefenderStrategy::decide_team`]), with the same result to the last bit.
 
 use herding::formation::transfer::policy_swarm_radius;
-use herding::formation::{Formation, FormationRate};
+use herding::formation::{Formation, FormationRate, distinct_estimates};
 use herding::math::Vec2;
 use herding::world::{DefenderStrategy, MissionContext, Observation};
 
@@ -162,13 +162,19 @@ impl DefenderStrategy for PolicyStrategy {
         }
     }
 
-    /// Every defender's rate from one forward pass over the team's states.
+    /// Every defender's rate from one forward pass over the team's states. The state is a
+    /// pure function of the shared observation and θ_i, so defenders that hold the same θ
+    /// (to the last bit) share one row of the pass; a row's action does not depend on the
+    /// other rows ([`crate::inference`]), so the rates are those of the full batch.
     fn decide_team(&mut self, observation: &Observation, own: &[Formation]) -> Vec<FormationRate> {
+        let (distinct, index) = distinct_estimates(own);
         let states: Option<Vec<[f32; STATE_FEATURES]>> =
-            own.iter().map(|theta| self.encoded_state(observation, theta)).collect();
+            distinct.iter().map(|theta| self.encoded_state(observation, theta)).collect();
         let Some(states) = states else { return vec![FormationRate::default(); own.len()] };
         let flat: Vec<f32> = states.concat();
-        self.normalised_actions(&flat).iter().map(|u| self.actions.to_rate(u)).collect()
+        let rates: Vec<FormationRate> =
+            self.normalised_actions(&flat).iter().map(|u| self.actions.to_rate(u)).collect();
+        index.into_iter().map(|k| rates[k]).collect()
     }
 }
 
@@ -262,13 +268,17 @@ mod tests {
             ActorInference::from_actor(&Actor::new(NetworkShape::default(), 5, &ComputeBackend::default().device()));
         let mut strategy = PolicyStrategy::new(actor, StateEncoder::default());
         strategy.reset(&context());
-        let thetas: Vec<Formation> =
+        // Distinct estimates, then some held by several defenders (one row each in the pass),
+        // one of them as -0 where another holds +0.
+        let mut thetas: Vec<Formation> =
             (0..8).map(|i| Formation { heading: 0.1 * i as f64, ..own(1.0 + 0.2 * i as f64) }).collect();
+        thetas.extend([thetas[3], thetas[0], thetas[3], Formation { heading: -0.0, ..thetas[0] }]);
         let team = strategy.decide_team(&observation(), &thetas);
         for (i, theta) in thetas.iter().enumerate() {
             assert_eq!(team[i], strategy.decide(i, &observation(), theta), "defender {i}");
         }
         assert_ne!(team[0], team[7], "different estimates, different rates");
+        assert_eq!(team[8], team[3], "the same estimate, the same rate");
     }
 
     #[test]

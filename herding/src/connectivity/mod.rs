@@ -12,7 +12,7 @@ pub mod fiedler;
 use std::collections::VecDeque;
 use std::f64::consts::PI;
 
-use crate::math::{Real, Vec2, clearly_beyond};
+use crate::math::{Real, Vec2, clearly_beyond, clearly_within};
 use crate::negotiation::within_comm_radius;
 
 /// The most defenders a [`ProtectedGraph`] holds: one bit of a u64 per defender.
@@ -62,9 +62,12 @@ impl ProtectedGraph {
             for j in (i + 1)..n {
                 let squared = (positions[i] - positions[j]).norm_squared();
                 let edge = self.adjacency[i] & (1 << j) != 0;
-                // Clearly beyond r_com by the squared distance: no square root.
+                // Clearly beyond r_com, or clearly within the entering radius (itself
+                // within r_com), by the squared distance: no square root.
                 let keep = if clearly_beyond(squared, comm_radius) {
                     false
+                } else if enter_radius <= comm_radius && clearly_within(squared, enter_radius) {
+                    true
                 } else {
                     let r = squared.sqrt();
                     if r > comm_radius { false } else { edge || r <= enter_radius }

@@ -45,6 +45,32 @@ impl Formation {
     pub fn from_array(a: [Real; 5]) -> Self {
         Self { centroid: vec2(a[0], a[1]), heading: a[2], chord: a[3], opening: a[4] }
     }
+
+    /// Whether `other` is the same θ to the last bit (−0 and +0 differ, a NaN equals
+    /// itself): what a pure function of θ may be computed once for.
+    pub fn same_bits(&self, other: &Formation) -> bool {
+        self.to_array().iter().zip(other.to_array()).all(|(a, b)| a.to_bits() == b.to_bits())
+    }
+}
+
+/// The distinct estimates among `estimates` (to the last bit, [`Formation::same_bits`]),
+/// in order of first appearance, and each estimate's index among them. A team that
+/// negotiates without faults from equal start estimates holds one θ for every defender
+/// (the consensus differences are exactly zero), so what is a pure function of θ is
+/// computed once for the team.
+pub fn distinct_estimates(estimates: &[Formation]) -> (Vec<Formation>, Vec<usize>) {
+    let mut distinct: Vec<Formation> = Vec::new();
+    let index = estimates
+        .iter()
+        .map(|theta| match distinct.iter().position(|d| d.same_bits(theta)) {
+            Some(k) => k,
+            None => {
+                distinct.push(*theta);
+                distinct.len() - 1
+            }
+        })
+        .collect();
+    (distinct, index)
 }
 
 /// The action a = dθ/dt (SPEC.md §5). The centroid velocity is given in the
@@ -70,5 +96,22 @@ impl FormationRate {
     /// The action from five numbers (vx, vy, φ̇, ζ̇, β̇).
     pub fn from_array(a: [Real; 5]) -> Self {
         Self { centroid_velocity: vec2(a[0], a[1]), heading_rate: a[2], chord_rate: a[3], opening_rate: a[4] }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn distinct_estimates_tell_apart_every_bit() {
+        let a = Formation { centroid: vec2(1.0, 2.0), heading: 0.0, chord: 1.5, opening: 2.0 };
+        let b = Formation { heading: -0.0, ..a };
+        let c = Formation { chord: 1.5 + 1e-15, ..a };
+        let (distinct, index) = distinct_estimates(&[a, a, b, c, a, b]);
+        assert_eq!(distinct.len(), 3, "-0 and +0, and one ulp, are other estimates");
+        assert_eq!(index, vec![0, 0, 1, 2, 0, 1]);
+        assert!(distinct[1].same_bits(&b) && !a.same_bits(&b) && a.same_bits(&a));
+        assert_eq!(distinct_estimates(&[]), (Vec::new(), Vec::new()));
     }
 }

@@ -17,7 +17,8 @@
 //! r_d1 apart: |Δ|² = ζ'² + 4 D_r² cos²(δ/2) = r_d1².
 //!
 //! [`slots`] evaluates the chain as written (O(N)); [`slot`] gives one slot in O(1)
-//! from the circle form, and the tests check they agree.
+//! from the circle form ([`SlotFrame`] shares a deployment's part between its slots), and
+//! the tests check they agree.
 //!
 //! ```
 //! use herding::formation::{slots::slots, Deployment};
@@ -111,40 +112,101 @@ pub fn slots(d: &Deployment, n: usize, slot_spacing: Real) -> Vec<Vec2> {
 }
 
 /// p_i* of one defender (0-based `i` < `n`) in O(1), equal to `slots(d, n, slot_spacing)[i]`
-/// up to rounding.
+/// up to rounding; [`SlotFrame::slot`] of [`SlotFrame::of`] (which see).
+pub fn slot(d: &Deployment, n: usize, i: usize, slot_spacing: Real) -> Vec2 {
+    SlotFrame::of(d, n, slot_spacing).slot(i)
+}
+
+/// What every slot of one deployment shares, computed once: [`slot`] for many `i`
+/// without repeating the deployment's sines and cosines (the same numbers to the last
+/// bit as [`slot`], which is this).
 ///
 /// Circle form: with x = δ/2, u = i − (N − 1)/2, S_N = sin(Nx)/(N sin x) and
 /// R = ζ'/(2 sin x), the single-layer slot is
 /// `p_c + R (S_N − cos 2ux) e(φ) − R sin(2ux) e(φ + π/2)`; the layer offset adds
 /// `±D_r e(φ + π + 2ux)` minus its mean, the alternating geometric sum
 /// `(D_r/N) R(φ + π) (cos(Nx)/cos x, 0)` for odd N and `(0, −sin(Nx)/cos x)` for even N.
-pub fn slot(d: &Deployment, n: usize, i: usize, slot_spacing: Real) -> Vec2 {
-    debug_assert!(i < n.max(1), "slot index {i} out of range for {n} defenders");
-    if n < 2 {
-        return d.centroid;
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SlotFrame {
+    /// The deployment (p_c, φ, ζ', β').
+    deployment: Deployment,
+    /// N.
+    n: usize,
+    /// x = δ/2.
+    half_turn: Real,
+    /// ζ' x (the straight-line series) or the circle's R, and S_N (the circle form).
+    scale: Real,
+    /// S_N (circle form only).
+    shape: Real,
+    /// e(φ) and e(φ + π/2).
+    along_axis: Vec2,
+    lateral_axis: Vec2,
+    /// D_r (0: one layer) and the mean of the alternating offsets.
+    offset: Real,
+    offset_mean: Vec2,
+}
+
+impl SlotFrame {
+    /// The frame of deployment `d` for `n` defenders, `slot_spacing` r_d1.
+    pub fn of(d: &Deployment, n: usize, slot_spacing: Real) -> Self {
+        let opening = layered_opening(d.chord, d.opening, n, slot_spacing);
+        let x = turn_angle(opening, n) / 2.0;
+        let nf = n as Real;
+        let (scale, shape) = if n < 2 {
+            (0.0, 0.0)
+        } else if x < STRAIGHT_HALF_ANGLE {
+            (d.chord * x, 0.0)
+        } else {
+            (d.chord / (2.0 * x.sin()), (nf * x).sin() / (nf * x.sin()))
+        };
+        let offset = if n < 2 { 0.0 } else { layer_offset(d.chord, opening, n, slot_spacing) };
+        let offset_mean = if offset == 0.0 {
+            Vec2::zeros()
+        } else {
+            let alternating_sum =
+                if n % 2 == 1 { vec2((nf * x).cos() / x.cos(), 0.0) } else { vec2(0.0, -(nf * x).sin() / x.cos()) };
+            rotate(alternating_sum, d.heading + PI) * (offset / nf)
+        };
+        Self {
+            deployment: *d,
+            n,
+            half_turn: x,
+            scale,
+            shape,
+            along_axis: heading_vector(d.heading),
+            lateral_axis: heading_vector(d.heading + PI / 2.0),
+            offset,
+            offset_mean,
+        }
     }
-    let opening = layered_opening(d.chord, d.opening, n, slot_spacing);
-    let x = turn_angle(opening, n) / 2.0;
-    let nf = n as Real;
-    let u = i as Real - (nf - 1.0) / 2.0;
-    let (along, lateral) = if x < STRAIGHT_HALF_ANGLE {
-        (d.chord * x * (u * u - (nf * nf - 1.0) / 12.0), d.chord * u)
-    } else {
-        let radius = d.chord / (2.0 * x.sin());
-        let shape = (nf * x).sin() / (nf * x.sin());
-        (radius * (shape - (2.0 * u * x).cos()), radius * (2.0 * u * x).sin())
-    };
-    let single = d.centroid + heading_vector(d.heading) * along - heading_vector(d.heading + PI / 2.0) * lateral;
-    let offset = layer_offset(d.chord, opening, n, slot_spacing);
-    if offset == 0.0 {
-        return single;
+
+    /// The deployment the frame was made for.
+    pub fn deployment(&self) -> &Deployment {
+        &self.deployment
     }
-    let sign = alternating_sign(i);
-    let own = heading_vector(d.heading + PI + 2.0 * u * x) * (sign * offset);
-    let alternating_sum =
-        if n % 2 == 1 { vec2((nf * x).cos() / x.cos(), 0.0) } else { vec2(0.0, -(nf * x).sin() / x.cos()) };
-    let mean = rotate(alternating_sum, d.heading + PI) * (offset / nf);
-    single + own - mean
+
+    /// p_i* of defender `i` (0-based, < N).
+    pub fn slot(&self, i: usize) -> Vec2 {
+        let (d, n, x) = (&self.deployment, self.n, self.half_turn);
+        debug_assert!(i < n.max(1), "slot index {i} out of range for {n} defenders");
+        if n < 2 {
+            return d.centroid;
+        }
+        let nf = n as Real;
+        let u = i as Real - (nf - 1.0) / 2.0;
+        let (along, lateral) = if x < STRAIGHT_HALF_ANGLE {
+            (self.scale * (u * u - (nf * nf - 1.0) / 12.0), d.chord * u)
+        } else {
+            (self.scale * (self.shape - (2.0 * u * x).cos()), self.scale * (2.0 * u * x).sin())
+        };
+        let single = d.centroid + self.along_axis * along - self.lateral_axis * lateral;
+        if self.offset == 0.0 {
+            return single;
+        }
+        let sign = alternating_sign(i);
+        let own = heading_vector(d.heading + PI + 2.0 * u * x) * (sign * self.offset);
+        single + own - self.offset_mean
+    }
 }
 
 #[cfg(test)]

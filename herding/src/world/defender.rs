@@ -10,12 +10,12 @@
 use std::collections::VecDeque;
 
 use crate::formation::{Deployment, Formation, FormationRate};
-use crate::geometry::Disk;
 use crate::math::Vec2;
 use crate::metrics::mean_formation;
 use crate::negotiation::{EstimateMessage, within_comm_radius};
 
 use super::phase::Phase;
+use super::shared_work::SharedWork;
 use super::stages::{self, DefenderStrategy, GuidingShape, MissionContext, Observation};
 
 /// What defender i decided at step k after negotiating.
@@ -85,6 +85,24 @@ impl DefenderStage {
         proposed: FormationRate,
         ctx: &MissionContext,
     ) -> EstimateMessage {
+        let defenders = &observation.defenders;
+        let neighbour_count =
+            stages::estimate_message(self.index, &self.theta, defenders, ctx.model.comm_radius).neighbour_count;
+        self.decide_in_team(observation, proposed, neighbour_count, ctx, &mut SharedWork::default())
+    }
+
+    /// As [`decide_with`](Self::decide_with) inside a team that shares its work
+    /// ([`SharedWork`], one per step) and knows d_i, this defender's `neighbour_count`
+    /// within r_com by the observed positions ([`crate::negotiation::neighbour_table`]); the same message and
+    /// the same pending values to the last bit.
+    pub fn decide_in_team(
+        &mut self,
+        observation: &Observation,
+        proposed: FormationRate,
+        neighbour_count: usize,
+        ctx: &MissionContext,
+        shared: &mut SharedWork,
+    ) -> EstimateMessage {
         match (self.last_phase, observation.phase) {
             (Phase::Defending, Phase::Guiding) => {
                 self.guiding = Some(GuidingShape::frozen(observation.swarm.radius));
@@ -93,22 +111,14 @@ impl DefenderStage {
             _ => {}
         }
         self.last_phase = observation.phase;
-        let n = ctx.team_size;
-        let radius = observation.swarm.radius;
-        let before = stages::deployment_of(&self.theta, radius, self.guiding.as_ref(), n, &ctx.model);
-        let rate = match observation.phase {
-            Phase::Defending => ctx.model.action_bounds.clip(proposed),
-            Phase::Guiding => {
-                let destination = match self.guiding.and_then(|g| g.reopened) {
-                    Some(reopening) => Disk { centre: reopening.meet, radius: ctx.safe.radius },
-                    None => ctx.safe,
-                };
-                stages::guiding_rate(&self.theta, &before, &observation.swarm, &destination, ctx)
-            }
+        let (before, guiding_rate) = shared.before(&self.theta, self.guiding.as_ref(), observation, ctx);
+        let rate = match (observation.phase, guiding_rate) {
+            (Phase::Guiding, Some(rate)) => rate,
+            _ => ctx.model.action_bounds.clip(proposed),
         };
-        let message = stages::estimate_message(self.index, &self.theta, &observation.defenders, ctx.model.comm_radius);
-        self.pending = Some(Pending { rate, before, swarm_radius: radius, neighbour_count: message.neighbour_count });
-        message
+        let swarm_radius = observation.swarm.radius;
+        self.pending = Some(Pending { rate, before, swarm_radius, neighbour_count });
+        EstimateMessage { sender: self.index, theta: self.theta, neighbour_count }
     }
 
     /// Re-opens this defender's guiding loop toward a later swarm, or closes it again
@@ -122,10 +132,21 @@ impl DefenderStage {
     /// Step k, second half: θ_i(k+1) from the messages that arrived (only those of
     /// neighbours within r_com; the caller drops lost ones), then the slot target.
     pub fn negotiate(&mut self, received: &[EstimateMessage], ctx: &MissionContext) -> DefenderDecision {
+        self.negotiate_in_team(received, ctx, &mut SharedWork::default())
+    }
+
+    /// As [`negotiate`](Self::negotiate) inside a team that shares its work
+    /// ([`SharedWork`], the step's one); the same decision to the last bit.
+    pub fn negotiate_in_team(
+        &mut self,
+        received: &[EstimateMessage],
+        ctx: &MissionContext,
+        shared: &mut SharedWork,
+    ) -> DefenderDecision {
         let p = self.pending.take().expect("DefenderStage::negotiate before decide");
         let next = stages::next_estimate(&self.theta, &p.rate, p.neighbour_count, received, ctx);
-        let after = stages::deployment_of(&next, p.swarm_radius, self.guiding.as_ref(), ctx.team_size, &ctx.model);
-        let (slot, slot_velocity) = stages::slot_target(self.index, &p.before, &after, ctx);
+        let after = shared.deployment_after(&next, p.swarm_radius, self.guiding.as_ref(), ctx);
+        let (slot, slot_velocity) = shared.slot_target(self.index, &p.before, &after, ctx);
         self.theta = next;
         DefenderDecision { defender: self.index, slot, slot_velocity, rate: p.rate, theta_next: next }
     }
@@ -338,5 +359,43 @@ mod tests {
         let heard: Vec<usize> =
             received_by(0, &messages, &observed, 5.0, |from| from != 2).iter().map(|m| m.sender).collect();
         assert_eq!(heard, vec![1], "a lost packet removes its sender");
+    }
+
+    #[test]
+    fn a_team_sharing_its_work_decides_what_each_defender_decides_alone() {
+        let (ctx, theta, defenders) = mission();
+        let n = defenders.len();
+        let other = Formation { chord: theta.chord + 0.3, heading: theta.heading - 0.2, ..theta };
+        // Runs of one estimate, another, and the first again (the work is shared only
+        // with the defender before).
+        let thetas: Vec<Formation> = (0..n).map(|i| if (3..5).contains(&i) { other } else { theta }).collect();
+        let mut alone: Vec<DefenderStage> = thetas.iter().enumerate().map(|(i, &t)| DefenderStage::new(i, t)).collect();
+        let mut team = alone.clone();
+        let bits = |x: &dyn std::fmt::Debug| format!("{x:?}");
+        for (step, phase) in
+            [Phase::Defending, Phase::Guiding, Phase::Guiding, Phase::Defending].into_iter().enumerate()
+        {
+            let observed = observation(&defenders, phase);
+            let neighbours = crate::negotiation::neighbour_table(
+                &defenders.iter().map(|d| d.position).collect::<Vec<_>>(),
+                ctx.model.comm_radius,
+            );
+            let mut shared = SharedWork::default();
+            let mut sent = Vec::new();
+            for (a, t) in alone.iter_mut().zip(&mut team) {
+                let by_itself = a.decide_with(&observed, fast(), &ctx);
+                let in_team = t.decide_in_team(&observed, fast(), neighbours[t.index].len(), &ctx, &mut shared);
+                assert_eq!(bits(&by_itself), bits(&in_team), "step {step}, defender {}: message", a.index);
+                sent.push(by_itself);
+            }
+            for (a, t) in alone.iter_mut().zip(&mut team) {
+                let received = received_by(a.index, &sent, &observed, ctx.model.comm_radius, |_| true);
+                let by_itself = a.negotiate(&received, &ctx);
+                let in_team = t.negotiate_in_team(&received, &ctx, &mut shared);
+                assert_eq!(bits(&by_itself), bits(&in_team), "step {step}, defender {}: decision", a.index);
+            }
+            assert_eq!(bits(&alone), bits(&team), "step {step}: the stages");
+        }
+        assert_ne!(alone[2].theta, alone[3].theta, "the two estimates stayed apart");
     }
 }

@@ -13,6 +13,7 @@ pub mod phase;
 pub mod record;
 pub mod sensing_stage;
 pub mod sequential;
+pub mod shared_work;
 pub mod split;
 pub mod stages;
 
@@ -31,7 +32,7 @@ use crate::dynamics::Robot;
 use crate::formation::{Formation, FormationRate};
 use crate::geometry::Disk;
 use crate::math::Vec2;
-use crate::negotiation::{EstimateMessage, neighbours_within};
+use crate::negotiation::{EstimateMessage, neighbour_table, neighbours_within};
 use crate::plant::Headings;
 use crate::scenario::{InitialState, Scenario};
 use crate::sensing::SwarmEstimate;
@@ -41,6 +42,7 @@ pub use defender::{DefenderDecision, DefenderStage, EstimateHistory, received_by
 pub use phase::{Phase, PhaseEvent, PhaseTracker};
 pub use record::{MissionSummary, MissionTally, StepInputs, StepRecord};
 pub use sensing_stage::SensingStage;
+pub use shared_work::SharedWork;
 pub use stages::{DefenderStrategy, GuidingShape, LinkDelivery, MissionContext, Observation, PerfectLinks, Reopening};
 
 /// How a mission ended.
@@ -428,22 +430,28 @@ impl World {
             Phase::Defending => strategy.decide_team(observation, &self.estimates()),
             Phase::Guiding => vec![FormationRate::default(); self.defender_stages.len()],
         };
+        // Every defender is here (no crashes), defender i at index i.
+        let positions: Vec<Vec2> = observation.defenders.iter().map(|d| d.position).collect();
+        let neighbours = neighbour_table(&positions, ctx.model.comm_radius);
+        let mut shared = SharedWork::default();
+        debug_assert!(self.defender_stages.iter().enumerate().all(|(k, d)| d.index == k));
         let messages: Vec<EstimateMessage> = self
             .defender_stages
             .iter_mut()
             .zip(proposed)
-            .map(|(d, rate)| d.decide_with(observation, rate, ctx))
+            .map(|(d, rate)| d.decide_in_team(observation, rate, neighbours[d.index].len(), ctx, &mut shared))
             .collect();
         let step = self.step;
+        let mut received = Vec::with_capacity(messages.len());
         let decisions: Vec<DefenderDecision> = self
             .defender_stages
             .iter_mut()
             .map(|d| {
                 let i = d.index;
-                let received = received_by(i, &messages, observation, ctx.model.comm_radius, |from| {
-                    links.delivered(step, from, i)
-                });
-                d.negotiate(&received, ctx)
+                // What `received_by` gives: the neighbours' messages, in index order, whose link delivered.
+                received.clear();
+                received.extend(neighbours[i].iter().filter(|&&j| links.delivered(step, j, i)).map(|&j| messages[j]));
+                d.negotiate_in_team(&received, ctx, &mut shared)
             })
             .collect();
         TeamDecisions {

@@ -16,7 +16,7 @@ use crate::attackers::{AttackerInputs, AttackerParams, Barrier, attacker_command
 use crate::connectivity::ProtectedGraph;
 use crate::control::{ControlInputs, ControlTerms, team_control_terms};
 use crate::dynamics::{Limits, Robot};
-use crate::formation::slots::{layer_offset, slot};
+use crate::formation::slots::{SlotFrame, layer_offset};
 use crate::formation::transfer::deploy;
 use crate::formation::{Deployment, Formation, FormationRate};
 use crate::geometry::{Disk, segments_intersect};
@@ -218,6 +218,15 @@ pub fn deployment_of(
     }
 }
 
+/// Where the guiding loop is guided: the safe area, or while re-opened toward a later
+/// swarm ([`Reopening`]) a disk of the safe area's radius at the meeting point.
+pub fn guiding_destination(guiding: Option<&GuidingShape>, ctx: &MissionContext) -> Disk {
+    match guiding.and_then(|g| g.reopened) {
+        Some(reopening) => Disk { centre: reopening.meet, radius: ctx.safe.radius },
+        None => ctx.safe,
+    }
+}
+
 /// The guiding-phase rate of defender i (SPEC.md §9): π_i = (R(−φ_i) v_VO, 0, 0, 0), the
 /// loop guided toward `destination` (the safe area; a later swarm's centre while
 /// re-opened toward it, [`Reopening`]).
@@ -269,8 +278,14 @@ pub fn next_estimate(
 pub fn slot_target(i: usize, before: &Deployment, after: &Deployment, ctx: &MissionContext) -> (Vec2, Vec2) {
     let n = ctx.team_size;
     let spacing = ctx.model.slot_spacing;
-    let p_before = slot(before, n, i, spacing);
-    let p_after = slot(after, n, i, spacing);
+    slot_target_in(i, &SlotFrame::of(before, n, spacing), &SlotFrame::of(after, n, spacing), ctx)
+}
+
+/// [`slot_target`] with the two deployments' slot frames already made (a team whose
+/// defenders share their deployments makes them once).
+pub fn slot_target_in(i: usize, before: &SlotFrame, after: &SlotFrame, ctx: &MissionContext) -> (Vec2, Vec2) {
+    let p_before = before.slot(i);
+    let p_after = after.slot(i);
     let v = clip_norm((p_after - p_before) / ctx.model.dt, ctx.defender_limits.v_max);
     (p_after, v)
 }

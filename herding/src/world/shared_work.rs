@@ -1,0 +1,153 @@
+//! What the defenders of one in-process team compute alike in a step, computed once.
+//!
+//! A defender's deployment, its guiding-phase rate and its slot frames are pure functions
+//! of its estimate θ_i, its guiding shape and the step's observation. A team that
+//! negotiates without faults from equal start estimates holds one θ for every defender
+//! (each consensus difference is exactly zero), so at N = 50 the World used to evaluate the
+//! same transfer, the same 360-candidate velocity obstacle and the same slot sines and
+//! cosines 50 times a step. [`SharedWork`] keeps the last defender's inputs and results and
+//! gives them to the next defender whose inputs are the same to the last bit; any other
+//! defender computes its own. The results are therefore exactly those each defender
+//! computes alone, as it does in its process of the constellation.
+
+use crate::formation::slots::SlotFrame;
+use crate::formation::{Deployment, Formation, FormationRate};
+use crate::math::Real;
+
+use super::phase::Phase;
+use super::stages::{self, GuidingShape, MissionContext, Observation};
+
+/// The inputs of one defender's deployment ([`stages::deployment_of`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct DeploymentInputs {
+    theta: Formation,
+    swarm_radius: Real,
+    guiding: Option<GuidingShape>,
+}
+
+impl DeploymentInputs {
+    /// The numbers that decide the deployment, as bits (a `None` guiding shape and a
+    /// `None` re-opening are told apart by a flag).
+    fn bits(&self) -> [u64; 13] {
+        let mut bits = [0u64; 13];
+        for (b, v) in bits.iter_mut().zip(self.theta.to_array()) {
+            *b = v.to_bits();
+        }
+        bits[5] = self.swarm_radius.to_bits();
+        if let Some(shape) = self.guiding {
+            bits[6] = 1;
+            bits[7] = shape.swarm_radius.to_bits();
+            if let Some(r) = shape.reopened {
+                bits[8] = 1 + r.gap.to_bits().rotate_left(1);
+                bits[9] = r.toward.x.to_bits();
+                bits[10] = r.toward.y.to_bits();
+                bits[11] = r.meet.x.to_bits();
+                bits[12] = r.meet.y.to_bits();
+            }
+        }
+        bits
+    }
+
+    fn deployment(&self, ctx: &MissionContext) -> Deployment {
+        stages::deployment_of(&self.theta, self.swarm_radius, self.guiding.as_ref(), ctx.team_size, &ctx.model)
+    }
+}
+
+/// One remembered result and the bits of the inputs it was computed from.
+#[derive(Clone, Copy, Debug)]
+struct Remembered<T> {
+    inputs: [u64; 13],
+    value: T,
+}
+
+/// The work a team's defenders share within one step (one observation): make one per
+/// step, pass it to every defender's [`decide_in_team`](super::DefenderStage::decide_in_team)
+/// and then to every [`negotiate_in_team`](super::DefenderStage::negotiate_in_team).
+#[derive(Clone, Debug, Default)]
+pub struct SharedWork {
+    /// The deployment of θ_i(k), and its guiding rate in the guiding phase.
+    before: Option<Remembered<(Deployment, Option<FormationRate>)>>,
+    /// The deployment of θ_i(k+1).
+    after: Option<Remembered<Deployment>>,
+    /// The slot frames of the latest two deployments asked for.
+    frames: Vec<SlotFrame>,
+}
+
+impl SharedWork {
+    /// The deployment of θ_i(k) ([`stages::deployment_of`] with the observed swarm
+    /// radius) and, in the guiding phase, the guiding rate for it ([`stages::guiding_rate`]
+    /// toward [`stages::guiding_destination`]).
+    pub fn before(
+        &mut self,
+        theta: &Formation,
+        guiding: Option<&GuidingShape>,
+        observation: &Observation,
+        ctx: &MissionContext,
+    ) -> (Deployment, Option<FormationRate>) {
+        let inputs =
+            DeploymentInputs { theta: *theta, swarm_radius: observation.swarm.radius, guiding: guiding.copied() };
+        let bits = inputs.bits();
+        let guiding_phase = observation.phase == Phase::Guiding;
+        if let Some(r) = self.before.filter(|r| r.inputs == bits && r.value.1.is_some() == guiding_phase) {
+            return r.value;
+        }
+        let deployment = inputs.deployment(ctx);
+        let rate = guiding_phase.then(|| {
+            let destination = stages::guiding_destination(guiding, ctx);
+            stages::guiding_rate(theta, &deployment, &observation.swarm, &destination, ctx)
+        });
+        self.before = Some(Remembered { inputs: bits, value: (deployment, rate) });
+        (deployment, rate)
+    }
+
+    /// The deployment of θ_i(k+1) ([`stages::deployment_of`]).
+    pub fn deployment_after(
+        &mut self,
+        theta: &Formation,
+        swarm_radius: Real,
+        guiding: Option<&GuidingShape>,
+        ctx: &MissionContext,
+    ) -> Deployment {
+        let inputs = DeploymentInputs { theta: *theta, swarm_radius, guiding: guiding.copied() };
+        let bits = inputs.bits();
+        match self.after {
+            Some(r) if r.inputs == bits => r.value,
+            _ => {
+                let deployment = inputs.deployment(ctx);
+                self.after = Some(Remembered { inputs: bits, value: deployment });
+                deployment
+            }
+        }
+    }
+
+    /// Defender i's slot and slot velocity ([`stages::slot_target`]).
+    pub fn slot_target(
+        &mut self,
+        i: usize,
+        before: &Deployment,
+        after: &Deployment,
+        ctx: &MissionContext,
+    ) -> (crate::math::Vec2, crate::math::Vec2) {
+        let before = self.frame(before, ctx);
+        let after = self.frame(after, ctx);
+        stages::slot_target_in(i, &before, &after, ctx)
+    }
+
+    /// The slot frame of `deployment`, made once for the latest two deployments asked.
+    fn frame(&mut self, deployment: &Deployment, ctx: &MissionContext) -> SlotFrame {
+        let same = |f: &SlotFrame| deployment_bits(f.deployment()) == deployment_bits(deployment);
+        if let Some(frame) = self.frames.iter().find(|f| same(f)) {
+            return *frame;
+        }
+        let frame = SlotFrame::of(deployment, ctx.team_size, ctx.model.slot_spacing);
+        if self.frames.len() == 2 {
+            self.frames.remove(0);
+        }
+        self.frames.push(frame);
+        frame
+    }
+}
+
+fn deployment_bits(d: &Deployment) -> [u64; 5] {
+    [d.centroid.x, d.centroid.y, d.heading, d.chord, d.opening].map(Real::to_bits)
+}
