@@ -116,9 +116,10 @@ pub fn team_control_terms(inputs: &ControlInputs<'_>, gains: &ControlGains) -> V
     (0..inputs.defenders.len()).map(|i| terms_with(i, inputs, gains, &mut solutions)).collect()
 }
 
-/// The cliques of one step already solved, by their member bitset: None for one whose λ2
-/// provably reaches δ2 (it contributes zero).
-type CliqueSolutions = HashMap<u64, Option<CliqueConnectivity>, BuildHasherDefault<BitsetHasher>>;
+/// The cliques of one step already solved, by their member bitset, with the barrier's slope
+/// dg/dλ at their λ2 (the same for every member): None for one whose λ2 provably reaches
+/// δ2 (it contributes zero).
+type CliqueSolutions = HashMap<u64, Option<(CliqueConnectivity, Real)>, BuildHasherDefault<BitsetHasher>>;
 
 /// A hasher for member bitsets: one multiplication (Fibonacci hashing). The map is only
 /// looked up, never iterated, so its hash order cannot reach a result; the default
@@ -217,12 +218,15 @@ fn connectivity_term(
                 points.push(inputs.defenders[bits.trailing_zeros() as usize].position);
                 bits &= bits - 1;
             }
-            (lambda2_lower_bound(&points, inputs.comm_radius) < gains.connectivity_ceiling)
-                .then(|| CliqueConnectivity::of(points, inputs.comm_radius))
+            (lambda2_lower_bound(&points, inputs.comm_radius) < gains.connectivity_ceiling).then(|| {
+                let solution = CliqueConnectivity::of(points, inputs.comm_radius);
+                let slope =
+                    barrier_derivative(solution.lambda2(), gains.connectivity_floor, gains.connectivity_ceiling);
+                (solution, slope)
+            })
         });
-        let Some(solution) = solution else { continue };
-        let slope = barrier_derivative(solution.lambda2(), gains.connectivity_floor, gains.connectivity_ceiling);
-        total -= gains.k_c * slope * solution.gradient(local);
+        let Some((solution, slope)) = solution else { continue };
+        total -= gains.k_c * *slope * solution.gradient(local);
     }
     total
 }

@@ -78,6 +78,7 @@ fn within_box(a: Vec2, b: Vec2, c: Vec2) -> bool {
 
 /// Whether the closed segments [p1, p2] and [q1, q2] intersect (touching endpoints and
 /// collinear overlaps count).
+#[inline]
 pub fn segments_intersect(p1: Vec2, p2: Vec2, q1: Vec2, q2: Vec2) -> bool {
     // Bounding boxes further apart than any slack of `within_box`: no intersection (the
     // common case, decided without the four orientations).
@@ -90,6 +91,12 @@ pub fn segments_intersect(p1: Vec2, p2: Vec2, q1: Vec2, q2: Vec2) -> bool {
     {
         return false;
     }
+    boxes_overlapping_segments_intersect(p1, p2, q1, q2)
+}
+
+/// [`segments_intersect`] past its bounding-box test, which most pairs do not pass (the
+/// test is inlined into the callers' loops, this part need not be).
+fn boxes_overlapping_segments_intersect(p1: Vec2, p2: Vec2, q1: Vec2, q2: Vec2) -> bool {
     let o1 = orientation(p1, p2, q1);
     let o2 = orientation(p1, p2, q2);
     let o3 = orientation(q1, q2, p1);

@@ -27,10 +27,15 @@ fn circular_mean(angles: impl Iterator<Item = Real>) -> Real {
 /// D_σ per parameter (x, y, φ, ζ, β): the mean over defenders of |θ_i − mean θ| (angles wrapped
 /// about their circular mean). All zeros for no defenders.
 pub fn consensus_error(estimates: &[Formation]) -> [Real; 5] {
+    consensus_error_about(estimates, &mean_formation(estimates))
+}
+
+/// [`consensus_error`] with the estimates' [`mean_formation`] already computed (`mean`).
+pub fn consensus_error_about(estimates: &[Formation], mean: &Formation) -> [Real; 5] {
     if estimates.is_empty() {
         return [0.0; 5];
     }
-    let mean = mean_formation(estimates).to_array();
+    let mean = mean.to_array();
     let mut sum = [0.0; 5];
     for theta in estimates {
         let t = theta.to_array();

@@ -13,7 +13,8 @@ use crate::dynamics::Robot;
 use crate::formation::{Deployment, Formation, FormationRate};
 use crate::math::{Real, Vec2};
 use crate::metrics::{
-    consensus_error, distance_to_protected, distance_to_safe, mean_formation, min_pairwise_distance, tracking_error,
+    consensus_error_about, distance_to_protected, distance_to_safe, mean_formation, min_pairwise_distance,
+    tracking_error,
 };
 use crate::non_escape::{NonEscapeInputs, non_escape_angle};
 use crate::sensing::SwarmEstimate;
@@ -109,10 +110,10 @@ impl StepRecord {
         let attackers = positions(inputs.attackers);
         let true_swarm = SwarmEstimate::exact(inputs.attackers);
         let n = ctx.team_size;
+        let mean = mean_formation(inputs.estimates);
         let nea = if n < 3 {
             0.0
         } else {
-            let mean = mean_formation(inputs.estimates);
             let deployment: Deployment = deployment_of(&mean, true_swarm.radius, None, n, &ctx.model);
             non_escape_angle(&NonEscapeInputs {
                 swarm_centre: true_swarm.centre,
@@ -128,7 +129,7 @@ impl StepRecord {
             phase: observation.phase,
             distance_to_protected: distance_to_protected(&attackers, &ctx.protected),
             distance_to_safe: distance_to_safe(true_swarm.centre, &ctx.safe),
-            consensus_error: consensus_error(inputs.estimates),
+            consensus_error: consensus_error_about(inputs.estimates, &mean),
             min_defender_distance: min_pairwise_distance(&defenders),
             tracking_error: tracking_error(&defenders, inputs.slots),
             estimated_attackers: observation.swarm.attackers.iter().map(|a| a.position).collect(),
