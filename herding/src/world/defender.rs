@@ -93,8 +93,8 @@ impl DefenderStage {
 
     /// As [`decide_with`](Self::decide_with) inside a team that shares its work
     /// ([`SharedWork`], one per step) and knows d_i, this defender's `neighbour_count`
-    /// within r_com by the observed positions ([`crate::negotiation::neighbour_table`]); the same message and
-    /// the same pending values to the last bit.
+    /// within r_com by the observed positions ([`crate::negotiation::neighbour_table`]):
+    /// the same message and the same pending values, to the last bit.
     pub fn decide_in_team(
         &mut self,
         observation: &Observation,

@@ -17,6 +17,10 @@ use crate::math::Real;
 use super::phase::Phase;
 use super::stages::{self, GuidingShape, MissionContext, Observation};
 
+/// θ (5), the swarm radius, the guiding shape's flag and radius, the re-opening's flag,
+/// gap, toward and meet (6).
+const INPUT_WORDS: usize = 14;
+
 /// The inputs of one defender's deployment ([`stages::deployment_of`]).
 #[derive(Clone, Copy, Debug, PartialEq)]
 struct DeploymentInputs {
@@ -28,8 +32,8 @@ struct DeploymentInputs {
 impl DeploymentInputs {
     /// The numbers that decide the deployment, as bits (a `None` guiding shape and a
     /// `None` re-opening are told apart by a flag).
-    fn bits(&self) -> [u64; 13] {
-        let mut bits = [0u64; 13];
+    fn bits(&self) -> [u64; INPUT_WORDS] {
+        let mut bits = [0u64; INPUT_WORDS];
         for (b, v) in bits.iter_mut().zip(self.theta.to_array()) {
             *b = v.to_bits();
         }
@@ -38,11 +42,12 @@ impl DeploymentInputs {
             bits[6] = 1;
             bits[7] = shape.swarm_radius.to_bits();
             if let Some(r) = shape.reopened {
-                bits[8] = 1 + r.gap.to_bits().rotate_left(1);
-                bits[9] = r.toward.x.to_bits();
-                bits[10] = r.toward.y.to_bits();
-                bits[11] = r.meet.x.to_bits();
-                bits[12] = r.meet.y.to_bits();
+                bits[8] = 1;
+                bits[9] = r.gap.to_bits();
+                bits[10] = r.toward.x.to_bits();
+                bits[11] = r.toward.y.to_bits();
+                bits[12] = r.meet.x.to_bits();
+                bits[13] = r.meet.y.to_bits();
             }
         }
         bits
@@ -56,7 +61,7 @@ impl DeploymentInputs {
 /// One remembered result and the bits of the inputs it was computed from.
 #[derive(Clone, Copy, Debug)]
 struct Remembered<T> {
-    inputs: [u64; 13],
+    inputs: [u64; INPUT_WORDS],
     value: T,
 }
 
