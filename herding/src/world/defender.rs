@@ -174,6 +174,22 @@ pub fn received_by(
     received
 }
 
+/// The messages defender i hears in a step without faults, from its row `neighbours` of
+/// the step's [`neighbour_table`](crate::negotiation::neighbour_table)
+/// (`messages_by_sender[j]` is defender j's message): each neighbour's message, in index
+/// order, whose link delivered. Measured on the observed positions, the row gives what
+/// [`received_by`] gives, without measuring a pair again; the messages go into `received`
+/// (cleared first), so that a team step reuses one buffer.
+pub fn received_from(
+    neighbours: &[usize],
+    messages_by_sender: &[EstimateMessage],
+    mut delivered: impl FnMut(usize) -> bool,
+    received: &mut Vec<EstimateMessage>,
+) {
+    received.clear();
+    received.extend(neighbours.iter().filter(|&&j| delivered(j)).map(|&j| messages_by_sender[j]));
+}
+
 /// The θ_i a restarted defender rejoins with: the mean of the estimates its neighbours
 /// sent at the step it rejoins ([`mean_formation`]), or θ_i(0) if none arrived.
 pub fn rejoin_estimate(arrived: &[EstimateMessage], initial: Formation) -> Formation {
@@ -359,6 +375,31 @@ mod tests {
         let heard: Vec<usize> =
             received_by(0, &messages, &observed, 5.0, |from| from != 2).iter().map(|m| m.sender).collect();
         assert_eq!(heard, vec![1], "a lost packet removes its sender");
+    }
+
+    #[test]
+    fn a_neighbour_table_row_hears_what_the_observed_positions_hear() {
+        let (ctx, theta, _) = mission();
+        let at = |x: f64, y: f64| Robot { position: vec2(x, y), velocity: Vec2::zeros() };
+        let defenders = [at(0.0, 0.0), at(3.0, 1.0), at(4.9, 0.0), at(5.1, 0.0), at(30.0, 2.0), at(2.0, -4.0)];
+        let observed = observation(&defenders, Phase::Defending);
+        let positions: Vec<Vec2> = defenders.iter().map(|d| d.position).collect();
+        let table = crate::negotiation::neighbour_table(&positions, ctx.model.comm_radius);
+        let messages: Vec<EstimateMessage> = (0..defenders.len())
+            .map(|j| stages::estimate_message(j, &theta, &defenders, ctx.model.comm_radius))
+            .collect();
+        let senders = |m: &[EstimateMessage]| m.iter().map(|m| m.sender).collect::<Vec<_>>();
+        let mut received = vec![messages[4]]; // a stale buffer is cleared
+        for (i, row) in table.iter().enumerate() {
+            for lost in [None, Some(1), Some(2)] {
+                let delivered = |from: usize| Some(from) != lost;
+                received_from(row, &messages, delivered, &mut received);
+                let by_positions = received_by(i, &messages, &observed, ctx.model.comm_radius, delivered);
+                assert_eq!(senders(&received), senders(&by_positions), "defender {i}, lost {lost:?}");
+            }
+        }
+        received_from(&table[0], &messages, |_| true, &mut received);
+        assert_eq!(senders(&received), vec![1, 2, 5], "the test hears someone");
     }
 
     #[test]

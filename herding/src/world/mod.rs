@@ -38,7 +38,7 @@ use crate::scenario::{InitialState, Scenario};
 use crate::sensing::SwarmEstimate;
 
 pub use crash::DefenderCrashes;
-pub use defender::{DefenderDecision, DefenderStage, EstimateHistory, received_by, rejoin_estimate};
+pub use defender::{DefenderDecision, DefenderStage, EstimateHistory, received_by, received_from, rejoin_estimate};
 pub use phase::{Phase, PhaseEvent, PhaseTracker};
 pub use record::{MissionSummary, MissionTally, StepInputs, StepRecord};
 pub use sensing_stage::SensingStage;
@@ -448,9 +448,7 @@ impl World {
             .iter_mut()
             .map(|d| {
                 let i = d.index;
-                // What `received_by` gives: the neighbours' messages, in index order, whose link delivered.
-                received.clear();
-                received.extend(neighbours[i].iter().filter(|&&j| links.delivered(step, j, i)).map(|&j| messages[j]));
+                received_from(&neighbours[i], &messages, |j| links.delivered(step, j, i), &mut received);
                 d.negotiate_in_team(&received, ctx, &mut shared)
             })
             .collect();

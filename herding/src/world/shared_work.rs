@@ -22,7 +22,7 @@ use super::stages::{self, GuidingShape, MissionContext, Observation};
 const INPUT_WORDS: usize = 14;
 
 /// The inputs of one defender's deployment ([`stages::deployment_of`]).
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug)]
 struct DeploymentInputs {
     theta: Formation,
     swarm_radius: Real,
@@ -74,8 +74,10 @@ pub struct SharedWork {
     before: Option<Remembered<(Deployment, Option<FormationRate>)>>,
     /// The deployment of θ_i(k+1).
     after: Option<Remembered<Deployment>>,
-    /// The slot frames of the latest two deployments asked for.
-    frames: Vec<SlotFrame>,
+    /// The slot frames of the latest two deployments asked for (θ_i(k)'s and θ_i(k+1)'s).
+    frames: [Option<SlotFrame>; 2],
+    /// Which of `frames` a new frame replaces: the one asked for first.
+    oldest_frame: usize,
 }
 
 impl SharedWork {
@@ -141,14 +143,12 @@ impl SharedWork {
     /// The slot frame of `deployment`, made once for the latest two deployments asked.
     fn frame(&mut self, deployment: &Deployment, ctx: &MissionContext) -> SlotFrame {
         let same = |f: &SlotFrame| deployment_bits(f.deployment()) == deployment_bits(deployment);
-        if let Some(frame) = self.frames.iter().find(|f| same(f)) {
+        if let Some(frame) = self.frames.iter().flatten().find(|f| same(f)) {
             return *frame;
         }
         let frame = SlotFrame::of(deployment, ctx.team_size, ctx.model.slot_spacing);
-        if self.frames.len() == 2 {
-            self.frames.remove(0);
-        }
-        self.frames.push(frame);
+        self.frames[self.oldest_frame] = Some(frame);
+        self.oldest_frame = 1 - self.oldest_frame;
         frame
     }
 }
