@@ -8,8 +8,9 @@
 //! n_ij is the unit vector from j to i (e(2π i/N) when r_ij < 1e-6); for an obstacle d_o is
 //! the distance to its surface and n_o its outward normal at the nearest surface point;
 //! Q_i are the maximal cliques of the protected graph containing i. |u_a| and |u_c| are each
-//! saturated at u_d. A clique whose λ2 provably reaches δ2 (λ2 >= |C| min a_ij for a complete
-//! weighted graph) contributes exactly zero and skips its eigen-solve.
+//! saturated at u_d. A clique whose λ2 provably reaches δ2 contributes exactly zero and skips
+//! its eigen-solve: first by λ2 >= |C| min a_ij (a complete weighted graph), then by
+//! Gershgorin's bound ([`algebraic_connectivity_lower_bound`]).
 
 use serde::{Deserialize, Serialize};
 
@@ -18,7 +19,7 @@ use std::f64::consts::PI;
 use std::hash::{BuildHasherDefault, Hasher};
 
 use crate::attackers::kernel_derivative;
-use crate::connectivity::fiedler::{CliqueConnectivity, edge_weight};
+use crate::connectivity::fiedler::{CliqueConnectivity, algebraic_connectivity_lower_bound, edge_weight};
 use crate::connectivity::{ProtectedGraph, barrier_derivative};
 use crate::dynamics::Robot;
 use crate::geometry::Disk;
@@ -96,7 +97,8 @@ pub struct ControlInputs<'a> {
     pub slot_velocities: &'a [Vec2],
     /// Circular obstacles.
     pub obstacles: &'a [Disk],
-    /// The protected graph, already updated for this step.
+    /// The protected graph, already updated for this step from `defenders`' positions
+    /// (its edges also tell u_a which defenders can be within r_hi).
     pub graph: &'a ProtectedGraph,
     /// r_com, m.
     pub comm_radius: Real,
@@ -112,7 +114,7 @@ pub fn control_terms(i: usize, inputs: &ControlInputs<'_>, gains: &ControlGains)
 /// u_f, u_a and u_c for every defender, in index order: what [`control_terms`] gives for
 /// each, with each clique's eigen-problem solved once for all its members.
 pub fn team_control_terms(inputs: &ControlInputs<'_>, gains: &ControlGains) -> Vec<ControlTerms> {
-    let mut solutions = CliqueSolutions::default();
+    let mut solutions = CliqueSolutions::with_capacity_and_hasher(2 * inputs.defenders.len(), Default::default());
     (0..inputs.defenders.len()).map(|i| terms_with(i, inputs, gains, &mut solutions)).collect()
 }
 
@@ -168,20 +170,29 @@ fn avoidance_term(i: usize, inputs: &ControlInputs<'_>, gains: &ControlGains) ->
     // starts at +0 and never becomes −0), so a neighbour beyond both r_hi and r_com is
     // skipped by the squared distance, without the square root.
     let reach = inputs.comm_radius.min(gains.avoid_outer);
-    for (j, other) in inputs.defenders.iter().enumerate() {
-        if j == i {
-            continue;
-        }
-        let away = me - other.position;
+    let mut repel_from = |j: usize| {
+        let away = me - inputs.defenders[j].position;
         if clearly_beyond(away.norm_squared(), reach) {
-            continue;
+            return;
         }
         let r = away.norm();
         if r > inputs.comm_radius {
-            continue;
+            return;
         }
         let direction = if r < COINCIDENT { fallback() } else { away / r };
         total += repulsion(r) * direction;
+    };
+    // Every pair within r_hi is a protected edge when the graph's entering radius reaches
+    // r_hi (by default 4 m against 0.8 m): then only i's edges are visited, in index order.
+    let n = inputs.defenders.len();
+    if inputs.graph.len() == n && i < n && inputs.graph.enter_radius() >= reach {
+        let mut edges = inputs.graph.adjacency()[i];
+        while edges != 0 {
+            repel_from(edges.trailing_zeros() as usize);
+            edges &= edges - 1;
+        }
+    } else {
+        (0..n).filter(|&j| j != i).for_each(repel_from);
     }
     for obstacle in inputs.obstacles {
         let away = me - obstacle.centre;
@@ -218,17 +229,29 @@ fn connectivity_term(
                 points.push(inputs.defenders[bits.trailing_zeros() as usize].position);
                 bits &= bits - 1;
             }
-            (lambda2_lower_bound(&points, inputs.comm_radius) < gains.connectivity_ceiling).then(|| {
-                let solution = CliqueConnectivity::of(points, inputs.comm_radius);
-                let slope =
-                    barrier_derivative(solution.lambda2(), gains.connectivity_floor, gains.connectivity_ceiling);
-                (solution, slope)
-            })
+            if lambda2_lower_bound(&points, inputs.comm_radius) >= gains.connectivity_ceiling
+                || clearly_reaches_ceiling(algebraic_connectivity_lower_bound(&points, inputs.comm_radius), gains)
+            {
+                return None;
+            }
+            let solution = CliqueConnectivity::of(points, inputs.comm_radius);
+            let slope = barrier_derivative(solution.lambda2(), gains.connectivity_floor, gains.connectivity_ceiling);
+            // A zero slope times a finite gradient is ±0, and subtracting ±0 from a total
+            // that started at +0 leaves it as it is: the clique is skipped like one the
+            // bounds rule out.
+            (slope != 0.0).then_some((solution, slope))
         });
         let Some((solution, slope)) = solution else { continue };
         total -= gains.k_c * *slope * solution.gradient(local);
     }
     total
+}
+
+/// Whether a lower bound on a clique's λ2 is clearly at or above δ2, where the barrier's
+/// slope is zero: by more than any rounding of the eigen-solve's λ2 (its matrix has norm
+/// below 2|C| + 1 <= 129).
+fn clearly_reaches_ceiling(lower_bound: Real, gains: &ControlGains) -> bool {
+    lower_bound >= gains.connectivity_ceiling + 1e-9
 }
 
 /// |C| min_ij a_ij <= λ2 of the complete weighted graph on `points` (L >= min a · L(K_n),
@@ -453,5 +476,81 @@ mod tests {
             }
         }
         assert!((active as Real) <= 0.01 * configurations as Real, "{active} of {configurations}");
+    }
+
+    #[test]
+    fn the_avoidance_through_the_graph_edges_is_the_one_over_every_defender() {
+        let mut rng = ChaCha8Rng::seed_from_u64(31);
+        for trial in 0..50 {
+            // Crowded teams, pairs closer than r_hi = 0.8 m among them.
+            let n = 2 + trial % 30;
+            let positions: Vec<Vec2> =
+                (0..n).map(|_| vec2(rng.random_range(0.0..4.0), rng.random_range(0.0..3.0))).collect();
+            let mut team = Team::at(&positions);
+            let through_edges: Vec<Vec2> = (0..n).map(|i| team.terms(i, 1e9).avoidance).collect();
+            team.graph = ProtectedGraph::default(); // no graph: every defender is visited
+            let over_everyone: Vec<Vec2> = (0..n).map(|i| team.terms(i, 1e9).avoidance).collect();
+            let bits = |v: &[Vec2]| v.iter().map(|u| (u.x.to_bits(), u.y.to_bits())).collect::<Vec<_>>();
+            assert_eq!(bits(&through_edges), bits(&over_everyone), "trial {trial}");
+            if trial == 20 {
+                assert!(over_everyone.iter().filter(|u| u.norm() > 0.0).count() > 5, "the team repels");
+            }
+        }
+    }
+
+    #[test]
+    fn skipping_the_cliques_that_reach_the_ceiling_changes_no_bit_of_u_c() {
+        let gains = ControlGains::default();
+        // u_c summed over every clique of two or more, each solved, without any skip.
+        // Cliques seen: skipped by the widest edge, by the circle bound, and solved with a
+        // zero and a non-zero slope.
+        let mut seen = [0; 4];
+        let mut every_clique_solved = |team: &Team, i: usize| {
+            let mut total = Vec2::zeros();
+            for &clique in team.graph.cliques_containing(i).iter().filter(|c| c.count_ones() >= 2) {
+                let members: Vec<usize> = (0..team.robots.len()).filter(|&j| clique & (1 << j) != 0).collect();
+                let local = members.iter().position(|&j| j == i).expect("i is a member");
+                let points: Vec<Vec2> = members.iter().map(|&j| team.robots[j].position).collect();
+                let kind = if lambda2_lower_bound(&points, R_COM) >= gains.connectivity_ceiling {
+                    0
+                } else if clearly_reaches_ceiling(algebraic_connectivity_lower_bound(&points, R_COM), &gains) {
+                    1
+                } else {
+                    2
+                };
+                let solution = CliqueConnectivity::of(points, R_COM);
+                let slope =
+                    barrier_derivative(solution.lambda2(), gains.connectivity_floor, gains.connectivity_ceiling);
+                total -= gains.k_c * slope * solution.gradient(local);
+                seen[kind + usize::from(kind == 2 && slope != 0.0)] += 1;
+            }
+            clip_norm(total, 1e9)
+        };
+        let mut rng = ChaCha8Rng::seed_from_u64(37);
+        for trial in 0..200 {
+            // Edges entered along a line of defenders, then stretched: the hysteresis keeps
+            // them up to r_com, so some cliques fall below δ2 and most stay above.
+            let n = 3 + trial % 20;
+            let length = [8.0, 2.5 * n as Real][trial % 2];
+            let compact: Vec<Vec2> =
+                (0..n).map(|_| vec2(rng.random_range(0.0..length), rng.random_range(0.0..1.5))).collect();
+            let mut team = Team::at(&compact);
+            let stretch = rng.random_range(1.0..1.25);
+            for (robot, p) in team.robots.iter_mut().zip(&compact) {
+                robot.position = p * stretch;
+            }
+            let stretched: Vec<Vec2> = team.robots.iter().map(|r| r.position).collect();
+            team.graph.update(&stretched, R_COM, 0.8);
+            for i in 0..n {
+                let expected = every_clique_solved(&team, i);
+                let u = team.terms(i, 1e9).connectivity;
+                assert_eq!(
+                    (u.x.to_bits(), u.y.to_bits()),
+                    (expected.x.to_bits(), expected.y.to_bits()),
+                    "trial {trial}, {i}"
+                );
+            }
+        }
+        assert!(seen.iter().all(|&count| count >= 5), "cliques seen of each kind: {seen:?}");
     }
 }

@@ -12,21 +12,21 @@
 /// (`vertex >= adjacency.len()` or `vertex >= 64`) yields no clique.
 pub fn maximal_cliques_containing(vertex: usize, adjacency: &[u64]) -> Vec<u64> {
     let mut cliques = Vec::new();
-    if vertex >= adjacency.len() || vertex >= 64 {
-        return cliques;
+    if vertex < adjacency.len() {
+        Neighbourhoods::of(adjacency).maximal_cliques_containing(vertex, &mut cliques);
     }
-    let graph = Neighbourhoods::of(adjacency);
-    graph.expand(1u64 << vertex, graph.neighbours(vertex), 0, &mut cliques);
     cliques
 }
 
-/// The adjacency bitsets with self-loops and vertices outside the graph masked out.
-struct Neighbourhoods {
+/// The adjacency bitsets with self-loops and vertices outside the graph masked out: made
+/// once for the searches from several vertices of one graph.
+pub struct Neighbourhoods {
     masked: [u64; 64],
 }
 
 impl Neighbourhoods {
-    fn of(adjacency: &[u64]) -> Self {
+    /// The graph of `adjacency` (`adjacency[j]` the neighbour bitset of vertex j).
+    pub fn of(adjacency: &[u64]) -> Self {
         let n = adjacency.len().min(64);
         let existing = if n == 64 { u64::MAX } else { (1u64 << n) - 1 };
         let mut masked = [0u64; 64];
@@ -34,6 +34,15 @@ impl Neighbourhoods {
             *slot = row & !(1u64 << v) & existing;
         }
         Self { masked }
+    }
+
+    /// What [`maximal_cliques_containing`] gives for `vertex`, into `cliques` (cleared
+    /// first); none for a vertex at 64 or beyond.
+    pub fn maximal_cliques_containing(&self, vertex: usize, cliques: &mut Vec<u64>) {
+        cliques.clear();
+        if vertex < 64 {
+            self.expand(1u64 << vertex, self.neighbours(vertex), 0, cliques);
+        }
     }
 
     /// N(v) without v itself.

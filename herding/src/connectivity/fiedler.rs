@@ -67,6 +67,77 @@ pub fn clique_algebraic_connectivity(points: &[Vec2], comm_radius: Real) -> Real
     }
 }
 
+/// A lower bound on λ2 of the weighted complete graph on `points`, from Gershgorin's circle
+/// theorem, for the controller to tell a clique that provably needs no eigen-solve.
+///
+/// ```text
+/// M(c) = L + c·11ᵀ has the eigenvalues n·c and λ2..λn of L, so λ_min(M) = min(n c, λ2) <= λ2;
+/// Gershgorin: λ_min(M) >= min_i [ d_i + c − Σ_{j≠i} |c − a_ij| ]   (d_i = Σ_j a_ij), any c
+/// ```
+/// Each row's bound is concave in c and linear between the weights, so their minimum is
+/// highest at one of the weights, and a binary search over the sorted weights finds it. At
+/// c = min a_ij it is n·min a_ij (the bound of a clique's widest edge); the best c is often
+/// far above that, since one long edge of a clique costs a row only that edge.
+///
+/// L grows with every weight (each edge adds a positive semi-definite term), so λ2 of
+/// smaller weights bounds λ2 from below too: the bound takes [`edge_weight_lower_bound`],
+/// which needs neither a square root nor a cosine. 0 for fewer than two points.
+pub fn algebraic_connectivity_lower_bound(points: &[Vec2], comm_radius: Real) -> Real {
+    let n = points.len();
+    if n < 2 {
+        return 0.0;
+    }
+    let mut weights = vec![0.0; n * n];
+    let mut degrees = vec![0.0; n];
+    let mut sorted = Vec::with_capacity(n * (n - 1) / 2);
+    for i in 0..n {
+        for j in (i + 1)..n {
+            let a = edge_weight_lower_bound((points[i] - points[j]).norm_squared(), comm_radius);
+            weights[i * n + j] = a;
+            weights[j * n + i] = a;
+            degrees[i] += a;
+            degrees[j] += a;
+            sorted.push(a);
+        }
+    }
+    sorted.sort_by(Real::total_cmp);
+    // Row i's bound is d_i + c − Σ_{j≠i} |c − a_ij| = d_i + 2c − Σ_j |c − a_ij| (a_ii = 0, c >= 0).
+    let bound_at = |c: Real| {
+        weights
+            .chunks_exact(n)
+            .zip(&degrees)
+            .map(|(row, degree)| degree + 2.0 * c - row.iter().map(|a| (c - a).abs()).sum::<Real>())
+            .fold(Real::INFINITY, Real::min)
+    };
+    let mut known: Vec<Option<Real>> = vec![None; sorted.len()];
+    let mut bound_at_weight = |k: usize| *known[k].get_or_insert_with(|| bound_at(sorted[k]));
+    let (mut low, mut high) = (0, sorted.len() - 1);
+    while low < high {
+        let middle = (low + high) / 2;
+        if bound_at_weight(middle) < bound_at_weight(middle + 1) {
+            low = middle + 1;
+        } else {
+            high = middle;
+        }
+    }
+    bound_at_weight(low)
+}
+
+/// A lower bound on h(r) = cos²(x), x = π r/(2 r_com), from the squared distance:
+/// cos x >= 1 − x²/2 + x⁴/24 − x⁶/720 (the cosine's series stopped after a negative term),
+/// and cos x >= 0 on [0, π/2], so h >= max(0, that)². Within 3e-4 of h on [0, r_com];
+/// 0 beyond r_com, as h.
+#[inline]
+pub fn edge_weight_lower_bound(squared_distance: Real, comm_radius: Real) -> Real {
+    if squared_distance > comm_radius * comm_radius {
+        return 0.0;
+    }
+    let x2 = squared_distance * (PI * PI / 4.0) / (comm_radius * comm_radius);
+    let cos_below = 1.0 - x2 / 2.0 * (1.0 - x2 / 12.0 * (1.0 - x2 / 30.0));
+    let cos_below = cos_below.max(0.0);
+    cos_below * cos_below
+}
+
 /// λ2 of the weighted complete graph on `points` and dλ2/dp for `points[local]`.
 pub fn clique_algebraic_connectivity_gradient(points: &[Vec2], comm_radius: Real, local: usize) -> (Real, Vec2) {
     let n = points.len();
@@ -245,5 +316,46 @@ mod tests {
         let (lambda2, gradient) = algebraic_connectivity_gradient(&[0, 1], &positions, R_COM, 2);
         assert!((lambda2 - 2.0 * edge_weight(1.0, R_COM)).abs() < 1e-12);
         assert_eq!(gradient, Vec2::zeros());
+    }
+
+    #[test]
+    fn the_circle_bound_stays_below_lambda2_and_beats_the_widest_edge() {
+        let mut rng = ChaCha8Rng::seed_from_u64(23);
+        let mut stronger = 0;
+        for trial in 0..500 {
+            let n = 2 + trial % 9;
+            // Cliques along a line of a few metres, as a formation's arc gives them.
+            let points: Vec<Vec2> =
+                (0..n).map(|_| vec2(rng.random_range(0.0..4.8), rng.random_range(-0.5..0.5))).collect();
+            let bound = algebraic_connectivity_lower_bound(&points, R_COM);
+            let lambda2 = clique_algebraic_connectivity(&points, R_COM);
+            assert!(bound <= lambda2 + 1e-12, "trial {trial}: bound {bound} above λ2 {lambda2}");
+            let mut widest: Real = 0.0;
+            for (k, p) in points.iter().enumerate() {
+                for q in &points[k + 1..] {
+                    widest = widest.max((p - q).norm());
+                }
+            }
+            // Its weights are at most 3e-4 below h.
+            let widest_edge_bound = n as Real * edge_weight(widest, R_COM);
+            assert!(bound >= widest_edge_bound - 3e-4 * n as Real, "trial {trial}: {bound} below {widest_edge_bound}");
+            if bound > 2.0 * widest_edge_bound + 0.05 {
+                stronger += 1;
+            }
+        }
+        assert!(stronger > 100, "the circle bound is much stronger on {stronger} of 500 cliques only");
+        assert_eq!(algebraic_connectivity_lower_bound(&[vec2(1.0, 2.0)], R_COM), 0.0);
+    }
+
+    #[test]
+    fn the_weight_bound_stays_below_the_weight_and_close_to_it() {
+        let mut worst: Real = 0.0;
+        for k in 0..=10_000 {
+            let r = R_COM * 1.1 * k as Real / 10_000.0;
+            let (h, below) = (edge_weight(r, R_COM), edge_weight_lower_bound(r * r, R_COM));
+            assert!(below <= h + 1e-15, "r = {r}: {below} above {h}");
+            worst = worst.max(h - below);
+        }
+        assert!(worst < 3e-4, "the bound is {worst} below h somewhere");
     }
 }

@@ -21,18 +21,20 @@ pub const MAX_GRAPH_SIZE: usize = 64;
 /// Adjacency as one u64 bitset per defender (N <= 64), kept between steps for hysteresis,
 /// with the maximal cliques through each defender.
 ///
-/// The cliques are found again only when an edge entered or left: with the hysteresis a
+/// The cliques are found again only where an edge entered or left: with the hysteresis a
 /// held formation keeps its graph for many steps, and the clique search of 50 defenders
-/// is a tenth of a world step.
+/// is a tenth of a world step. A vertex's cliques depend only on the edges among itself
+/// and its neighbours (the search from it never leaves that set), so an edge (a, b) that
+/// changed is searched again from a, b and their common neighbours only.
 #[derive(Clone, Debug, Default)]
 pub struct ProtectedGraph {
     /// Bit j of entry i is set when the edge (i, j) is protected (symmetric, no self-loops).
     adjacency: Vec<u64>,
-    /// `cliques[clique_starts[i]..clique_starts[i + 1]]`: what
-    /// [`maximal_cliques_containing`](cliques::maximal_cliques_containing) gives for i, in
-    /// its order.
-    cliques: Vec<u64>,
-    clique_starts: Vec<usize>,
+    /// `cliques[i]`: what [`maximal_cliques_containing`](cliques::maximal_cliques_containing)
+    /// gives for i, in its order.
+    cliques: Vec<Vec<u64>>,
+    /// The entering radius of the latest update, m.
+    enter_radius: Real,
 }
 
 impl PartialEq for ProtectedGraph {
@@ -53,11 +55,15 @@ impl ProtectedGraph {
     pub fn update(&mut self, positions: &[Vec2], comm_radius: Real, enter_fraction: Real) {
         let n = positions.len().min(MAX_GRAPH_SIZE);
         // Cliques found for another team size must be found again.
-        let mut changed = self.clique_starts.len() != n + 1;
+        let resized = self.cliques.len() != n;
         if self.adjacency.len() != n {
             self.adjacency = vec![0; n];
         }
+        // The vertices whose cliques an entered or left edge may change.
+        let mut touched = 0u64;
         let enter_radius = enter_fraction * comm_radius;
+        // A pair within both radii is an edge whatever it was.
+        self.enter_radius = enter_radius.min(comm_radius);
         for i in 0..n {
             for j in (i + 1)..n {
                 let squared = (positions[i] - positions[j]).norm_squared();
@@ -72,7 +78,10 @@ impl ProtectedGraph {
                     let r = squared.sqrt();
                     if r > comm_radius { false } else { edge || r <= enter_radius }
                 };
-                changed |= keep != edge;
+                if keep != edge {
+                    // Common neighbours are the same before and after: only (i, j) changed.
+                    touched |= (1 << i) | (1 << j) | (self.adjacency[i] & self.adjacency[j]);
+                }
                 if keep {
                     self.adjacency[i] |= 1 << j;
                     self.adjacency[j] |= 1 << i;
@@ -82,25 +91,33 @@ impl ProtectedGraph {
                 }
             }
         }
-        if changed {
-            self.find_cliques();
+        if resized {
+            self.cliques = vec![Vec::new(); n];
+            touched = if n == 64 { u64::MAX } else { (1 << n) - 1 };
         }
+        self.find_cliques(touched);
     }
 
-    /// The maximal cliques through every vertex, for the current edges.
-    fn find_cliques(&mut self) {
-        self.cliques.clear();
-        self.clique_starts.clear();
-        self.clique_starts.push(0);
-        for vertex in 0..self.adjacency.len() {
-            self.cliques.extend(cliques::maximal_cliques_containing(vertex, &self.adjacency));
-            self.clique_starts.push(self.cliques.len());
+    /// The maximal cliques through each vertex of `vertices` (a bitset), for the current
+    /// edges.
+    fn find_cliques(&mut self, mut vertices: u64) {
+        let graph = cliques::Neighbourhoods::of(&self.adjacency);
+        while vertices != 0 {
+            let vertex = vertices.trailing_zeros() as usize;
+            graph.maximal_cliques_containing(vertex, &mut self.cliques[vertex]);
+            vertices &= vertices - 1;
         }
     }
 
     /// Bit j of entry i is set when the edge (i, j) is protected (symmetric, no self-loops).
     pub fn adjacency(&self) -> &[u64] {
         &self.adjacency
+    }
+
+    /// The radius within which every pair is an edge after the latest update,
+    /// min(enter_fraction, 1) · r_com, m; 0 before the first.
+    pub fn enter_radius(&self) -> Real {
+        self.enter_radius
     }
 
     /// The number of defenders in the graph.
@@ -117,10 +134,7 @@ impl ProtectedGraph {
     /// [`maximal_cliques_containing`](cliques::maximal_cliques_containing); none for a
     /// vertex outside the graph.
     pub fn cliques_containing(&self, vertex: usize) -> &[u64] {
-        match (self.clique_starts.get(vertex), self.clique_starts.get(vertex + 1)) {
-            (Some(&start), Some(&end)) => &self.cliques[start..end],
-            _ => &[],
-        }
+        self.cliques.get(vertex).map_or(&[], Vec::as_slice)
     }
 
     /// Whether (i, j) is an edge.
