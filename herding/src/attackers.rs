@@ -6,7 +6,7 @@ use std::f64::consts::PI;
 use serde::{Deserialize, Serialize};
 
 use crate::dynamics::Robot;
-use crate::geometry::{Disk, box_gap_squared};
+use crate::geometry::{Disk, gap_squared_to_box};
 use crate::math::{Real, Vec2, unit};
 use crate::strings::Strings;
 
@@ -176,7 +176,8 @@ pub const OBSTACLE_BAND: (Real, Real) = (0.3, 2.0);
 /// every existing string segment, of this team and of the [`AttackerInputs::others`]; n_j, e_aa, n_obs are unit vectors away from the nearest
 /// point, attacker and obstacle. Commands are not clipped here (the plant clips them).
 pub fn attacker_commands(inputs: &AttackerInputs<'_>, params: &AttackerParams) -> Vec<Vec2> {
-    let positions = inputs.defenders;
+    let own = Barrier { defenders: inputs.defenders, strings: inputs.strings };
+    let outlines: Vec<Outline<'_>> = std::iter::once(&own).chain(inputs.others).map(Outline::of).collect();
     inputs
         .attackers
         .iter()
@@ -184,8 +185,7 @@ pub fn attacker_commands(inputs: &AttackerInputs<'_>, params: &AttackerParams) -
         .map(|(j, attacker)| {
             let p = attacker.position;
             let mut u = params.k_ap * unit(inputs.protected_centre - p);
-            let own = Barrier { defenders: positions, strings: inputs.strings };
-            if let Some(nearest) = nearest_formation_point(p, std::iter::once(&own).chain(inputs.others)) {
+            if let Some(nearest) = nearest_formation_point(p, &outlines) {
                 let away = p - nearest;
                 u += params.k_ad * kernel(away.norm(), params.r_ad_safe, params.r_ad_avo) * unit(away);
             }
@@ -203,9 +203,44 @@ pub fn attacker_commands(inputs: &AttackerInputs<'_>, params: &AttackerParams) -
         .collect()
 }
 
+/// One team's formation as every attacker of a step searches it: its defender positions,
+/// and its existing string segments with what their bounding-box test needs, made once per
+/// step instead of once per attacker.
+struct Outline<'a> {
+    defenders: &'a [Vec2],
+    segments: Vec<OutlineSegment>,
+}
+
+/// A string segment [a, b], its bounding box and |a.x| + |a.y| + |b.x| + |b.y|.
+#[derive(Clone, Copy)]
+struct OutlineSegment {
+    a: Vec2,
+    b: Vec2,
+    low: Vec2,
+    high: Vec2,
+    size: Real,
+}
+
+impl<'a> Outline<'a> {
+    fn of(team: &Barrier<'a>) -> Self {
+        let segments = team
+            .strings
+            .segments(team.defenders)
+            .map(|(a, b)| OutlineSegment {
+                a,
+                b,
+                low: Vec2::new(a.x.min(b.x), a.y.min(b.y)),
+                high: Vec2::new(a.x.max(b.x), a.y.max(b.y)),
+                size: a.x.abs() + a.y.abs() + b.x.abs() + b.y.abs(),
+            })
+            .collect();
+        Self { defenders: team.defenders, segments }
+    }
+}
+
 /// The nearest point of the formations to `p`: the defenders and the existing strings of
-/// every team.
-fn nearest_formation_point<'a>(p: Vec2, teams: impl Iterator<Item = &'a Barrier<'a>>) -> Option<Vec2> {
+/// every team, in that order.
+fn nearest_formation_point(p: Vec2, teams: &[Outline<'_>]) -> Option<Vec2> {
     let mut best: Option<(Real, Vec2)> = None;
     let consider = |best: &mut Option<(Real, Vec2)>, q: Vec2| {
         let d2 = (p - q).norm_squared();
@@ -213,28 +248,28 @@ fn nearest_formation_point<'a>(p: Vec2, teams: impl Iterator<Item = &'a Barrier<
             *best = Some((d2, q));
         }
     };
+    let p_size = 1.0 + p.x.abs() + p.y.abs();
     for team in teams {
         for &q in team.defenders {
             consider(&mut best, q);
         }
-        for (a, b) in team.strings.segments(team.defenders) {
-            if best.is_some_and(|(nearest, _)| segment_clearly_farther(p, a, b, nearest)) {
+        for s in &team.segments {
+            if best.is_some_and(|(nearest, _)| segment_clearly_farther(p, p_size, s, nearest)) {
                 continue;
             }
-            consider(&mut best, nearest_point_on_segment(p, a, b));
+            consider(&mut best, nearest_point_on_segment(p, s.a, s.b));
         }
     }
     best.map(|(_, q)| q)
 }
 
-/// Whether every point of [a, b] is clearly farther from `p` than the squared distance
-/// `than`, by the segment's bounding box: its nearest point could not be taken. The
-/// margins are wider than any rounding of that point and of its squared distance, so the
-/// choice is the one the exact comparison makes.
+/// Whether every point of segment `s` is clearly farther from `p` than the squared
+/// distance `than`, by the segment's bounding box: its nearest point could not be taken.
+/// The margin (`p_size` is 1 + |p.x| + |p.y|) is wider than any rounding of that point and
+/// of its squared distance, so the choice is the one the exact comparison makes.
 #[inline]
-fn segment_clearly_farther(p: Vec2, a: Vec2, b: Vec2, than: Real) -> bool {
-    let margin = 1e-9 * (1.0 + p.x.abs() + p.y.abs() + a.x.abs() + a.y.abs() + b.x.abs() + b.y.abs());
-    box_gap_squared(p, a, b, margin) > than * (1.0 + 1e-9)
+fn segment_clearly_farther(p: Vec2, p_size: Real, s: &OutlineSegment, than: Real) -> bool {
+    gap_squared_to_box(p, s.low, s.high, 1e-9 * (p_size + s.size)) > than * (1.0 + 1e-9)
 }
 
 /// The point of [a, b] nearest to `p` (a when a = b).
@@ -433,7 +468,7 @@ mod tests {
             // A free point, and one on (or a rounding away from) a string.
             let (a, b) = (defenders[on_segment % n], defenders[(on_segment + 1) % n]);
             for p in [vec2(free.0, free.1), a + (b - a) * along] {
-                let pruned = nearest_formation_point(p, std::iter::once(&barrier));
+                let pruned = nearest_formation_point(p, &[Outline::of(&barrier)]);
                 let exhaustive = every_formation_point_considered(p, &defenders, &strings);
                 proptest::prop_assert_eq!(pruned, exhaustive);
             }

@@ -115,8 +115,15 @@ fn boxes_overlapping_segments_intersect(p1: Vec2, p2: Vec2, q1: Vec2, q2: Vec2) 
 /// margin, for tests that must not be fooled by rounding.
 #[inline]
 pub fn box_gap_squared(p: Vec2, a: Vec2, b: Vec2, margin: Real) -> Real {
-    let dx = ((a.x.min(b.x) - p.x).max(p.x - a.x.max(b.x)) - margin).max(0.0);
-    let dy = ((a.y.min(b.y) - p.y).max(p.y - a.y.max(b.y)) - margin).max(0.0);
+    gap_squared_to_box(p, Vec2::new(a.x.min(b.x), a.y.min(b.y)), Vec2::new(a.x.max(b.x), a.y.max(b.y)), margin)
+}
+
+/// The squared distance from `p` to the box [low, high] grown by `margin` on every side
+/// (0 inside it).
+#[inline]
+pub fn gap_squared_to_box(p: Vec2, low: Vec2, high: Vec2, margin: Real) -> Real {
+    let dx = ((low.x - p.x).max(p.x - high.x) - margin).max(0.0);
+    let dy = ((low.y - p.y).max(p.y - high.y) - margin).max(0.0);
     dx * dx + dy * dy
 }
 

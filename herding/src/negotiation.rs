@@ -82,8 +82,17 @@ where
 /// [`neighbours_within`] of every defender of the team's `positions`, each pair measured
 /// once (the rule is symmetric): entry i lists i's neighbours in index order.
 pub fn neighbour_table(positions: &[Vec2], comm_radius: Real) -> Vec<Vec<usize>> {
+    let mut table = Vec::new();
+    neighbour_table_into(positions, comm_radius, &mut table);
+    table
+}
+
+/// [`neighbour_table`] into `table`, whose rows are cleared and refilled (a step after
+/// the first allocates nothing).
+pub fn neighbour_table_into(positions: &[Vec2], comm_radius: Real, table: &mut Vec<Vec<usize>>) {
     let n = positions.len();
-    let mut table: Vec<Vec<usize>> = (0..n).map(|_| Vec::with_capacity(n.saturating_sub(1))).collect();
+    table.resize_with(n, || Vec::with_capacity(n.saturating_sub(1)));
+    table.iter_mut().for_each(Vec::clear);
     for i in 0..n {
         for j in i + 1..n {
             if within_comm_radius(positions[j], positions[i], comm_radius) {
@@ -92,7 +101,6 @@ pub fn neighbour_table(positions: &[Vec2], comm_radius: Real) -> Vec<Vec<usize>>
             }
         }
     }
-    table
 }
 
 /// θ_i(k+1) for one defender from its own θ_i(k), its own rate π(s_i(k)), and the
@@ -328,10 +336,13 @@ mod tests {
     #[test]
     fn the_neighbour_table_lists_what_neighbours_within_lists() {
         let mut rng = ChaCha8Rng::seed_from_u64(11);
-        for n in [0, 1, 2, 9, 50] {
+        let mut refilled = vec![vec![7usize; 3]; 60]; // stale rows, more than any team here
+        for n in [0, 1, 2, 9, 50, 9] {
             let positions: Vec<Vec2> =
                 (0..n).map(|_| vec2(rng.random_range(-12.0..12.0), rng.random_range(-12.0..12.0))).collect();
             let table = neighbour_table(&positions, 5.0);
+            neighbour_table_into(&positions, 5.0, &mut refilled);
+            assert_eq!(refilled, table, "a refilled table of {n}");
             for (i, listed) in table.iter().enumerate() {
                 let expected: Vec<usize> = neighbours_within(i, positions.iter().copied(), 5.0).collect();
                 assert_eq!(listed, &expected, "defender {i} of {n}");

@@ -32,7 +32,7 @@ use crate::dynamics::Robot;
 use crate::formation::{Formation, FormationRate};
 use crate::geometry::Disk;
 use crate::math::Vec2;
-use crate::negotiation::{EstimateMessage, neighbour_table, neighbours_within};
+use crate::negotiation::{EstimateMessage, neighbour_table_into, neighbours_within};
 use crate::plant::Headings;
 use crate::scenario::{InitialState, Scenario};
 use crate::sensing::SwarmEstimate;
@@ -170,6 +170,9 @@ pub struct World {
     /// Each defender's latest decision: what the controller holds for one that does not
     /// decide (None before its first).
     pub last_decisions: Vec<Option<DefenderDecision>>,
+    /// Who hears whom at the latest step without faults ([`neighbour_table_into`]): kept
+    /// so that each step refills the rows instead of allocating them.
+    neighbour_rows: Vec<Vec<usize>>,
 }
 
 /// One step's decisions: the slot targets and rates the controller and the record take.
@@ -203,6 +206,7 @@ impl World {
             received_observations: vec![None; n],
             sent_estimates: None,
             last_decisions: vec![None; n],
+            neighbour_rows: Vec::new(),
             graph: ProtectedGraph::default(),
             step: 0,
             outcome: None,
@@ -432,7 +436,8 @@ impl World {
         };
         // Every defender is here (no crashes), defender i at index i.
         let positions: Vec<Vec2> = observation.defenders.iter().map(|d| d.position).collect();
-        let neighbours = neighbour_table(&positions, ctx.model.comm_radius);
+        neighbour_table_into(&positions, ctx.model.comm_radius, &mut self.neighbour_rows);
+        let neighbours = &self.neighbour_rows;
         let mut shared = SharedWork::default();
         debug_assert!(self.defender_stages.iter().enumerate().all(|(k, d)| d.index == k));
         let messages: Vec<EstimateMessage> = self

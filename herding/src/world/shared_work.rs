@@ -95,7 +95,7 @@ impl SharedWork {
             DeploymentInputs { theta: *theta, swarm_radius: observation.swarm.radius, guiding: guiding.copied() };
         let bits = inputs.bits();
         let guiding_phase = observation.phase == Phase::Guiding;
-        if let Some(r) = self.before.filter(|r| r.inputs == bits && r.value.1.is_some() == guiding_phase) {
+        if let Some(r) = self.before.filter(|r| same_bits(&r.inputs, &bits) && r.value.1.is_some() == guiding_phase) {
             return r.value;
         }
         let deployment = inputs.deployment(ctx);
@@ -118,7 +118,7 @@ impl SharedWork {
         let inputs = DeploymentInputs { theta: *theta, swarm_radius, guiding: guiding.copied() };
         let bits = inputs.bits();
         match self.after {
-            Some(r) if r.inputs == bits => r.value,
+            Some(r) if same_bits(&r.inputs, &bits) => r.value,
             _ => {
                 let deployment = inputs.deployment(ctx);
                 self.after = Some(Remembered { inputs: bits, value: deployment });
@@ -142,7 +142,7 @@ impl SharedWork {
 
     /// The slot frame of `deployment`, made once for the latest two deployments asked.
     fn frame(&mut self, deployment: &Deployment, ctx: &MissionContext) -> SlotFrame {
-        let same = |f: &SlotFrame| deployment_bits(f.deployment()) == deployment_bits(deployment);
+        let same = |f: &SlotFrame| same_bits(&deployment_bits(f.deployment()), &deployment_bits(deployment));
         if let Some(frame) = self.frames.iter().flatten().find(|f| same(f)) {
             return *frame;
         }
@@ -155,4 +155,12 @@ impl SharedWork {
 
 fn deployment_bits(d: &Deployment) -> [u64; 5] {
     [d.centroid.x, d.centroid.y, d.heading, d.chord, d.opening].map(Real::to_bits)
+}
+
+/// Whether two bit patterns are equal, by one pass of exclusive ors (which the compiler
+/// vectorises; `==` on the arrays calls the C library's memcmp, a tenth of a team's
+/// shared work at N = 50).
+#[inline]
+fn same_bits<const N: usize>(a: &[u64; N], b: &[u64; N]) -> bool {
+    a.iter().zip(b).fold(0, |differ, (x, y)| differ | (x ^ y)) == 0
 }

@@ -380,9 +380,10 @@ pub fn move_attackers(
     let before: Vec<Vec2> = attackers.iter().map(|a| a.position).collect();
     let plant = &ctx.plant;
     move_robots(plant.attacker_unicycle(), &ctx.attacker_limits, m.dt, attackers, &mut headings.attackers, &attacker_u);
+    let segments: Vec<(Vec2, Vec2)> = strings.segments(&positions).collect();
     let mut barrier_crossings = 0;
     for (a, from) in attackers.iter().zip(&before) {
-        if strings.segments(&positions).any(|(p, q)| segments_intersect(*from, a.position, p, q)) {
+        if segments.iter().any(|&(p, q)| segments_intersect(*from, a.position, p, q)) {
             barrier_crossings += 1;
         }
     }
