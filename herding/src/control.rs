@@ -19,6 +19,7 @@ use std::f64::consts::PI;
 use std::hash::{BuildHasherDefault, Hasher};
 
 use crate::attackers::kernel_derivative;
+use crate::connectivity::cliques::members;
 use crate::connectivity::fiedler::{CliqueConnectivity, algebraic_connectivity_lower_bound, edge_weight};
 use crate::connectivity::{ProtectedGraph, barrier_derivative};
 use crate::dynamics::Robot;
@@ -170,7 +171,7 @@ fn avoidance_term(i: usize, inputs: &ControlInputs<'_>, gains: &ControlGains) ->
     // starts at +0 and never becomes −0), so a neighbour beyond both r_hi and r_com is
     // skipped by the squared distance, without the square root.
     let reach = inputs.comm_radius.min(gains.avoid_outer);
-    let mut repel_from = |j: usize| {
+    let repel_from = |j: usize| {
         let away = me - inputs.defenders[j].position;
         if clearly_beyond(away.norm_squared(), reach) {
             return;
@@ -186,11 +187,7 @@ fn avoidance_term(i: usize, inputs: &ControlInputs<'_>, gains: &ControlGains) ->
     // r_hi (by default 4 m against 0.8 m): then only i's edges are visited, in index order.
     let n = inputs.defenders.len();
     if inputs.graph.len() == n && i < n && inputs.graph.enter_radius() >= reach {
-        let mut edges = inputs.graph.adjacency()[i];
-        while edges != 0 {
-            repel_from(edges.trailing_zeros() as usize);
-            edges &= edges - 1;
-        }
+        members(inputs.graph.adjacency()[i]).for_each(repel_from);
     } else {
         (0..n).filter(|&j| j != i).for_each(repel_from);
     }
@@ -223,12 +220,7 @@ fn connectivity_term(
         // The members in index order, so i's place is the number of members below it.
         let local = (clique & ((1u64 << i) - 1)).count_ones() as usize;
         let solution = solutions.entry(clique).or_insert_with(|| {
-            let mut points = Vec::with_capacity(clique.count_ones() as usize);
-            let mut bits = clique;
-            while bits != 0 {
-                points.push(inputs.defenders[bits.trailing_zeros() as usize].position);
-                bits &= bits - 1;
-            }
+            let points: Vec<Vec2> = members(clique).map(|j| inputs.defenders[j].position).collect();
             if lambda2_lower_bound(&points, inputs.comm_radius) >= gains.connectivity_ceiling
                 || clearly_reaches_ceiling(algebraic_connectivity_lower_bound(&points, inputs.comm_radius), gains)
             {

@@ -5,6 +5,24 @@
 //! pivot u ∈ P ∪ X maximising |P ∩ N(u)| and branches only on P \ N(u) (Tomita et al.).
 //! Sets are `u64` bitsets (bit j = defender j), so the graph has at most 64 vertices.
 
+/// The vertices of the bitset `set`, in increasing order.
+#[inline]
+pub fn members(mut set: u64) -> impl Iterator<Item = usize> {
+    std::iter::from_fn(move || {
+        (set != 0).then(|| {
+            let v = set.trailing_zeros() as usize;
+            set &= set - 1;
+            v
+        })
+    })
+}
+
+/// The bitset of vertices 0..n (all 64 for n >= 64).
+#[inline]
+pub fn first_vertices(n: usize) -> u64 {
+    if n >= 64 { u64::MAX } else { (1u64 << n) - 1 }
+}
+
 /// Every maximal clique (as a bitset) of the graph `adjacency` that contains `vertex`.
 ///
 /// `adjacency[j]` is the neighbour bitset of vertex j (self-loops are ignored). A vertex
@@ -27,8 +45,7 @@ pub struct Neighbourhoods {
 impl Neighbourhoods {
     /// The graph of `adjacency` (`adjacency[j]` the neighbour bitset of vertex j).
     pub fn of(adjacency: &[u64]) -> Self {
-        let n = adjacency.len().min(64);
-        let existing = if n == 64 { u64::MAX } else { (1u64 << n) - 1 };
+        let existing = first_vertices(adjacency.len());
         let mut masked = [0u64; 64];
         for (v, (slot, row)) in masked.iter_mut().zip(adjacency).enumerate() {
             *slot = row & !(1u64 << v) & existing;

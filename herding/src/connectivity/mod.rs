@@ -33,7 +33,8 @@ pub struct ProtectedGraph {
     /// `cliques[i]`: what [`maximal_cliques_containing`](cliques::maximal_cliques_containing)
     /// gives for i, in its order.
     cliques: Vec<Vec<u64>>,
-    /// The entering radius of the latest update, m.
+    /// The radius within which every pair is an edge after the latest update,
+    /// min(enter_fraction, 1) · r_com, m.
     enter_radius: Real,
 }
 
@@ -93,19 +94,19 @@ impl ProtectedGraph {
         }
         if resized {
             self.cliques = vec![Vec::new(); n];
-            touched = if n == 64 { u64::MAX } else { (1 << n) - 1 };
+            touched = cliques::first_vertices(n);
         }
-        self.find_cliques(touched);
+        if touched != 0 {
+            self.find_cliques(touched);
+        }
     }
 
     /// The maximal cliques through each vertex of `vertices` (a bitset), for the current
     /// edges.
-    fn find_cliques(&mut self, mut vertices: u64) {
+    fn find_cliques(&mut self, vertices: u64) {
         let graph = cliques::Neighbourhoods::of(&self.adjacency);
-        while vertices != 0 {
-            let vertex = vertices.trailing_zeros() as usize;
+        for vertex in cliques::members(vertices) {
             graph.maximal_cliques_containing(vertex, &mut self.cliques[vertex]);
-            vertices &= vertices - 1;
         }
     }
 
