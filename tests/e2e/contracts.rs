@@ -32,7 +32,9 @@ fn clock_contract(mut clock: impl Clock, count: u64) {
 fn every_clock_keeps_the_clock_contract() {
     let _guard = exclusive();
     clock_contract(LockstepClock::new(Some(5)), 5);
-    clock_contract(RealtimeClock::new(200.0, Some(5)), 5);
+    // 20 Hz, not faster: a miss needs this thread held off the core for a whole period
+    // between two steps, which a 5 ms period (200 Hz) met once on a busy 2-core VM.
+    clock_contract(RealtimeClock::new(20.0, Some(5)), 5);
     let mut manual = ManualClock::new(Duration::from_millis(10));
     manual.release(5);
     clock_contract(manual, 5);
