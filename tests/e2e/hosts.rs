@@ -252,18 +252,20 @@ fn a_lossy_link_loses_its_share_and_a_peer_without_credentials_is_refused() {
     }
     let before = iceoryx2_files();
     let dir = out_dir("hosts-lossy");
-    let steps = 180;
+    // 18 s at 15 Hz: the run still goes on when the member's probe ends (below).
+    let steps = 270;
     let file = hosts.constellation(&dir, "realtime", steps);
     let (base_out, robots_out) = (dir.join("base"), dir.join("robots"));
     let robots = run_host(&hosts, &hosts.robots, &file, "robots", &robots_out);
     let base = run_host(&hosts, &hosts.base, &file, "base", &base_out);
     // While the run goes on, side by side: an outsider without credentials reads and puts
-    // for 4 s, a team member reads for 6 s. The member's handshake crosses the lossy link
-    // too, and a lost segment costs it a retransmission of up to a second or a new
-    // connection attempt, so it is given the time for several (2 s were once not enough).
+    // for 4 s, a team member reads for 12 s. The member's handshake crosses the lossy link
+    // too, and a lost segment costs it a retransmission (TCP backs off 1, 2, 4 s on a lost
+    // SYN) or a new connection attempt, so it is given the time for several: 2 s were once
+    // not enough, and 6 s once saw no peer on a busy 2-core VM.
     std::thread::sleep(Duration::from_secs(2));
     let outsider = probe(&hosts, None, true, 4.0);
-    let member = probe(&hosts, Some(&dir.join("team.password")), false, 6.0);
+    let member = probe(&hosts, Some(&dir.join("team.password")), false, 12.0);
     let (outsider, member) = (probe_report(outsider), probe_report(member));
     let base = wait_limited(base, Duration::from_secs(120));
     let robots = wait_limited(robots, Duration::from_secs(60));
