@@ -1,7 +1,8 @@
 //! The herding task as an [`Environment`] (SPEC.md §6–§9): one training episode is one
 //! mission of the train scenario (or of one of its variants, drawn by the episode's seed:
 //! [`HerdingEnv::with_variants`]), ended on the first true "surrounded"
-//! (`WorldOptions::end_on_surround`), its teacher the scripted strategy ([`Demonstrator`]).
+//! (`WorldOptions::end_on_surround`), its teacher the scripted strategy or a trained policy
+//! ([`Teacher`], [`Demonstrator`]).
 //!
 //! ```text
 //! reset(seed): start from mission_rng(seed, START) (the seeds of `herd eval`), hidden
@@ -17,9 +18,10 @@
 //! mission: the sensing stage is cloned and asked for the next observation, which is
 //! exactly the one the next `World::step` will make (same generator state).
 //!
-//! The scripted teacher ([`Demonstrator::teacher_step`]) runs the same step with
-//! `herding::scripted::ScriptedStrategy` for every defender, optionally perturbed by a
-//! team noise vector, and returns the clean normalised label of defender 0.
+//! The teacher ([`Demonstrator::teacher_step`]) runs the same step with
+//! `herding::scripted::ScriptedStrategy` (or a trained policy, [`HerdingEnv::set_teacher`])
+//! for every defender, optionally perturbed by a team noise vector, and returns the clean
+//! normalised label of defender 0.
 
 use herding::Outcome;
 use herding::formation::{Formation, FormationRate};
@@ -122,11 +124,29 @@ enum TeamMode {
     /// Each defender i executes its own normalised action `actions[i]`, projected (the
     /// multi-agent view: [`HerdingEnv::step_defenders`]).
     PerDefender { actions: Vec<[f32; ACTION_COMPONENTS]> },
-    /// The scripted strategy, each action perturbed by `noise`; defender 0's pair is recorded.
+    /// The teacher, each action perturbed by `noise`; defender 0's pair is recorded.
     Teacher {
         noise: [f32; ACTION_COMPONENTS],
         record: Option<([f32; STATE_FEATURES], [f32; ACTION_COMPONENTS], [f32; ACTION_COMPONENTS])>,
     },
+}
+
+/// Who demonstrates (the labels of behaviour cloning and of the TD3+BC term).
+pub enum Teacher {
+    /// The hand-written formation script (`herding::scripted`), the default.
+    Scripted(Box<ScriptedStrategy>),
+    /// A trained policy, e.g. the shipped one when it is fine-tuned on another plant or
+    /// noise: the cloning term then keeps the learner near what it started from.
+    Policy(Box<PolicyStrategy>),
+}
+
+impl Teacher {
+    fn strategy(&mut self) -> &mut dyn DefenderStrategy {
+        match self {
+            Teacher::Scripted(script) => script.as_mut(),
+            Teacher::Policy(policy) => policy.as_mut(),
+        }
+    }
 }
 
 /// The `DefenderStrategy` the World calls for each defender during a herding step.
@@ -135,7 +155,7 @@ struct TeamDecider {
     policy: PolicyStrategy,
     encoder: StateEncoder,
     actions: ActionMap,
-    script: ScriptedStrategy,
+    teacher: Teacher,
     mode: TeamMode,
     rule: TeamRule,
 }
@@ -178,7 +198,7 @@ impl TeamDecider {
 impl DefenderStrategy for TeamDecider {
     fn reset(&mut self, context: &MissionContext) {
         self.policy.reset(context);
-        self.script.reset(context);
+        self.teacher.strategy().reset(context);
         self.actions = ActionMap::new(context.model.action_bounds);
     }
 
@@ -195,7 +215,7 @@ impl DefenderStrategy for TeamDecider {
                 self.learner_rates(&[state], &state0, &action0)[0]
             }
             TeamMode::Teacher { noise, record } => {
-                let clean = self.actions.to_normalised(&self.script.decide(defender, observation, own));
+                let clean = self.actions.to_normalised(&self.teacher.strategy().decide(defender, observation, own));
                 let mut executed: [f32; ACTION_COMPONENTS] = std::array::from_fn(|k| clean[k] + noise[k]);
                 self.actions.project(&mut executed);
                 if defender == 0 {
@@ -266,7 +286,7 @@ impl HerdingEnv {
                 policy: PolicyStrategy::new(ActorInference::from_actor(&actor), encoder),
                 encoder,
                 actions: ActionMap::new(scenario.model.action_bounds),
-                script: ScriptedStrategy::default(),
+                teacher: Teacher::Scripted(Box::default()),
                 mode: TeamMode::Learner { state0: [0.0; STATE_FEATURES], action0: [0.0; ACTION_COMPONENTS] },
                 rule: config.team,
             },
@@ -341,6 +361,14 @@ impl HerdingEnv {
         self.team.policy = PolicyStrategy::new(actor, self.team.encoder);
         if let Some(world) = &self.world {
             self.team.policy.reset(&world.context);
+        }
+    }
+
+    /// Who demonstrates from now on (the scripted strategy until this is called).
+    pub fn set_teacher(&mut self, teacher: Teacher) {
+        self.team.teacher = teacher;
+        if let Some(world) = &self.world {
+            self.team.teacher.strategy().reset(&world.context);
         }
     }
 
@@ -512,8 +540,8 @@ impl Demonstrator for HerdingEnv {
         self.start(seed, hidden)
     }
 
-    /// One step with the scripted strategy for every defender, each action perturbed by
-    /// `noise` (normalised units; zeros for the clean script).
+    /// One step with the teacher for every defender, each action perturbed by `noise`
+    /// (normalised units; zeros for the clean teacher).
     fn teacher_step(&mut self, noise: &[f32]) -> TeacherStep<HerdingStepInfo> {
         let state = self.state;
         let noise: [f32; ACTION_COMPONENTS] = std::array::from_fn(|k| noise.get(k).copied().unwrap_or(0.0));
@@ -523,7 +551,7 @@ impl Demonstrator for HerdingEnv {
             TeamMode::Teacher { record, .. } => *record,
             TeamMode::Learner { .. } | TeamMode::PerDefender { .. } => None,
         };
-        // Guiding steps (and a finished mission) do not consult the script: no label.
+        // Guiding steps (and a finished mission) do not consult the teacher: no label.
         let (label, executed) = match record {
             Some((s, label, executed)) if s == state => (Some(label.to_vec()), executed.to_vec()),
             _ => (None, vec![0.0; ACTION_COMPONENTS]),
@@ -616,6 +644,28 @@ mod tests {
             assert_eq!(outcome.reward, s.outcome.reward);
             assert_eq!(outcome.state, s.outcome.state);
         }
+    }
+
+    #[test]
+    fn a_policy_teacher_labels_the_states_with_its_own_actions() {
+        let actor = Actor::new(NetworkShape::default(), 11, &ComputeBackend::default().device());
+        let inference = ActorInference::from_actor(&actor);
+        let mut scripted = env(TRAINING_STEP_CAP);
+        let mut taught = env(TRAINING_STEP_CAP);
+        let encoder = *taught.encoder();
+        taught.set_teacher(Teacher::Policy(Box::new(PolicyStrategy::new(inference.clone(), encoder))));
+        let judge = PolicyStrategy::new(inference, encoder);
+        assert_eq!(scripted.reset(6), taught.reset(6), "the same start");
+        let (by_script, by_policy) = (scripted.teacher_step(&[0.0; 5]), taught.teacher_step(&[0.0; 5]));
+        let state: [f32; STATE_FEATURES] = by_policy.state.clone().try_into().unwrap();
+        // The label is the policy's action for the state, through the action box and back.
+        let map = taught.action_map();
+        let expected = map.to_normalised(&map.to_rate(&judge.normalised_action(&state)));
+        let label = by_policy.label.expect("a defending step is labelled");
+        for (got, want) in label.iter().zip(expected) {
+            assert!((got - want).abs() < 1e-5, "{label:?} against {expected:?}");
+        }
+        assert_ne!(Some(label), by_script.label, "not the script's label");
     }
 
     #[test]

@@ -26,12 +26,12 @@ use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
 use crate::checkpoint::{
-    CHECKPOINT_FORMAT_VERSION, CheckpointError, CheckpointMetadata, load_checkpoint, save_checkpoint,
+    CHECKPOINT_FORMAT_VERSION, CheckpointError, CheckpointMetadata, load_checkpoint, load_model, save_checkpoint,
 };
 use crate::choice::Strategy;
 use crate::demonstrations::DemonstrationStats;
 use crate::evaluation::{EvaluationReport, evaluate};
-use crate::herding_env::{HerdingEnv, HerdingEnvConfig, HerdingStepInfo};
+use crate::herding_env::{HerdingEnv, HerdingEnvConfig, HerdingStepInfo, Teacher};
 use crate::inference::ActorInference;
 use crate::learner::Algorithm;
 use crate::mission::{MissionError, MissionPlan};
@@ -85,6 +85,38 @@ pub enum TrainingError {
     Variants(String),
 }
 
+/// Who demonstrates in the `bc` and `td3bc` pipelines (`herd train --teacher`).
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub enum TeacherSource {
+    /// The scripted strategy (`herding::scripted`).
+    #[default]
+    Scripted,
+    /// The shipped policy (embedded, `models/policy`).
+    Shipped,
+    /// The policy of this model folder.
+    Model(PathBuf),
+}
+
+impl TeacherSource {
+    /// `scripted`, `shipped` or a model folder.
+    pub fn parse(text: &str) -> Self {
+        match text {
+            "scripted" => TeacherSource::Scripted,
+            "shipped" => TeacherSource::Shipped,
+            dir => TeacherSource::Model(PathBuf::from(dir)),
+        }
+    }
+
+    /// How the checkpoint notes name it.
+    pub fn name(&self) -> String {
+        match self {
+            TeacherSource::Scripted => "scripted".into(),
+            TeacherSource::Shipped => "the shipped policy".into(),
+            TeacherSource::Model(dir) => format!("the policy of {}", dir.display()),
+        }
+    }
+}
+
 /// Everything a training run needs (the flags of `herd train`).
 #[derive(Clone, Debug)]
 pub struct TrainingPlan {
@@ -116,8 +148,11 @@ pub struct TrainingPlan {
     pub validation_episodes: usize,
     /// Stop cleanly after this many minutes of wall time.
     pub minutes: Option<f64>,
-    /// Continue from this checkpoint folder (no cloning, no frozen phase, no warm-up).
+    /// Continue from this checkpoint folder (no cloning, no warm-up; the frozen phase only
+    /// when the folder holds no critics).
     pub resume: Option<PathBuf>,
+    /// Who demonstrates (bc, td3bc).
+    pub teacher: TeacherSource,
     /// The output folder.
     pub out: PathBuf,
     /// The command line that asked for it (stored in the checkpoints).
@@ -148,6 +183,7 @@ impl TrainingPlan {
             validation_episodes: 0,
             minutes: None,
             resume: None,
+            teacher: TeacherSource::Scripted,
             out,
             command_line: String::new(),
             git_revision: String::new(),
@@ -415,13 +451,14 @@ fn write_json(path: &Path, value: &impl Serialize) -> Result<(), TrainingError> 
 }
 
 /// The notes of the checkpoints of `config`.
-fn notes(config: &TrainingConfig) -> String {
+fn notes(config: &TrainingConfig, teacher: &TeacherSource) -> String {
     let demos = config.demonstrations.episodes;
+    let teacher = teacher.name();
     let route = match config.pipeline {
         Pipeline::Pure => "no demonstrations".to_string(),
-        Pipeline::Bc => format!("bc from scripted ({demos} demo episodes), plain fine-tuning"),
+        Pipeline::Bc => format!("bc from {teacher} ({demos} demo episodes), plain fine-tuning"),
         Pipeline::Td3bc => format!(
-            "bc from scripted ({demos} demo episodes), td3+bc alpha {}",
+            "bc from {teacher} ({demos} demo episodes), td3+bc alpha {}",
             config.learner.behaviour_cloning_alpha.unwrap_or_default()
         ),
     };
@@ -489,7 +526,16 @@ fn prepare(plan: &TrainingPlan) -> Result<(TrainingRun<HerdingEnv>, CheckpointMe
         ..HerdingEnvConfig::default()
     };
     let scenarios = std::iter::once(plan.scenario.clone()).chain(plan.variants.iter().cloned()).collect();
-    let env = HerdingEnv::with_variants(scenarios, env_config).map_err(TrainingError::Variants)?;
+    let mut env = HerdingEnv::with_variants(scenarios, env_config).map_err(TrainingError::Variants)?;
+    let teacher_model = match &plan.teacher {
+        TeacherSource::Scripted => None,
+        TeacherSource::Shipped => Some(None),
+        TeacherSource::Model(dir) => Some(Some(dir.as_path())),
+    };
+    if let Some(model) = teacher_model {
+        let checkpoint = load_model(model, ComputeBackend::default())?;
+        env.set_teacher(Teacher::Policy(Box::new(PolicyStrategy::from_checkpoint(&checkpoint)?)));
+    }
     let config = plan.training;
     let base = CheckpointMetadata {
         format_version: CHECKPOINT_FORMAT_VERSION,
@@ -506,7 +552,7 @@ fn prepare(plan: &TrainingPlan) -> Result<(TrainingRun<HerdingEnv>, CheckpointMe
         git_revision: plan.git_revision.clone(),
         episodes: 0,
         velocity_observation: plan.velocity_observation,
-        notes: notes(&config),
+        notes: notes(&config, &plan.teacher),
     };
     let run = match &plan.resume {
         Some(dir) => {

@@ -232,8 +232,11 @@ impl<E: Demonstrator> TrainingRun<E> {
     }
 
     /// A run that continues from trained networks after `episodes_done` episodes: no
-    /// behaviour cloning, no frozen phase and no random warm-up; td3bc collects fresh
-    /// demonstrations for its cloning term (without seeding the replay).
+    /// behaviour cloning and no random warm-up; td3bc collects fresh demonstrations for its
+    /// cloning term (without seeding the replay). Without `critics` (an actor-only model,
+    /// such as the shipped one) the critics start fresh and the actor stays frozen for the
+    /// first `actor_frozen_steps` while they warm up, whatever the pipeline: an untrained
+    /// critic's gradient would otherwise undo the actor from its first update.
     pub fn resume(
         config: TrainingConfig,
         env: E,
@@ -256,6 +259,7 @@ impl<E: Demonstrator> TrainingRun<E> {
         let mut rng = ChaCha8Rng::seed_from_u64(config.seed);
         let mut replay = ReplayBuffer::new(config.replay_capacity, shape.state_dim, shape.action_dim);
         let resumed = networks.is_some();
+        let fresh_critics = matches!(networks, Some((_, None)));
         let mut learner = match networks {
             Some((actor, critics)) => {
                 let critics = critics.unwrap_or_else(|| {
@@ -290,7 +294,8 @@ impl<E: Demonstrator> TrainingRun<E> {
             }
             demonstrations = Some(set);
         }
-        let frozen = !resumed && config.pipeline.uses_demonstrations() && config.actor_frozen_steps > 0;
+        let frozen =
+            config.actor_frozen_steps > 0 && ((!resumed && config.pipeline.uses_demonstrations()) || fresh_critics);
         // Fresh optimisers after cloning; an infinite policy delay while frozen.
         let config_now = if frozen { frozen_config(learner_config) } else { learner_config };
         learner = Learner::from_networks(learner.actor(), learner.critics(), config_now, backend, config.seed);
@@ -617,6 +622,26 @@ mod tests {
         let first = run.run_episode();
         assert!(first.actor_frozen && first.actor_loss.is_none(), "4 frozen steps: critic only");
         let second = run.run_episode();
+        assert!(!second.actor_frozen && second.actor_loss.is_some());
+    }
+
+    #[test]
+    fn resuming_an_actor_without_critics_freezes_it_while_fresh_critics_warm_up() {
+        let config = TrainingConfig {
+            learner: LearnerConfig { batch_size: 2, ..LearnerConfig::ddpg() },
+            ..tiny(Pipeline::Pure, 0)
+        };
+        let trained = TrainingRun::new(config, ThreeSteps { seed: 0, steps: 0 });
+        let (actor, critics) = (trained.learner().actor(), trained.learner().critics());
+        let mut with_critics =
+            TrainingRun::resume(config, ThreeSteps { seed: 0, steps: 0 }, actor.clone(), Some(critics), 5);
+        let first = with_critics.run_episode();
+        assert!(!first.actor_frozen && first.actor_loss.is_some(), "trained critics: the actor learns at once");
+        let mut actor_only = TrainingRun::resume(config, ThreeSteps { seed: 0, steps: 0 }, actor, None, 5);
+        let first = actor_only.run_episode();
+        assert!(first.actor_frozen && first.actor_loss.is_none(), "fresh critics: 4 frozen steps, critic only");
+        assert!(first.critic_loss.is_some(), "the critics warm up");
+        let second = actor_only.run_episode();
         assert!(!second.actor_frozen && second.actor_loss.is_some());
     }
 }

@@ -199,13 +199,20 @@ pub struct TrainArgs {
     /// Output folder (created if missing).
     #[arg(long, default_value = "out/train", value_name = "DIR")]
     pub out: std::path::PathBuf,
-    /// Continue from this checkpoint folder (no cloning, no frozen phase, no warm-up).
+    /// Continue from this checkpoint folder (no cloning, no warm-up). A folder with an actor
+    /// only, such as `models/policy`, starts fresh critics and keeps the actor frozen for
+    /// `--frozen-steps` while they warm up.
     #[arg(long, value_name = "CKPT")]
     pub resume: Option<std::path::PathBuf>,
+    /// Who demonstrates for behaviour cloning and the TD3+BC term (bc, td3bc): `scripted`,
+    /// `shipped` (the shipped policy) or a model folder. A policy teacher keeps a
+    /// fine-tuning near the policy it started from, e.g. on another plant or noise.
+    #[arg(long, default_value = "scripted", value_name = "scripted|shipped|DIR")]
+    pub teacher: String,
     /// Stop cleanly after this many minutes of wall time (checkpoint, log, figure, eval).
     #[arg(long, value_name = "M")]
     pub minutes: Option<f64>,
-    /// Scripted demonstration episodes (bc, td3bc).
+    /// Demonstration episodes of the teacher (bc, td3bc).
     #[arg(long, default_value_t = 400)]
     pub demo_episodes: usize,
     /// Behaviour-cloning Adam steps of batch 256.

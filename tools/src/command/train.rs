@@ -9,7 +9,7 @@
 //! budget; everything above is still written.
 
 use anyhow::{Context, Result, anyhow};
-use herding_policy::herding_training::{RunningWindow, TrainRow, TrainingObserver, TrainingPlan, train};
+use herding_policy::herding_training::{RunningWindow, TeacherSource, TrainRow, TrainingObserver, TrainingPlan, train};
 use herding_policy::training::TrainingConfig;
 use indicatif::{ProgressBar, ProgressStyle};
 
@@ -73,6 +73,7 @@ pub fn plan_of(args: &TrainArgs) -> Result<TrainingPlan> {
     plan.validation_episodes = args.validation_episodes;
     plan.minutes = args.minutes;
     plan.resume = args.resume.clone();
+    plan.teacher = TeacherSource::parse(&args.teacher);
     plan.command_line = command_line();
     plan.git_revision = git_revision();
     plan.threads = threads(None);
