@@ -45,11 +45,16 @@ pub struct GuidingConfig {
     pub loop_margin: Real,
     /// steps with the estimated loop open before the team returns to defending (5).
     pub reopen_after_steps: u32,
+    /// The guiding loop's chord is at most λ_str r_str minus this, m (0: the transfer's
+    /// chord as it is). Robots that track their slots less closely than a double integrator
+    /// (the lab's unicycles) need this slack: at the transfer's cap the slots stand
+    /// λ_str r_str apart and a string breaks 5 % further.
+    pub chord_slack: Real,
 }
 
 impl Default for GuidingConfig {
     fn default() -> Self {
-        Self { speed_factor: 0.75, lookahead: 5.0, loop_margin: 0.5, reopen_after_steps: 5 }
+        Self { speed_factor: 0.75, lookahead: 5.0, loop_margin: 0.5, reopen_after_steps: 5, chord_slack: 0.0 }
     }
 }
 

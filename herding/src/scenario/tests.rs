@@ -4,6 +4,7 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
 use super::*;
+use crate::control::ControlGains;
 use crate::guiding::GuidingConfig;
 use crate::math::vec2;
 
@@ -57,13 +58,21 @@ fn every_builtin_parses_and_validates() {
             let seconds = |steps: u32, dt: Real| f64::from(steps) * dt;
             assert!((seconds(m.defending_limit, m.dt) - seconds(d.defending_limit, d.dt)).abs() < 1e-3, "{name}");
             assert!((seconds(m.mission_limit, m.dt) - seconds(d.mission_limit, d.dt)).abs() < 1e-3, "{name}");
-            // The unicycles' loop is guided slower (the file says why).
+            // The unicycles' loop is guided slower, with slack in its strings, and their
+            // damping is softer (the files say why).
             assert_eq!(m.guiding.speed_factor, 0.5, "{name}");
+            assert_eq!(m.guiding.chord_slack, 0.8, "{name}");
+            assert_eq!(m.control.k_v, 1.5, "{name}");
             let rest = ModelParams {
                 dt: d.dt,
                 defending_limit: d.defending_limit,
                 mission_limit: d.mission_limit,
-                guiding: GuidingConfig { speed_factor: d.guiding.speed_factor, ..m.guiding },
+                guiding: GuidingConfig {
+                    speed_factor: d.guiding.speed_factor,
+                    chord_slack: d.guiding.chord_slack,
+                    ..m.guiding
+                },
+                control: ControlGains { k_v: d.control.k_v, ..m.control },
                 ..m.clone()
             };
             assert_eq!(rest, d, "{name}: the other constants at their defaults");
@@ -236,6 +245,7 @@ fn model_values_are_checked() {
     }
     assert_eq!(invalid_field(with(&["model.guiding.lookahead=0"])), "model.guiding.lookahead");
     assert_eq!(invalid_field(with(&["model.guiding.loop_margin=-0.5"])), "model.guiding.loop_margin");
+    assert_eq!(invalid_field(with(&["model.guiding.chord_slack=-0.1"])), "model.guiding.chord_slack");
     assert_eq!(with(&["model.guiding.speed_factor=1"]).unwrap().model.guiding.speed_factor, 1.0);
     let s = with(&["model.sensing.kalman=false", "model.dt=0.05"]).unwrap();
     assert!(!s.model.sensing.kalman);

@@ -206,6 +206,10 @@ pub fn deployment_of(
         None => deploy(theta, swarm_radius, &ctx, &model.transfer),
         Some(shape) => {
             let mut d = deploy(theta, shape.swarm_radius, &ctx, &model.transfer);
+            if model.guiding.chord_slack > 0.0 {
+                let cap = model.barrier_coefficient * model.barrier_threshold - model.guiding.chord_slack;
+                d.chord = d.chord.min(cap.max(model.slot_spacing / 2.0));
+            }
             match shape.reopened {
                 None => d.opening = d.opening.max(closed_opening(team_size)),
                 Some(reopening) => {
@@ -510,6 +514,27 @@ mod tests {
         assert_eq!(guiding.opening, closed_opening(8), "β' raised to the closed value");
         assert!(defending.opening < closed_opening(8));
         assert_eq!(guiding.chord, deployment_of(&theta, 1.0, None, 8, &ctx.model).chord, "the frozen r_att is used");
+    }
+
+    #[test]
+    fn the_chord_slack_keeps_a_guiding_loop_of_six_below_the_barrier_threshold() {
+        // Six defenders: the transfer gives z = (8/6) 2.5 = 3.33 m, capped at λ_str r_str = 3 m,
+        // which a string outlasts by only 5 %.
+        let mut ctx = context();
+        let theta = Formation { centroid: vec2(5.0, 0.0), heading: 0.0, chord: 2.5, opening: 5.0 };
+        let frozen = GuidingShape::frozen(1.0);
+        let at_cap = deployment_of(&theta, 1.0, Some(&frozen), 6, &ctx.model);
+        assert!((at_cap.chord - 3.0).abs() < 1e-12, "{}", at_cap.chord);
+        ctx.model.guiding.chord_slack = 0.8;
+        let slack = deployment_of(&theta, 1.0, Some(&frozen), 6, &ctx.model);
+        assert!((slack.chord - 2.2).abs() < 1e-12, "{}", slack.chord);
+        assert_eq!(deployment_of(&theta, 1.0, None, 6, &ctx.model).chord, at_cap.chord, "defending: unchanged");
+        let narrow = Formation { chord: 1.2, ..theta };
+        assert_eq!(
+            deployment_of(&narrow, 1.0, Some(&frozen), 6, &ctx.model).chord,
+            deployment_of(&narrow, 1.0, None, 6, &ctx.model).chord,
+            "a chord below the cap is kept"
+        );
     }
 
     #[test]
