@@ -192,7 +192,8 @@ impl Reopening {
 }
 
 /// The deployment of θ_i: the transfer of SPEC.md §9, and in the guiding phase the
-/// swarm radius frozen at the switch and β' never below the closed value; re-opened
+/// swarm radius frozen at the switch, β' never below the closed value and the chord at
+/// most λ_str r_str minus `[model.guiding] chord_slack` (when that is set); re-opened
 /// ([`Reopening`]), the chain of β' = 2π − gap with its gap facing the swarm met.
 pub fn deployment_of(
     theta: &Formation,
