@@ -26,7 +26,7 @@ use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
 use crate::checkpoint::{
-    CHECKPOINT_FORMAT_VERSION, CheckpointError, CheckpointMetadata, load_checkpoint, load_model, save_checkpoint,
+    CHECKPOINT_FORMAT_VERSION, CheckpointError, CheckpointMetadata, load_checkpoint, load_shipped, save_checkpoint,
 };
 use crate::choice::Strategy;
 use crate::demonstrations::DemonstrationStats;
@@ -527,13 +527,12 @@ fn prepare(plan: &TrainingPlan) -> Result<(TrainingRun<HerdingEnv>, CheckpointMe
     };
     let scenarios = std::iter::once(plan.scenario.clone()).chain(plan.variants.iter().cloned()).collect();
     let mut env = HerdingEnv::with_variants(scenarios, env_config).map_err(TrainingError::Variants)?;
-    let teacher_model = match &plan.teacher {
+    let teacher = match &plan.teacher {
         TeacherSource::Scripted => None,
-        TeacherSource::Shipped => Some(None),
-        TeacherSource::Model(dir) => Some(Some(dir.as_path())),
+        TeacherSource::Shipped => Some(load_shipped(ComputeBackend::default())?),
+        TeacherSource::Model(dir) => Some(load_checkpoint(dir, ComputeBackend::default())?),
     };
-    if let Some(model) = teacher_model {
-        let checkpoint = load_model(model, ComputeBackend::default())?;
+    if let Some(checkpoint) = teacher {
         env.set_teacher(Teacher::Policy(Box::new(PolicyStrategy::from_checkpoint(&checkpoint)?)));
     }
     let config = plan.training;

@@ -97,12 +97,17 @@ pub fn deploy(theta: &Formation, swarm_radius: Real, ctx: &TransferContext, cfg:
     } else {
         scaled_chord.min(ctx.barrier_threshold)
     };
-    Deployment {
-        centroid: theta.centroid,
-        heading: theta.heading,
-        chord: corrected.max(ctx.slot_spacing / 2.0),
-        opening,
-    }
+    Deployment { centroid: theta.centroid, heading: theta.heading, chord: corrected.max(chord_floor(ctx)), opening }
+}
+
+/// r_d1/2: no deployed chord ζ' is shorter.
+pub fn chord_floor(ctx: &TransferContext) -> Real {
+    ctx.slot_spacing / 2.0
+}
+
+/// λ_str r_str: the effective barrier threshold, where the correction caps the chord.
+pub fn effective_threshold(ctx: &TransferContext) -> Real {
+    ctx.barrier_coefficient * ctx.barrier_threshold
 }
 
 /// κ_β = ((N − 1)/N) / ((N_π − 1)/N_π): maps the closed opening of N_π onto that of N.
@@ -139,7 +144,7 @@ fn transferred_chord(chord: Real, swarm_radius: Real, ctx: &TransferContext, cfg
 /// C(z) of Appendix E: z when within the effective threshold λ_str r_str, else
 /// min(z/(ρ_g λ_str), λ_str r_str) with ρ_g = max(N/N_π, 1).
 pub fn barrier_correction(z: Real, ctx: &TransferContext) -> Real {
-    let effective = ctx.barrier_coefficient * ctx.barrier_threshold;
+    let effective = effective_threshold(ctx);
     if z <= effective {
         return z;
     }

@@ -17,7 +17,7 @@ use crate::connectivity::ProtectedGraph;
 use crate::control::{ControlInputs, ControlTerms, team_control_terms};
 use crate::dynamics::{Limits, Robot};
 use crate::formation::slots::{SlotFrame, layer_offset};
-use crate::formation::transfer::deploy;
+use crate::formation::transfer::{chord_floor, deploy, effective_threshold};
 use crate::formation::{Deployment, Formation, FormationRate};
 use crate::geometry::{Disk, segments_intersect};
 use crate::guiding::{guiding_velocity, loop_radius};
@@ -208,8 +208,8 @@ pub fn deployment_of(
         Some(shape) => {
             let mut d = deploy(theta, shape.swarm_radius, &ctx, &model.transfer);
             if model.guiding.chord_slack > 0.0 {
-                let cap = model.barrier_coefficient * model.barrier_threshold - model.guiding.chord_slack;
-                d.chord = d.chord.min(cap.max(model.slot_spacing / 2.0));
+                let cap = effective_threshold(&ctx) - model.guiding.chord_slack;
+                d.chord = d.chord.min(cap).max(chord_floor(&ctx));
             }
             match shape.reopened {
                 None => d.opening = d.opening.max(closed_opening(team_size)),
