@@ -147,10 +147,12 @@ pub fn remove_dead_nodes(prefix: Option<&RunPrefix>) -> DeadNodeCleanup {
 ///   after the details, so the node's removal had begun), with its node monitor;
 /// - a service's static config under `herd/<run-id>/` older than 5 s when no node of
 ///   that run is alive (a run makes its node before its services), and an empty static
-///   config older than 5 s (its creator died between creating and writing it).
+///   config older than 5 s (its creator died between creating and writing it);
+/// - a listener's event socket that no process has bound ([`remove_dead_event_sockets`]).
 pub fn remove_interrupted_leftovers() -> Vec<PathBuf> {
     quiet_iceoryx2_logs();
     let mut removed = remove_abandoned_segments(ABANDONED_SEGMENT_AGE);
+    removed.extend(remove_dead_event_sockets(Path::new(ICEORYX2_ROOT)));
     let mut alive = BTreeSet::new();
     let mut live_runs = BTreeSet::new();
     let _ = Node::<ipc::Service>::list(Config::global_config(), |state| {
@@ -212,6 +214,37 @@ pub fn remove_interrupted_leftovers() -> Vec<PathBuf> {
         let stale = abandoned || run.is_some_and(|run| !live_runs.contains(&run));
         if old && stale && std::fs::remove_file(&file).is_ok() {
             removed.push(file);
+        }
+    }
+    removed
+}
+
+/// Removes the event sockets in `root` (`iox2_*.event`, a listener's Unix datagram
+/// socket) that no process has bound any more, and returns them.
+///
+/// A listener's socket file outlives its process when that process is killed before
+/// iceoryx2 records the listener's port, or after its node's records are gone: seen, a
+/// `/tmp/iceoryx2/iox2_<id>.event` that no node or port tag named, after the early-kill
+/// test in CI, which no later run removed. Whose it was cannot be read from the name,
+/// but the kernel says whether it is alive: a connection to a socket that nobody has
+/// bound is refused, while one bound by a live process (being made now included: binding
+/// creates the file) is accepted. Only refused ones are removed, whoever made them.
+pub fn remove_dead_event_sockets(root: &Path) -> Vec<PathBuf> {
+    use std::os::unix::fs::FileTypeExt;
+    let mut removed = Vec::new();
+    for entry in std::fs::read_dir(root).into_iter().flatten().flatten() {
+        let path = entry.path();
+        let named =
+            path.file_name().and_then(|n| n.to_str()).is_some_and(|n| n.starts_with("iox2_") && n.ends_with(".event"));
+        let socket = entry.file_type().is_ok_and(|t| t.is_socket());
+        if !(named && socket) {
+            continue;
+        }
+        let refused = std::os::unix::net::UnixDatagram::unbound()
+            .and_then(|probe| probe.connect(&path))
+            .is_err_and(|e| e.kind() == std::io::ErrorKind::ConnectionRefused);
+        if refused && std::fs::remove_file(&path).is_ok() {
+            removed.push(path);
         }
     }
     removed
@@ -476,6 +509,24 @@ mod tests {
         assert!(removed.contains(&old_empty) && !old_empty.exists());
         assert!(removed.contains(&old_write_only) && !old_write_only.exists(), "never initialised, its maker died");
         assert_eq!(kept, (true, true, true), "a fresh one may be in creation; a sized readable one is in use");
+    }
+
+    #[test]
+    fn only_event_sockets_that_nobody_has_bound_are_removed() {
+        let root = std::env::temp_dir().join(format!("herd-unit-event-sockets-{}", std::process::id()));
+        std::fs::create_dir_all(&root).unwrap();
+        let path = |what: &str| root.join(format!("iox2_{what}.event"));
+        let (dead, alive, other) = (path("dead"), path("alive"), root.join("not-iceoryx2.event"));
+        drop(std::os::unix::net::UnixDatagram::bind(&dead).unwrap());
+        let _listening = std::os::unix::net::UnixDatagram::bind(&alive).unwrap();
+        drop(std::os::unix::net::UnixDatagram::bind(&other).unwrap());
+        let plain = path("plain-file");
+        std::fs::write(&plain, b"x").unwrap();
+        let removed = remove_dead_event_sockets(&root);
+        let kept = (alive.exists(), other.exists(), plain.exists());
+        let _ = std::fs::remove_dir_all(&root);
+        assert_eq!(removed, vec![dead.clone()]);
+        assert_eq!(kept, (true, true, true), "a bound socket is alive; the rest is not iceoryx2's event socket");
     }
 
     #[test]

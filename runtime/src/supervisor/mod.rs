@@ -31,7 +31,7 @@ use serde::{Deserialize, Serialize};
 pub use child::DeathCause;
 pub use cleanup::{
     ABANDONED_SEGMENT_AGE, DeadNodeCleanup, ICEORYX2_ROOT, RunFootprint, SHM_DIR, dead_node_pids,
-    remove_abandoned_segments, remove_dead_nodes, remove_interrupted_leftovers,
+    remove_abandoned_segments, remove_dead_event_sockets, remove_dead_nodes, remove_interrupted_leftovers,
 };
 pub use heartbeat::{
     ChildContext, ChildContextError, ChildState, HEARTBEAT_TOPIC, Heartbeat, HeartbeatPublisher, env, heartbeat_qos,
