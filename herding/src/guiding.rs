@@ -45,6 +45,11 @@ pub struct GuidingConfig {
     pub loop_margin: Real,
     /// steps with the estimated loop open before the team returns to defending (5).
     pub reopen_after_steps: u32,
+    /// While guiding, an attacker's estimate outside the loop opens the estimated loop only
+    /// when it lies outside by more than this many standard deviations of that estimate
+    /// (3; 0: any estimate outside, the "surrounded" flag itself). See
+    /// [`crate::world::stages::loop_holds`].
+    pub reopen_margin_sigmas: Real,
     /// The guiding loop's chord is at most λ_str r_str minus this, m (0: the transfer's
     /// chord as it is). Robots that track their slots less closely than a double integrator
     /// (the lab's unicycles) need this slack: at the transfer's cap the slots stand
@@ -54,7 +59,14 @@ pub struct GuidingConfig {
 
 impl Default for GuidingConfig {
     fn default() -> Self {
-        Self { speed_factor: 0.75, lookahead: 5.0, loop_margin: 0.5, reopen_after_steps: 5, chord_slack: 0.0 }
+        Self {
+            speed_factor: 0.75,
+            lookahead: 5.0,
+            loop_margin: 0.5,
+            reopen_after_steps: 5,
+            reopen_margin_sigmas: 3.0,
+            chord_slack: 0.0,
+        }
     }
 }
 

@@ -276,6 +276,23 @@ impl Navigation {
         Some(self.descriptors(estimates, &position_variances))
     }
 
+    /// How far each attacker's latest estimate may be from the truth: the standard deviation
+    /// of its position, m, per axis (the larger axis). With the filter on, the filter's own
+    /// (posterior) σ, sqrt(max(P_xx, P_yy)); with it off, the measurement's σ_p at the
+    /// measured range (what the bias correction of r_att uses). 0 for an attacker never
+    /// measured.
+    pub fn position_sigmas(&self) -> Vec<Real> {
+        self.raw
+            .iter()
+            .zip(&self.filters)
+            .map(|(raw, filter)| match (filter, raw) {
+                (Some(f), _) if self.cfg.kalman => f.x.covariance[0].max(f.y.covariance[0]).max(0.0).sqrt(),
+                (_, Some((_, variance))) => variance.sqrt(),
+                _ => 0.0,
+            })
+            .collect()
+    }
+
     /// The swarm descriptors of the estimates (SPEC.md §4): with the filter off, r_att is
     /// bias-corrected with each estimate's position variance.
     fn descriptors(&self, estimates: Vec<Robot>, position_variances: &[Real]) -> SwarmEstimate {
@@ -322,6 +339,27 @@ mod tests {
 
     fn cfg(profile: NoiseProfile, kalman: bool) -> SensingConfig {
         SensingConfig { profile, kalman, ..SensingConfig::default() }
+    }
+
+    #[test]
+    fn the_filter_knows_its_estimates_better_than_one_measurement() {
+        let far = [Robot { position: vec2(20.0, 0.0), velocity: vec2(-1.0, 0.0) }];
+        let near = [Robot { position: vec2(2.0, 0.0), velocity: Vec2::zeros() }];
+        let sigmas = |kalman: bool, attackers: &[Robot], steps: usize| {
+            let mut nav = Navigation::new(cfg(NoiseProfile::Paper, kalman), ENV, Vec2::zeros(), 0.1, 1);
+            assert_eq!(nav.position_sigmas(), vec![0.0], "never measured");
+            let mut rng = ChaCha8Rng::seed_from_u64(3);
+            for _ in 0..steps {
+                nav.observe(&mut rng, attackers);
+            }
+            nav.position_sigmas()[0]
+        };
+        // σ_p is 2 m at 20 m from p_p (paper profile, beyond 2 r_env/3).
+        let raw = sigmas(false, &far, 20);
+        assert!((raw - 2.0).abs() < 1e-12, "{raw}");
+        let filtered = sigmas(true, &far, 20);
+        assert!(filtered > 0.2 && filtered < 1.5, "the filter's own σ after 20 steps: {filtered}");
+        assert_eq!(sigmas(true, &near, 5), 0.0, "no noise within r_env/3");
     }
 
     #[test]

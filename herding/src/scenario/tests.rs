@@ -246,6 +246,7 @@ fn model_values_are_checked() {
     assert_eq!(invalid_field(with(&["model.guiding.lookahead=0"])), "model.guiding.lookahead");
     assert_eq!(invalid_field(with(&["model.guiding.loop_margin=-0.5"])), "model.guiding.loop_margin");
     assert_eq!(invalid_field(with(&["model.guiding.chord_slack=-0.1"])), "model.guiding.chord_slack");
+    assert_eq!(invalid_field(with(&["model.guiding.reopen_margin_sigmas=-1"])), "model.guiding.reopen_margin_sigmas");
     assert_eq!(with(&["model.guiding.speed_factor=1"]).unwrap().model.guiding.speed_factor, 1.0);
     let s = with(&["model.sensing.kalman=false", "model.dt=0.05"]).unwrap();
     assert!(!s.model.sensing.kalman);

@@ -474,6 +474,7 @@ impl Checker<'_> {
         self.positive("model.guiding.lookahead", g.lookahead)?;
         self.non_negative("model.guiding.loop_margin", g.loop_margin)?;
         self.non_negative("model.guiding.chord_slack", g.chord_slack)?;
+        self.non_negative("model.guiding.reopen_margin_sigmas", g.reopen_margin_sigmas)?;
         let b = &m.formation_bounds;
         self.positive_range("model.formation_bounds.chord_min/chord_max", [b.chord_min, b.chord_max])?;
         self.positive_range("model.formation_bounds.opening_min/opening_max", [b.opening_min, b.opening_max])?;

@@ -1,5 +1,6 @@
 //! The navigation system as a stage object (SPEC.md §4, §6): measure with noise, filter,
-//! evaluate the "surrounded" flag from the estimates and track the team phase. The
+//! evaluate the "surrounded" flag from the estimates and track the team phase (guiding
+//! starts on the flag and lasts while the estimated loop holds the swarm). The
 //! in-process World and the constellation's sensing process run this same object.
 
 use rand_chacha::ChaCha8Rng;
@@ -8,8 +9,8 @@ use crate::dynamics::Robot;
 use crate::math::Vec2;
 use crate::sensing::Navigation;
 
-use super::phase::{PhaseEvent, PhaseTracker};
-use super::stages::{MissionContext, Observation, surrounded_flag};
+use super::phase::{Phase, PhaseEvent, PhaseTracker};
+use super::stages::{MissionContext, Observation, loop_holds, surrounded_flag};
 use super::{SENSING_STREAM, mission_rng};
 
 /// Navigation filter, its noise generator and the phase tracker.
@@ -69,7 +70,13 @@ impl SensingStage {
     ) -> (Observation, PhaseEvent) {
         let estimated: Vec<Vec2> = swarm.attackers.iter().map(|a| a.position).collect();
         let flag = surrounded_flag(defenders, &estimated, &ctx.model);
-        let event = self.tracker.update(flag);
+        // The flag starts guiding; while guiding, what keeps it is that the estimated loop
+        // holds the swarm (SPEC.md §6, `stages::loop_holds`).
+        let held = match self.tracker.phase {
+            Phase::Defending => flag,
+            Phase::Guiding => flag || loop_holds(defenders, &estimated, &self.navigation.position_sigmas(), &ctx.model),
+        };
+        let event = self.tracker.update(held);
         let observation =
             Observation { step, defenders: defenders.to_vec(), swarm, surrounded: flag, phase: self.tracker.phase };
         (observation, event)

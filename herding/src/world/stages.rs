@@ -19,7 +19,7 @@ use crate::dynamics::{Limits, Robot};
 use crate::formation::slots::{SlotFrame, layer_offset};
 use crate::formation::transfer::{chord_floor, deploy, effective_threshold};
 use crate::formation::{Deployment, Formation, FormationRate};
-use crate::geometry::{Disk, segments_intersect};
+use crate::geometry::{Disk, distance_point_segment, inside_polygon, segments_intersect};
 use crate::guiding::{guiding_velocity, loop_radius};
 use crate::math::{Real, Vec2, bearing, clip_norm, rotate};
 use crate::negotiation::{EstimateMessage, negotiate, neighbours_within};
@@ -140,6 +140,41 @@ pub fn surrounded_flag(defenders: &[Robot], attackers: &[Vec2], model: &ModelPar
     let positions: Vec<Vec2> = defenders.iter().map(|d| d.position).collect();
     let strings = Strings::of(&positions, model.effective_barrier());
     surrounded(&positions, &strings, attackers)
+}
+
+/// Whether the team, guiding, still holds the swarm by what it knows: SPEC.md §6 returns
+/// it to defending when "the estimated loop stays open" (a choice of SPEC.md §12). The
+/// estimated loop is open when a string is missing, or when some attacker's estimate lies
+/// outside the polygon of the defenders by more than `margin_sigmas` standard deviations of
+/// that estimate (`sigmas[j]`, [`crate::sensing::Navigation::position_sigmas`]):
+///
+/// ```text
+/// holds = closed loop  and  for every j: inside(p̂_j) or dist(p̂_j, polygon) < k σ_j
+/// ```
+///
+/// With k = 0 this is the "surrounded" flag itself ([`surrounded_flag`]), the team's rule
+/// until 2026-12-24: under the heavier `slope` noise (σ_p 10 m far out) an estimate of a
+/// held attacker falls outside a closed ring of radius 4 m on most steps, and the team kept
+/// returning to defending around a swarm its strings still held. A closed loop cannot lose
+/// an attacker (a string is never crossed, SPEC.md §3), so only an attacker seen clearly
+/// outside says that one was never inside: the flag is raised from estimates, and one
+/// estimate step inside may raise it early. k = 3 keeps that case (an attacker seen
+/// outside by 3σ) and ignores the noise. Where σ_j is 0 (no noise, or within r_env/3) any
+/// estimate outside opens the loop.
+pub fn loop_holds(defenders: &[Robot], estimates: &[Vec2], sigmas: &[Real], model: &ModelParams) -> bool {
+    let positions: Vec<Vec2> = defenders.iter().map(|d| d.position).collect();
+    let strings = Strings::of(&positions, model.effective_barrier());
+    let k = model.guiding.reopen_margin_sigmas;
+    let n = positions.len();
+    let clearly_outside = |(j, &p): (usize, &Vec2)| {
+        !inside_polygon(p, &positions) && {
+            let distance = (0..n)
+                .map(|i| distance_point_segment(p, positions[i], positions[(i + 1) % n]).0)
+                .fold(Real::INFINITY, Real::min);
+            distance >= k * sigmas.get(j).copied().unwrap_or(0.0)
+        }
+    };
+    strings.closed_loop() && !estimates.iter().enumerate().any(clearly_outside)
 }
 
 /// The closed-polygon opening 2π(N − 1)/N.
@@ -497,6 +532,41 @@ mod tests {
 
     fn still(x: Real, y: Real) -> Robot {
         Robot { position: vec2(x, y), velocity: Vec2::zeros() }
+    }
+
+    #[test]
+    fn an_estimate_clearly_outside_opens_the_loop_and_noise_near_it_does_not() {
+        let model = ModelParams::default();
+        // Eight defenders on a circle of radius 3.5 m: chords of 2.68 m, every string there.
+        let ring: Vec<Robot> = (0..8)
+            .map(|i| {
+                let a = 2.0 * PI * i as Real / 8.0;
+                still(3.5 * a.cos(), 3.5 * a.sin())
+            })
+            .collect();
+        let inside = [vec2(0.0, 0.0), vec2(1.0, 0.5)];
+        let k = model.guiding.reopen_margin_sigmas;
+        assert_eq!(k, 3.0);
+        assert!(loop_holds(&ring, &inside, &[2.0, 2.0], &model));
+        // 1.8 m outside (a defender stands at (3.5, 0)): within 3σ of an estimate with σ 1 m,
+        // beyond 3σ of one with σ 0.5 m or 0.
+        let outside = [vec2(0.0, 0.0), vec2(5.3, 0.0)];
+        assert!(loop_holds(&ring, &outside, &[1.0, 1.0], &model), "noise, not an escape");
+        assert!(!loop_holds(&ring, &outside, &[1.0, 0.5], &model), "seen clearly outside");
+        assert!(!loop_holds(&ring, &outside, &[0.0, 0.0], &model), "exact knowledge");
+        // Margin 0 is the surrounded flag itself.
+        let guiding = crate::guiding::GuidingConfig { reopen_margin_sigmas: 0.0, ..model.guiding };
+        let flag_rule = ModelParams { guiding, ..model.clone() };
+        for estimates in [&inside[..], &outside[..]] {
+            assert_eq!(
+                loop_holds(&ring, estimates, &[5.0, 5.0], &flag_rule),
+                surrounded_flag(&ring, estimates, &flag_rule)
+            );
+        }
+        // A missing string opens the loop whatever the estimates say.
+        let mut broken = ring.clone();
+        broken[0].position = vec2(9.0, 0.0);
+        assert!(!loop_holds(&broken, &inside, &[0.0, 0.0], &model));
     }
 
     #[test]
