@@ -158,3 +158,36 @@ fn surround_rate_of_the_script() {
         [InitKind::Front, InitKind::Behind].map(|init| scripted_surrounds(&scenario, init, 1000..1200)).iter().sum();
     println!("scripted surround rate: {surrounded}/400 = {}", surrounded as f64 / 400.0);
 }
+
+/// Under the heavier `slope` noise (σ_p up to 10 m) a held attacker's estimate falls outside
+/// the closed loop on most steps. The team now keeps guiding while its loop holds the swarm
+/// (`world::stages::loop_holds`, RESULTS.md §8). With the former rule (margin 0, the
+/// surrounded flag itself) it returned to defending around a swarm that all its strings
+/// still held, and lost this mission (seed 4288, a start from behind, the script deciding).
+#[test]
+fn under_slope_noise_the_team_keeps_guiding_a_swarm_its_loop_holds() {
+    let _guard = shared();
+    let run = |margin: &str| {
+        let overrides =
+            vec!["model.sensing.profile=\"slope\"".to_string(), format!("model.guiding.reopen_margin_sigmas={margin}")];
+        let scenario = Scenario::parse(&herding_scenario_text("train"), "train", &overrides).unwrap();
+        let mut world = start_world(&scenario, 4288, InitKind::Mixed);
+        let mut strategy = ScriptedStrategy::default();
+        strategy.reset(&world.context);
+        let (mut guiding, mut returns_with_every_string) = (false, 0);
+        while world.outcome.is_none() {
+            let record = world.step(&mut strategy, &mut PerfectLinks);
+            let now = record.phase == herding::world::Phase::Guiding;
+            if guiding && !now && record.strings.iter().all(|&s| s) {
+                returns_with_every_string += 1;
+            }
+            guiding = now;
+        }
+        (world.outcome, returns_with_every_string)
+    };
+    let (outcome, returns) = run("3");
+    assert_eq!((outcome, returns), (Some(Outcome::Delivered), 0));
+    let (outcome, returns) = run("0");
+    assert_eq!(outcome, Some(Outcome::Breach));
+    assert!(returns > 0, "the former rule left guiding with the loop closed");
+}
