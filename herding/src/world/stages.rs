@@ -145,15 +145,16 @@ pub fn surrounded_flag(defenders: &[Robot], attackers: &[Vec2], model: &ModelPar
 /// Whether the team, guiding, still holds the swarm by what it knows: SPEC.md §6 returns
 /// it to defending when "the estimated loop stays open" (a choice of SPEC.md §12). The
 /// estimated loop is open when a string is missing, or when some attacker's estimate lies
-/// outside the polygon of the defenders by more than `margin_sigmas` standard deviations of
-/// that estimate (`sigmas[j]`, [`crate::sensing::Navigation::position_sigmas`]):
+/// outside the polygon of the defenders by more than k = `[model.guiding]
+/// reopen_margin_sigmas` standard deviations of that estimate (`sigmas[j]`,
+/// [`crate::sensing::Navigation::position_sigmas`]):
 ///
 /// ```text
 /// holds = closed loop  and  for every j: inside(p̂_j) or dist(p̂_j, polygon) < k σ_j
 /// ```
 ///
 /// With k = 0 this is the "surrounded" flag itself ([`surrounded_flag`]), the team's rule
-/// until 2026-12-24: under the heavier `slope` noise (σ_p 10 m far out) an estimate of a
+/// until 2026-12-25: under the heavier `slope` noise (σ_p 10 m far out) an estimate of a
 /// held attacker falls outside a closed ring of radius 4 m on most steps, and the team kept
 /// returning to defending around a swarm its strings still held. A closed loop cannot lose
 /// an attacker (a string is never crossed, SPEC.md §3), so only an attacker seen clearly
@@ -164,17 +165,21 @@ pub fn surrounded_flag(defenders: &[Robot], attackers: &[Vec2], model: &ModelPar
 pub fn loop_holds(defenders: &[Robot], estimates: &[Vec2], sigmas: &[Real], model: &ModelParams) -> bool {
     let positions: Vec<Vec2> = defenders.iter().map(|d| d.position).collect();
     let strings = Strings::of(&positions, model.effective_barrier());
+    if !strings.closed_loop() {
+        return false;
+    }
+    // The loop is closed, so its strings are the polygon's edges.
     let k = model.guiding.reopen_margin_sigmas;
-    let n = positions.len();
     let clearly_outside = |(j, &p): (usize, &Vec2)| {
         !inside_polygon(p, &positions) && {
-            let distance = (0..n)
-                .map(|i| distance_point_segment(p, positions[i], positions[(i + 1) % n]).0)
+            let distance = strings
+                .segments(&positions)
+                .map(|(a, b)| distance_point_segment(p, a, b).0)
                 .fold(Real::INFINITY, Real::min);
             distance >= k * sigmas.get(j).copied().unwrap_or(0.0)
         }
     };
-    strings.closed_loop() && !estimates.iter().enumerate().any(clearly_outside)
+    !estimates.iter().enumerate().any(clearly_outside)
 }
 
 /// The closed-polygon opening 2π(N − 1)/N.
