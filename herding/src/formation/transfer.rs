@@ -10,6 +10,7 @@
 //!      = min(z/(ρ_g λ_str), λ_str r_str)     otherwise
 //! C(z) = min(z, r_str)                                             (correction off)
 //! ζ'   = max(r_d1/2, C(z))
+//! p_c' = p_c + w (b_π − b')   for N > 2 N_π (the bottom anchor, our addition; w = 0.6)
 //! ```
 //! At N = N_π the transfer is the identity (χ = 1, z = ζ, β' = β); the barrier
 //! correction and the r_d1/2 floor still apply, and are the identity too for
@@ -21,7 +22,7 @@ use std::f64::consts::PI;
 
 use serde::{Deserialize, Serialize};
 
-use super::Formation;
+use super::{ArcGeometry, Formation};
 use crate::math::{Real, Vec2};
 
 /// θ as deployed: the same centroid and heading, deployment chord ζ' and opening β'.
@@ -59,11 +60,20 @@ pub struct TransferConfig {
     pub barrier_correction: bool,
     /// f applied when N > 2 N_π (default 1.1).
     pub large_scale_factor: Real,
+    /// w of the bottom anchor, for N > 2 N_π (default 0.6; 0 is SPEC.md §9's transfer):
+    /// the deployed centroid moves by w (b_π − b'), toward the arc bottom the policy
+    /// decided ([`bottom_anchor_shift`]).
+    pub bottom_anchor: Real,
 }
 
 impl Default for TransferConfig {
     fn default() -> Self {
-        Self { mode: TransferMode::Paper, barrier_correction: true, large_scale_factor: 1.1 }
+        Self {
+            mode: TransferMode::Paper,
+            barrier_correction: true,
+            large_scale_factor: 1.1,
+            bottom_anchor: DEFAULT_BOTTOM_ANCHOR,
+        }
     }
 }
 
@@ -97,7 +107,48 @@ pub fn deploy(theta: &Formation, swarm_radius: Real, ctx: &TransferContext, cfg:
     } else {
         scaled_chord.min(ctx.barrier_threshold)
     };
-    Deployment { centroid: theta.centroid, heading: theta.heading, chord: corrected.max(chord_floor(ctx)), opening }
+    let transferred = Deployment {
+        centroid: theta.centroid,
+        heading: theta.heading,
+        chord: corrected.max(chord_floor(ctx)),
+        opening,
+    };
+    Deployment { centroid: theta.centroid + bottom_anchor_shift(theta, &transferred, ctx, cfg), ..transferred }
+}
+
+/// The share w of the bottom anchor that the default transfer applies (`[model.transfer]
+/// bottom_anchor`): chosen from the sweep of RESULTS.md §7 (0.2-1.0; 0.5-0.8 deliver alike
+/// at 30 + 15 to 50 + 20 with the team-size policy).
+pub const DEFAULT_BOTTOM_ANCHOR: Real = 0.6;
+
+/// The bottom anchor, our addition to SPEC.md §9 for teams beyond 2 N_π (where the paper's
+/// large-scale factor f applies too): w (b_π − b'), where b_π is the bottom (the middle of
+/// the chain, SPEC.md §5) of the arc the policy decided, N_π defenders on θ's own ζ and β,
+/// and b' the bottom of the arc deployed, N defenders on ζ' and β', both about θ's p_c.
+///
+/// Why: the transfer makes the ring of a large team f χ times the ring the policy pictures
+/// for its ζ, while p_c and every distance in the state stay physical. The deployed chain
+/// sags behind p_c by R'(1 − S'_N) instead of R_π(1 − S_π), 1-2 m more for 40 defenders,
+/// so the barrier stands that much nearer p_p than the one the policy placed; the loop
+/// closed around a swarm 9 m out then passes within reach of p_p. Moving the deployment
+/// by w of that difference along e(φ) puts the barrier back where the policy put it (w = 1)
+/// or part of the way. A closed ring moved so still holds what the pictured ring held:
+/// the two circles touch at the bottom, the larger outside. Zero (no shift) for teams of
+/// at most 2 N_π and for w = 0.
+pub fn bottom_anchor_shift(
+    theta: &Formation,
+    deployed: &Deployment,
+    ctx: &TransferContext,
+    cfg: &TransferConfig,
+) -> Vec2 {
+    if cfg.bottom_anchor == 0.0 || ctx.team_size <= 2 * ctx.trained_team_size {
+        return Vec2::zeros();
+    }
+    let pictured =
+        Deployment { centroid: theta.centroid, heading: theta.heading, chord: theta.chord, opening: theta.opening };
+    let pictured_bottom = ArcGeometry::of_slots(&pictured, ctx.trained_team_size, ctx.slot_spacing).bottom;
+    let deployed_bottom = ArcGeometry::of_slots(deployed, ctx.team_size, ctx.slot_spacing).bottom;
+    (pictured_bottom - deployed_bottom) * cfg.bottom_anchor
 }
 
 /// r_d1/2: no deployed chord ζ' is shorter.
@@ -167,7 +218,7 @@ pub fn policy_swarm_radius(swarm_radius: Real, ctx: &TransferContext, cfg: &Tran
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::math::vec2;
+    use crate::math::{heading_vector, vec2};
 
     fn ctx(team_size: usize, barrier_coefficient: Real) -> TransferContext {
         TransferContext {
@@ -243,6 +294,40 @@ mod tests {
         let z: Real = 1.1 * 2.0 * 8.0 / 17.0 * 3.0;
         let d = deploy(&theta(3.0, 2.0), 7.0, &ctx(17, 1.0), &cfg);
         assert!(close(d.chord, z / (17.0 / 8.0)), "{}", d.chord);
+    }
+
+    #[test]
+    fn the_bottom_anchor_puts_a_large_teams_arc_bottom_where_the_policy_decided_it() {
+        let full = TransferConfig { bottom_anchor: 1.0, ..TransferConfig::default() };
+        let forward = heading_vector(0.7);
+        for opening in [3.0, 2.0 * PI * 7.5 / 8.0] {
+            let t = theta(2.84, opening);
+            let pictured = Deployment { centroid: t.centroid, heading: t.heading, chord: t.chord, opening: t.opening };
+            let pictured_bottom = ArcGeometry::of_slots(&pictured, 8, 1.0).bottom;
+            // 40 defenders around a swarm of radius 4.55 m: χ = 1.3.
+            let anchored = deploy(&t, 4.55, &ctx(40, 1.0), &full);
+            let bottom = ArcGeometry::of_slots(&anchored, 40, 1.0).bottom;
+            assert!((bottom - pictured_bottom).norm() < 1e-9, "β = {opening}: {bottom:?} against {pictured_bottom:?}");
+            // The shift is along e(φ), toward the opening, by 1.2-1.5 m here.
+            let shift = anchored.centroid - t.centroid;
+            let along = shift.dot(&forward);
+            assert!((1.0..2.0).contains(&along), "β = {opening}: {along} m");
+            assert!((shift - forward * along).norm() < 1e-9);
+            // The default takes 0.6 of it; w = 0 is SPEC.md §9's deployment.
+            let default = deploy(&t, 4.55, &ctx(40, 1.0), &TransferConfig::default());
+            assert!(((default.centroid - t.centroid) - shift * DEFAULT_BOTTOM_ANCHOR).norm() < 1e-12);
+            let none = TransferConfig { bottom_anchor: 0.0, ..full };
+            assert_eq!(deploy(&t, 4.55, &ctx(40, 1.0), &none).centroid, t.centroid);
+            assert_eq!((default.chord, default.opening), (anchored.chord, anchored.opening), "only p_c moves");
+        }
+        // Up to 2 N_π, where the paper's f does not apply either, no team moves.
+        for n in [6, 8, 15, 16] {
+            assert_eq!(
+                deploy(&theta(2.84, 3.0), 4.55, &ctx(n, 1.0), &full).centroid,
+                theta(2.84, 3.0).centroid,
+                "N = {n}"
+            );
+        }
     }
 
     #[test]

@@ -247,6 +247,11 @@ fn model_values_are_checked() {
     assert_eq!(invalid_field(with(&["model.guiding.loop_margin=-0.5"])), "model.guiding.loop_margin");
     assert_eq!(invalid_field(with(&["model.guiding.chord_slack=-0.1"])), "model.guiding.chord_slack");
     assert_eq!(invalid_field(with(&["model.guiding.reopen_margin_sigmas=-1"])), "model.guiding.reopen_margin_sigmas");
+    for bad in ["-0.1", "1.5", "nan"] {
+        let field = invalid_field(with(&[&format!("model.transfer.bottom_anchor={bad}")]));
+        assert_eq!(field, "model.transfer.bottom_anchor", "{bad}");
+    }
+    assert_eq!(with(&["model.transfer.bottom_anchor=0"]).unwrap().model.transfer.bottom_anchor, 0.0);
     assert_eq!(with(&["model.guiding.speed_factor=1"]).unwrap().model.guiding.speed_factor, 1.0);
     let s = with(&["model.sensing.kalman=false", "model.dt=0.05"]).unwrap();
     assert!(!s.model.sensing.kalman);

@@ -461,6 +461,10 @@ impl Checker<'_> {
         self.non_negative("model.sensing.position_sigma_max", m.sensing.position_sigma_max)?;
         self.non_negative("model.sensing.velocity_sigma_max", m.sensing.velocity_sigma_max)?;
         self.non_negative("model.sensing.process_acceleration_sigma", m.sensing.process_acceleration_sigma)?;
+        // w of the bottom anchor: 0 keeps SPEC.md §9's centroid, 1 the bottom the policy decided.
+        if self.non_negative("model.transfer.bottom_anchor", m.transfer.bottom_anchor)? > 1.0 {
+            return Err(self.invalid("model.transfer.bottom_anchor", m.transfer.bottom_anchor, "must be at most 1"));
+        }
         let a = &m.action_bounds;
         self.positive("model.action_bounds.centroid_speed", a.centroid_speed)?;
         self.non_negative("model.action_bounds.heading_rate", a.heading_rate)?;
