@@ -22,7 +22,7 @@ use herding::scripted::ScriptedStrategy;
 use herding::world::{
     DefenderStrategy, MissionContext, Observation, PerfectLinks, START_STREAM, World, WorldOptions, mission_rng,
 };
-use herding_policy::checkpoint::load_shipped;
+use herding_policy::checkpoint::{LARGE_TEAM_SIZE, load_shipped, load_shipped_for_large_teams};
 use herding_policy::network::ComputeBackend;
 use herding_policy::strategy::PolicyStrategy;
 
@@ -115,8 +115,14 @@ impl<S: DefenderStrategy> RenewingWorld<S> {
 }
 
 fn world_step(c: &mut Criterion) {
-    let checkpoint = load_shipped(ComputeBackend::default()).expect("the embedded shipped model loads");
-    let shipped = PolicyStrategy::from_checkpoint(&checkpoint).expect("the shipped model drives herding");
+    // The shipped pair, as `herd` runs it without --model: models/policy for 8 + 3,
+    // models/policy-scale for the 50 + 20 team (the same network shape, so the same cost).
+    let load = |checkpoint: Result<_, _>| {
+        PolicyStrategy::from_checkpoint(&checkpoint.expect("the embedded shipped models load"))
+            .expect("the shipped models drive herding")
+    };
+    let shipped = load(load_shipped(ComputeBackend::default()))
+        .with_larger_teams(LARGE_TEAM_SIZE, load(load_shipped_for_large_teams(ComputeBackend::default())));
     let mut group = c.benchmark_group("world_step");
     for name in ["train", "scale-50v20"] {
         let scenario = match Scenario::resolve(name) {

@@ -279,11 +279,38 @@ pub mod shipped {
 /// How the embedded shipped model is named in messages and in `Checkpoint::dir`.
 pub const SHIPPED_MODEL_NAME: &str = "models/policy (the shipped model, embedded)";
 
+/// The shipped policy for large teams, `models/policy-scale` of the repository (trained over
+/// teams of 8, 15, 30, 40 and 50), embedded beside [`shipped`]: without `--model`, a team
+/// of [`LARGE_TEAM_SIZE`] defenders or more runs it instead of `models/policy`
+/// ([`crate::strategy::PolicyStrategy::with_larger_teams`]).
+pub mod shipped_for_large_teams {
+    /// `models/policy-scale/metadata.json`.
+    pub const METADATA: &str = include_str!("../../models/policy-scale/metadata.json");
+    /// `models/policy-scale/actor.bpk`.
+    pub const ACTOR: &[u8] = include_bytes!("../../models/policy-scale/actor.bpk");
+}
+
+/// How the embedded policy for large teams is named in messages and in `Checkpoint::dir`.
+pub const SHIPPED_LARGE_TEAM_MODEL_NAME: &str = "models/policy-scale (the shipped model for large teams, embedded)";
+
+/// From this many defenders on, the shipped policy is [`shipped_for_large_teams`]. Below
+/// it, `models/policy` is better where both were measured (RESULTS.md §7: 9 + 5 in a V
+/// 98 % against 78 %, the lab's 7 + 3, 8 + 3 without the Kalman filter); from 10 on,
+/// the team-size policy is (Table IV's rows of 10, 12 and 14 defenders, Table V).
+pub const LARGE_TEAM_SIZE: usize = 10;
+
 /// Loads the embedded shipped policy ([`shipped`]) onto `backend`'s plain device.
 pub fn load_shipped(backend: ComputeBackend) -> Result<Checkpoint, CheckpointError> {
     let dir = Path::new(SHIPPED_MODEL_NAME);
     let metadata = parse_metadata(shipped::METADATA, dir)?;
     assemble(dir, metadata, shipped::ACTOR.to_vec(), None, backend)
+}
+
+/// Loads the embedded shipped policy for large teams ([`shipped_for_large_teams`]).
+pub fn load_shipped_for_large_teams(backend: ComputeBackend) -> Result<Checkpoint, CheckpointError> {
+    let dir = Path::new(SHIPPED_LARGE_TEAM_MODEL_NAME);
+    let metadata = parse_metadata(shipped_for_large_teams::METADATA, dir)?;
+    assemble(dir, metadata, shipped_for_large_teams::ACTOR.to_vec(), None, backend)
 }
 
 /// The checkpoint folder `model`, or the embedded shipped model when `None`.
@@ -300,17 +327,31 @@ mod tests {
     use crate::inference::ActorInference;
     use crate::state_encoding::StateBounds;
 
-    #[test]
-    fn the_embedded_shipped_model_is_the_one_in_models_policy() {
-        let shipped = load_shipped(ComputeBackend::default()).unwrap();
-        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../models/policy");
-        let on_disk = load_checkpoint(&dir, ComputeBackend::default()).unwrap();
-        assert_eq!(shipped.metadata, on_disk.metadata);
-        assert_eq!(shipped.metadata.network, NetworkShape::default());
+    /// The actor's output on one fixed state.
+    fn output_on_a_state(checkpoint: &Checkpoint) -> Vec<f32> {
         let state: Vec<f32> = (0..12).map(|k| (k as f32 - 6.0) / 7.0).collect();
-        let (a, b) = (ActorInference::from_actor(&shipped.actor), ActorInference::from_actor(&on_disk.actor));
-        assert_eq!(a.act(&state), b.act(&state));
-        assert!(shipped.dir.display().to_string().contains("embedded"));
+        ActorInference::from_actor(&checkpoint.actor).act(&state)
+    }
+
+    /// Checks that `embedded` is the checkpoint of `models/<folder>`: the same metadata and
+    /// the same actor output.
+    fn assert_embedded_is_the_folder(embedded: &Checkpoint, folder: &str) {
+        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../models").join(folder);
+        let on_disk = load_checkpoint(&dir, ComputeBackend::default()).unwrap();
+        assert_eq!(embedded.metadata, on_disk.metadata, "{folder}");
+        assert_eq!(embedded.metadata.network, NetworkShape::default(), "{folder}");
+        assert_eq!(output_on_a_state(embedded), output_on_a_state(&on_disk), "{folder}");
+        assert!(embedded.dir.display().to_string().contains("embedded"), "{folder}");
+    }
+
+    #[test]
+    fn the_embedded_shipped_models_are_the_ones_in_models_policy_and_policy_scale() {
+        let shipped = load_shipped(ComputeBackend::default()).unwrap();
+        assert_embedded_is_the_folder(&shipped, "policy");
+        let large = load_shipped_for_large_teams(ComputeBackend::default()).unwrap();
+        assert_embedded_is_the_folder(&large, "policy-scale");
+        assert_ne!(output_on_a_state(&shipped), output_on_a_state(&large), "two different actors");
+        assert!(large.dir.display().to_string().contains("large teams"));
     }
 
     #[test]

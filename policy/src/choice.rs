@@ -16,7 +16,9 @@ use herding::world::DefenderStrategy;
 use herding_baselines::{BaselineConfig, BaselineKind};
 use serde::{Deserialize, Serialize};
 
-use crate::checkpoint::{CheckpointError, load_model};
+use crate::checkpoint::{
+    CheckpointError, LARGE_TEAM_SIZE, SHIPPED_LARGE_TEAM_MODEL_NAME, load_model, load_shipped_for_large_teams,
+};
 use crate::network::ComputeBackend;
 use crate::strategy::PolicyStrategy;
 
@@ -84,14 +86,24 @@ pub enum Strategy {
 }
 
 impl Strategy {
-    /// The strategy of `kind`; `model` is the checkpoint folder of a policy (`None`: the
-    /// shipped model embedded in the binary).
+    /// The strategy of `kind`; `model` is the checkpoint folder of a policy, which then
+    /// decides for every team. `None` is the shipped pair embedded in the binary:
+    /// `models/policy`, and `models/policy-scale` for teams of
+    /// [`LARGE_TEAM_SIZE`] defenders or more.
     pub fn load(kind: StrategyKind, model: Option<&Path>) -> Result<Self, CheckpointError> {
         Ok(match kind {
             StrategyKind::Scripted => Strategy::Scripted,
             StrategyKind::Policy => {
                 let checkpoint = load_model(model, ComputeBackend::default())?;
-                Strategy::Policy(Box::new(PolicyStrategy::from_checkpoint(&checkpoint)?))
+                let policy = PolicyStrategy::from_checkpoint(&checkpoint)?;
+                let policy = match model {
+                    Some(_) => policy,
+                    None => {
+                        let large = load_shipped_for_large_teams(ComputeBackend::default())?;
+                        policy.with_larger_teams(LARGE_TEAM_SIZE, PolicyStrategy::from_checkpoint(&large)?)
+                    }
+                };
+                Strategy::Policy(Box::new(policy))
             }
             StrategyKind::Voronoi | StrategyKind::Satellite | StrategyKind::Mpc => {
                 let baseline = kind.baseline().expect("a baseline kind");
@@ -127,6 +139,14 @@ impl Strategy {
                  model.trained_team_size is {transfer_to}: the formation transfer (SPEC.md §9) maps this team of \
                  {defenders} onto {transfer_to} defenders, a team the policy never saw; set \
                  model.trained_team_size = {trained} (e.g. --set model.trained_team_size={trained})"
+            ));
+        }
+        let larger = policy.larger_teams().filter(|(from, _)| defenders >= *from);
+        if let Some((from, _)) = larger {
+            return Some(format!(
+                "this mission has {defenders} defenders: from {from} on, the shipped policy is \
+                 {SHIPPED_LARGE_TEAM_MODEL_NAME}, trained over teams of 8 to 50, whose formation the transfer \
+                 (SPEC.md §9) maps onto a team of {trained}"
             ));
         }
         (defenders != trained).then(|| {
@@ -167,8 +187,20 @@ mod tests {
         let shipped = Strategy::load(StrategyKind::Policy, None).unwrap();
         let model = ModelParams::default();
         assert_eq!(shipped.team_note(8, &model), None, "the shipped policy was trained on 8");
+        let nine = shipped.team_note(9, &model).unwrap();
+        assert!(nine.contains("trained on 8") && nine.contains("has 9"), "{nine}");
         let larger = shipped.team_note(50, &model).unwrap();
-        assert!(larger.contains("trained on 8") && larger.contains("has 50"), "{larger}");
+        assert!(larger.contains("models/policy-scale") && larger.contains("has 50 defenders"), "{larger}");
+        let Strategy::Policy(policy) = &shipped else { unreachable!("the policy") };
+        assert_eq!(policy.larger_teams().map(|(from, _)| from), Some(LARGE_TEAM_SIZE));
+        let Strategy::Policy(one) = Strategy::load(
+            StrategyKind::Policy,
+            Some(&std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../models/policy")),
+        )
+        .unwrap() else {
+            unreachable!("the policy")
+        };
+        assert!(one.larger_teams().is_none(), "a model folder decides for every team");
         let other = ModelParams { trained_team_size: 5, ..ModelParams::default() };
         let mismatch = shipped.team_note(8, &other).unwrap();
         assert!(mismatch.contains("model.trained_team_size is 5") && mismatch.contains("never saw"), "{mismatch}");

@@ -28,6 +28,17 @@ pub struct PolicyStrategy {
     /// N_π of the checkpoint's metadata (None for an actor built in code).
     trained_team_size: Option<usize>,
     context: Option<MissionContext>,
+    /// Another policy that decides instead for teams from a size on (the shipped pair).
+    larger_teams: Option<Box<LargerTeams>>,
+}
+
+/// The policy a [`PolicyStrategy`] hands larger teams to: from `from_team_size` defenders
+/// on, `policy` decides; `active` says whether the mission of the last reset is one.
+#[derive(Clone, Debug)]
+struct LargerTeams {
+    from_team_size: usize,
+    policy: PolicyStrategy,
+    active: bool,
 }
 
 impl PolicyStrategy {
@@ -41,6 +52,44 @@ impl PolicyStrategy {
             trained_scale: false,
             trained_team_size: None,
             context: None,
+            larger_teams: None,
+        }
+    }
+
+    /// This policy for teams of fewer than `from_team_size` defenders, and `larger` for
+    /// teams of that size or more: each mission's [`DefenderStrategy::reset`] picks one by
+    /// the mission's team size (the shipped pair: `models/policy` below
+    /// [`crate::checkpoint::LARGE_TEAM_SIZE`], `models/policy-scale` from it on).
+    pub fn with_larger_teams(mut self, from_team_size: usize, larger: PolicyStrategy) -> Self {
+        let larger = PolicyStrategy { larger_teams: None, ..larger };
+        self.larger_teams = Some(Box::new(LargerTeams { from_team_size, policy: larger, active: false }));
+        self
+    }
+
+    /// The policy that decides for a team of `team_size`: this one, or the one for larger
+    /// teams ([`Self::with_larger_teams`]).
+    pub fn for_team_size(&self, team_size: usize) -> &PolicyStrategy {
+        match &self.larger_teams {
+            Some(larger) if team_size >= larger.from_team_size => &larger.policy,
+            _ => self,
+        }
+    }
+
+    /// The policy for larger teams and the size it starts at, if there is one.
+    pub fn larger_teams(&self) -> Option<(usize, &PolicyStrategy)> {
+        self.larger_teams.as_ref().map(|l| (l.from_team_size, &l.policy))
+    }
+
+    /// The policy for larger teams, when the mission of the last reset is one of them.
+    fn larger_for_this_mission(&mut self) -> Option<&mut PolicyStrategy> {
+        self.larger_teams.as_mut().filter(|l| l.active).map(|l| &mut l.policy)
+    }
+
+    /// This actor's rate for one estimate θ_i, zero before `reset`.
+    fn rate(&self, observation: &Observation, own: &Formation) -> FormationRate {
+        match self.encoded_state(observation, own) {
+            Some(state) => self.actions.to_rate(&self.normalised_action(&state)),
+            None => FormationRate::default(),
         }
     }
 
@@ -48,6 +97,9 @@ impl PolicyStrategy {
     /// observation" values (an input ablation of a policy trained with them).
     pub fn without_velocity_observation(mut self) -> Self {
         self.encoder.velocity_observation = false;
+        if let Some(larger) = self.larger_teams.as_mut() {
+            larger.policy.encoder.velocity_observation = false;
+        }
         self
     }
 
@@ -125,9 +177,11 @@ impl PolicyStrategy {
         &self.actor
     }
 
-    /// The same strategy with another actor (the same encoding and action scale).
+    /// The same strategy with another actor (the same encoding and action scale), for
+    /// every team size: a policy for larger teams is dropped.
     pub fn with_actor(mut self, actor: ActorInference) -> Self {
         self.actor = actor;
+        self.larger_teams = None;
         self
     }
 }
@@ -152,13 +206,20 @@ impl DefenderStrategy for PolicyStrategy {
             self.actions = ActionMap::new(context.model.action_bounds);
         }
         self.context = Some(context.clone());
+        if let Some(larger) = self.larger_teams.as_mut() {
+            larger.active = context.team_size >= larger.from_team_size;
+            if larger.active {
+                larger.policy.reset(context);
+            }
+        }
     }
 
-    /// The actor's rate; before `reset` (no mission) it is zero.
+    /// The actor's rate (of the policy for larger teams, when this mission is one); before
+    /// `reset` (no mission) it is zero. It does not depend on which defender asks.
     fn decide(&mut self, _defender: usize, observation: &Observation, own: &Formation) -> FormationRate {
-        match self.encoded_state(observation, own) {
-            Some(state) => self.actions.to_rate(&self.normalised_action(&state)),
-            None => FormationRate::default(),
+        match self.larger_for_this_mission() {
+            Some(larger) => larger.rate(observation, own),
+            None => self.rate(observation, own),
         }
     }
 
@@ -167,6 +228,9 @@ impl DefenderStrategy for PolicyStrategy {
     /// (to the last bit) share one row of the pass; a row's action does not depend on the
     /// other rows ([`crate::inference`]), so the rates are those of the full batch.
     fn decide_team(&mut self, observation: &Observation, own: &[Formation]) -> Vec<FormationRate> {
+        if let Some(larger) = self.larger_for_this_mission() {
+            return larger.decide_team(observation, own);
+        }
         let (distinct, index) = distinct_estimates(own);
         let states: Option<Vec<[f32; STATE_FEATURES]>> =
             distinct.iter().map(|theta| self.encoded_state(observation, theta)).collect();
@@ -279,6 +343,39 @@ mod tests {
         }
         assert_ne!(team[0], team[7], "different estimates, different rates");
         assert_eq!(team[8], team[3], "the same estimate, the same rate");
+    }
+
+    #[test]
+    fn a_policy_for_larger_teams_decides_for_the_missions_of_that_size_only() {
+        let device = ComputeBackend::default().device();
+        let small = PolicyStrategy::new(
+            ActorInference::from_actor(&Actor::new(NetworkShape::default(), 5, &device)),
+            StateEncoder::default(),
+        );
+        let large = PolicyStrategy::new(
+            ActorInference::from_actor(&Actor::new(NetworkShape::default(), 6, &device)),
+            StateEncoder::default(),
+        );
+        let mut pair = small.clone().with_larger_teams(10, large.clone());
+        let thetas: Vec<Formation> = (0..8).map(|i| own(1.0 + 0.2 * i as f64)).collect();
+        let alone = |mut strategy: PolicyStrategy, team_size: usize| {
+            strategy.reset(&MissionContext { team_size, ..context() });
+            (strategy.decide(3, &observation(), &thetas[3]), strategy.decide_team(&observation(), &thetas))
+        };
+        for (team_size, expected) in
+            [(9, alone(small.clone(), 9)), (10, alone(large.clone(), 10)), (8, alone(small, 8))]
+        {
+            pair.reset(&MissionContext { team_size, ..context() });
+            let decided = (pair.decide(3, &observation(), &thetas[3]), pair.decide_team(&observation(), &thetas));
+            assert_eq!(decided, expected, "a team of {team_size}");
+        }
+        assert_ne!(alone(large, 12).0, alone(pair.clone(), 8).0, "the two actors differ");
+        assert!(std::ptr::eq(pair.for_team_size(8), &pair));
+        assert!(
+            pair.with_actor(ActorInference::from_actor(&Actor::new(NetworkShape::default(), 7, &device)))
+                .larger_teams()
+                .is_none()
+        );
     }
 
     #[test]

@@ -223,7 +223,8 @@ pub struct Constellation {
     /// The defending-phase strategy.
     #[serde(default)]
     pub strategy: StrategyKind,
-    /// Checkpoint folder of the policy (default: the shipped model, embedded in the binary).
+    /// Checkpoint folder of the policy (default: the shipped pair embedded in the binary,
+    /// `models/policy-scale` for teams of 10 or more).
     #[serde(default)]
     pub model: Option<PathBuf>,
     /// The defenders' start estimates θ_i(0) perturbed by ± this fraction of each

@@ -100,8 +100,8 @@ pub struct MissionArgs {
     /// may be repeated.
     #[arg(long = "set", value_name = "KEY.PATH=VALUE")]
     pub overrides: Vec<String>,
-    /// The checkpoint folder of `--strategy policy` (default: the shipped model, embedded
-    /// in the binary).
+    /// The checkpoint folder of `--strategy policy`, for every team size (default: the
+    /// shipped pair embedded in the binary, models/policy-scale for teams of 10 or more).
     #[arg(long, value_name = "DIR")]
     pub model: Option<std::path::PathBuf>,
     /// "Without negotiation" (SPEC.md §9): c_theta = 0 and the start estimates perturbed
@@ -424,8 +424,8 @@ pub struct ExperimentCommon {
     /// Who decides the formation in the defending phase.
     #[arg(long, value_enum, default_value_t = StrategyKind::Policy)]
     pub strategy: StrategyKind,
-    /// The checkpoint folder of `--strategy policy` (default: the shipped model, embedded
-    /// in the binary).
+    /// The checkpoint folder of `--strategy policy`, for every team size (default: the
+    /// shipped pair embedded in the binary, models/policy-scale for teams of 10 or more).
     #[arg(long, value_name = "DIR")]
     pub model: Option<std::path::PathBuf>,
     /// Seed of trial 0; trial t uses seed + t (the same seeds in every cell or variant).

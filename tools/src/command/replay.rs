@@ -35,7 +35,7 @@ pub struct ReplayArgs {
     /// The strategy that decides from `--from-step` (default step 0) on: policy or scripted.
     #[arg(long, value_enum)]
     pub strategy: Option<StrategyKind>,
-    /// Checkpoint folder of a `--strategy policy` (default: the shipped model).
+    /// Checkpoint folder of a `--strategy policy` (default: the shipped pair).
     #[arg(long, value_name = "DIR")]
     pub model: Option<PathBuf>,
     /// Output folder of the continued mission (with `--strategy`).
