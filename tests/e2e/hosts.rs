@@ -5,8 +5,10 @@
 //! - In lockstep over a perfect link, the plant's host writes the in-process trajectory
 //!   bit for bit.
 //! - In realtime over a link that drops 20 % of the datagrams each way (an nftables rule
-//!   in each namespace: the kernel has no netem), the messages between the hosts are lost
-//!   at about that rate, and both hosts end the mission with the same outcome (its step
+//!   in each namespace: the kernel has no netem), the rules' counters show about that
+//!   share dropped, the messages between the hosts are lost at least at that rate (more
+//!   when a busy machine makes Zenoh's best-effort queues drop too), and both hosts end
+//!   the mission with the same outcome (its step
 //!   limit, or a breach: realtime over a lossy link is not deterministic).
 //! - A peer without the team's credentials can neither read the constellation's
 //!   messages nor put any into it; one with them reads them (the check can fail).
@@ -34,10 +36,10 @@ struct TwoHosts {
     robots_ip: String,
 }
 
-fn sh(args: &[&str]) -> Result<(), String> {
+fn sh(args: &[&str]) -> Result<String, String> {
     let out = Command::new(args[0]).args(&args[1..]).output().map_err(|e| format!("{}: {e}", args[0]))?;
     if out.status.success() {
-        Ok(())
+        Ok(String::from_utf8_lossy(&out.stdout).into_owned())
     } else {
         Err(format!("{}: {}", args.join(" "), String::from_utf8_lossy(&out.stderr).trim()))
     }
@@ -93,12 +95,38 @@ impl TwoHosts {
             nft("add chain inet herd input { type filter hook input priority 0 ; policy accept ; }")?;
             for protocol in ["udp", "tcp"] {
                 for port in ["dport", "sport"] {
-                    let rule = format!("{protocol} {port} {PORT} numgen random mod 100 < {percent} drop");
+                    // A counter of every packet that arrives, then the drop with its own.
+                    nft(&format!("add rule inet herd input {protocol} {port} {PORT} counter"))?;
+                    let rule = format!("{protocol} {port} {PORT} numgen random mod 100 < {percent} counter drop");
                     nft(&format!("add rule inet herd input {rule}"))?;
                 }
             }
         }
         Ok(())
+    }
+
+    /// The share of the Zenoh UDP datagrams (the messages) that the rules of [`Self::lose`]
+    /// dropped on arrival, over both namespaces: the link's own loss, whatever else the
+    /// machine runs.
+    fn dropped_datagram_share(&self) -> Result<f64, String> {
+        let (mut arrived, mut dropped) = (0u64, 0u64);
+        for ns in [&self.base, &self.robots] {
+            let listing = sh(&["ip", "netns", "exec", ns, "nft", "list", "table", "inet", "herd"])?;
+            for line in listing.lines().map(str::trim).filter(|l| l.starts_with("udp ")) {
+                let packets = line
+                    .split_whitespace()
+                    .skip_while(|w| *w != "packets")
+                    .nth(1)
+                    .and_then(|n| n.parse::<u64>().ok())
+                    .ok_or_else(|| format!("no packet counter in {line:?}"))?;
+                if line.ends_with("drop") { dropped += packets } else { arrived += packets }
+            }
+        }
+        if arrived == 0 {
+            return Err("no Zenoh datagram arrived in either namespace".into());
+        }
+        eprintln!("the rules dropped {dropped} of {arrived} Zenoh datagrams on arrival");
+        Ok(dropped as f64 / arrived as f64)
     }
 
     /// `program args` inside namespace `ns`.
@@ -295,9 +323,15 @@ fn a_lossy_link_loses_its_share_and_a_peer_without_credentials_is_refused() {
         100.0 * decisions,
         100.0 * observations
     );
-    // 20 % of the datagrams each way; a datagram may carry several messages.
-    assert!((0.08..0.40).contains(&decisions), "decisions lost: {decisions}");
-    assert!((0.08..0.40).contains(&observations), "observations lost: {observations}");
+    // The link drops 20 % of the datagrams each way, whatever else runs here; a datagram may
+    // carry several messages. The messages lose at least that share. They may lose more:
+    // on a loaded machine Zenoh's best-effort queues drop too (64 % of the observations
+    // once, beside the other tests on 2 cores, with the link at 20 %).
+    let link = hosts.dropped_datagram_share().unwrap();
+    eprintln!("the link dropped {:.1} % of the datagrams", 100.0 * link);
+    assert!((0.12..0.30).contains(&link), "the link dropped {link} of the datagrams, not 20 %");
+    assert!(decisions >= 0.08, "decisions lost: {decisions}");
+    assert!(observations >= 0.08, "observations lost: {observations}");
     let summary: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(base_out.join("summary.json")).unwrap()).unwrap();
     assert_eq!(summary["outcome"].as_str(), r.outcome.as_deref(), "{summary}\n{r:?}");
