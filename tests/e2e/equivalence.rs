@@ -1,5 +1,7 @@
 //! The lockstep constellation without faults reproduces the in-process World bit for bit.
 
+use herding_services::constellation::Constellation;
+
 use crate::support::*;
 
 #[test]
@@ -34,24 +36,48 @@ fn lockstep_constellation_reproduces_the_in_process_trajectory_exactly() {
     }
 }
 
+/// Runs `herd run --scenario <scene> --steps <steps>` (and `extra`) in lockstep, checks
+/// that it writes the in-process trajectory of the same constellation bit for bit, and
+/// returns that trajectory with the constellation.
+fn lockstep_scene_matches_in_process(scene: &str, steps: u32, extra: &[&str]) -> (String, Constellation) {
+    let out = out_dir(&format!("equivalence-{scene}"));
+    let steps_arg = steps.to_string();
+    let mut args = vec!["--scenario", scene, "--steps", &steps_arg];
+    args.extend_from_slice(extra);
+    let summary = herd_summary(&args, &out, 0);
+    assert_eq!(summary["steps"].as_u64(), Some(steps as u64), "{scene}");
+    let c = Constellation { scenario: scene.into(), ..Constellation::default_embedded() };
+    let reference = in_process_trajectory_of(&c, steps);
+    let run = std::fs::read_to_string(out.join("trajectory.csv")).unwrap();
+    assert_eq!(run.lines().count(), steps as usize + 1, "{scene}");
+    assert_same_rows(&run, &reference, scene);
+    (reference, c)
+}
+
 /// The lab scene (issue 15.4): unicycle robots whose headings the plant process keeps;
 /// `herd run --scenario lab-6v2` in lockstep writes the in-process trajectory bit for bit.
 #[test]
 fn lockstep_lab_scene_with_unicycles_reproduces_the_in_process_trajectory_exactly() {
     let _guard = exclusive();
     let before = iceoryx2_files();
-    let out = out_dir("equivalence-lab-6v2");
-    let steps = 300;
-    let summary = herd_summary(&["--scenario", "lab-6v2", "--steps", &steps.to_string()], &out, 0);
-    let mut c = herding_services::constellation::Constellation::default_embedded();
-    c.scenario = "lab-6v2".into();
-    let reference = in_process_trajectory_of(&c, steps);
-    let run = std::fs::read_to_string(out.join("trajectory.csv")).unwrap();
-    assert_eq!(summary["steps"].as_u64(), Some(steps as u64));
-    assert_eq!(run.lines().count(), steps as usize + 1);
-    for (k, (a, b)) in run.lines().zip(reference.lines()).enumerate() {
-        assert_eq!(a, b, "line {k} differs (constellation first, in-process second)");
-    }
+    lockstep_scene_matches_in_process("lab-6v2", 300, &[]);
+    assert_no_new_iceoryx2_files(&before);
+}
+
+/// A large team (issue 13): every defender process of a 30 + 15 constellation runs what the
+/// in-process World runs for 30 defenders, the shipped pair's `models/policy-scale` with the
+/// transfer's bottom anchor, and the run writes the in-process trajectory bit for bit. The
+/// 8 + 3 policy alone, or the transfer without the anchor, would have written another.
+#[test]
+fn lockstep_large_team_runs_the_policy_for_large_teams_in_every_defender_process() {
+    let _guard = exclusive();
+    let before = iceoryx2_files();
+    let (reference, c) = lockstep_scene_matches_in_process("scale-30v15", 100, &["--estimate-exchange", "relay"]);
+    let small = concat!(env!("CARGO_MANIFEST_DIR"), "/../models/policy");
+    let eight_plus_three = Constellation { model: Some(small.into()), ..c.clone() };
+    assert_ne!(in_process_trajectory_of(&eight_plus_three, 100), reference, "models/policy decides alike");
+    let unanchored = Constellation { overrides: vec!["model.transfer.bottom_anchor=0".into()], ..c };
+    assert_ne!(in_process_trajectory_of(&unanchored, 100), reference, "the anchor moves nothing");
     assert_no_new_iceoryx2_files(&before);
 }
 

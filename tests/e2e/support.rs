@@ -157,6 +157,14 @@ pub fn in_process_trajectory_of(c: &Constellation, steps: u32) -> String {
     text
 }
 
+/// Checks that a run's trajectory rows `run` are the in-process rows `reference`, line by
+/// line (as far as both go), naming the first line that differs.
+pub fn assert_same_rows(run: &str, reference: &str, what: &str) {
+    for (k, (a, b)) in run.lines().zip(reference.lines()).enumerate() {
+        assert_eq!(a, b, "{what}: line {k} differs (the run first, in-process second)");
+    }
+}
+
 /// Every iceoryx2 file on the host: `/dev/shm/iox2_*` except the host-wide global_mgmt
 /// file, and every file under `/tmp/iceoryx2`.
 pub fn iceoryx2_files() -> BTreeSet<PathBuf> {
