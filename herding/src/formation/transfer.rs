@@ -129,12 +129,13 @@ pub const DEFAULT_BOTTOM_ANCHOR: Real = 0.6;
 /// Why: the transfer makes the ring of a large team f χ times the ring the policy pictures
 /// for its ζ, while p_c and every distance in the state stay physical. The deployed chain
 /// sags behind p_c by R'(1 − S'_N) instead of R_π(1 − S_π), 1-2 m more for 40 defenders,
-/// so the barrier stands that much nearer p_p than the one the policy placed; the loop
-/// closed around a swarm 9 m out then passes within reach of p_p. Moving the deployment
-/// by w of that difference along e(φ) puts the barrier back where the policy put it (w = 1)
-/// or part of the way. A closed ring moved so still holds what the pictured ring held:
-/// the two circles touch at the bottom, the larger outside. Zero (no shift) for teams of
-/// at most 2 N_π and for w = 0.
+/// so the barrier stands that much nearer p_p than the one the policy placed; a loop of
+/// radius 11 m closed about a centre 10 m from p_p then has p_p on its edge. Moving the
+/// deployment by w of that difference along e(φ) puts the barrier back where the policy
+/// put it (w = 1) or part of the way. For w in [0, 1] a closed ring moved so still holds
+/// what the pictured ring held: its centre moves by w (R' − R_π) <= R' − R_π, so the larger
+/// circle contains the pictured one (at w = 1 they touch at the bottom). Zero (no shift)
+/// for teams of at most 2 N_π and for w = 0.
 pub fn bottom_anchor_shift(
     theta: &Formation,
     deployed: &Deployment,
