@@ -141,8 +141,7 @@ impl Strategy {
                  model.trained_team_size = {trained} (e.g. --set model.trained_team_size={trained})"
             ));
         }
-        let larger = policy.larger_teams().filter(|(from, _)| defenders >= *from);
-        if let Some((from, _)) = larger {
+        if let Some(from) = policy.larger_teams_from().filter(|from| defenders >= *from) {
             return Some(format!(
                 "this mission has {defenders} defenders: from {from} on, the shipped policy is \
                  {SHIPPED_LARGE_TEAM_MODEL_NAME}, trained over teams of 8 to 50, whose formation the transfer \
@@ -192,7 +191,7 @@ mod tests {
         let larger = shipped.team_note(50, &model).unwrap();
         assert!(larger.contains("models/policy-scale") && larger.contains("has 50 defenders"), "{larger}");
         let Strategy::Policy(policy) = &shipped else { unreachable!("the policy") };
-        assert_eq!(policy.larger_teams().map(|(from, _)| from), Some(LARGE_TEAM_SIZE));
+        assert_eq!(policy.larger_teams_from(), Some(LARGE_TEAM_SIZE));
         let Strategy::Policy(one) = Strategy::load(
             StrategyKind::Policy,
             Some(&std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../models/policy")),
@@ -200,7 +199,7 @@ mod tests {
         .unwrap() else {
             unreachable!("the policy")
         };
-        assert!(one.larger_teams().is_none(), "a model folder decides for every team");
+        assert!(one.larger_teams_from().is_none(), "a model folder decides for every team");
         let other = ModelParams { trained_team_size: 5, ..ModelParams::default() };
         let mismatch = shipped.team_note(8, &other).unwrap();
         assert!(mismatch.contains("model.trained_team_size is 5") && mismatch.contains("never saw"), "{mismatch}");

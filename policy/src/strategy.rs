@@ -33,12 +33,11 @@ pub struct PolicyStrategy {
 }
 
 /// The policy a [`PolicyStrategy`] hands larger teams to: from `from_team_size` defenders
-/// on, `policy` decides; `active` says whether the mission of the last reset is one.
+/// on, `policy` decides.
 #[derive(Clone, Debug)]
 struct LargerTeams {
     from_team_size: usize,
     policy: PolicyStrategy,
-    active: bool,
 }
 
 impl PolicyStrategy {
@@ -62,7 +61,7 @@ impl PolicyStrategy {
     /// [`crate::checkpoint::LARGE_TEAM_SIZE`], `models/policy-scale` from it on).
     pub fn with_larger_teams(mut self, from_team_size: usize, larger: PolicyStrategy) -> Self {
         let larger = PolicyStrategy { larger_teams: None, ..larger };
-        self.larger_teams = Some(Box::new(LargerTeams { from_team_size, policy: larger, active: false }));
+        self.larger_teams = Some(Box::new(LargerTeams { from_team_size, policy: larger }));
         self
     }
 
@@ -75,14 +74,18 @@ impl PolicyStrategy {
         }
     }
 
-    /// The policy for larger teams and the size it starts at, if there is one.
-    pub fn larger_teams(&self) -> Option<(usize, &PolicyStrategy)> {
-        self.larger_teams.as_ref().map(|l| (l.from_team_size, &l.policy))
+    /// The team size from which a policy for larger teams decides, if there is one.
+    pub fn larger_teams_from(&self) -> Option<usize> {
+        self.larger_teams.as_ref().map(|l| l.from_team_size)
     }
 
-    /// The policy for larger teams, when the mission of the last reset is one of them.
-    fn larger_for_this_mission(&mut self) -> Option<&mut PolicyStrategy> {
-        self.larger_teams.as_mut().filter(|l| l.active).map(|l| &mut l.policy)
+    /// The policy that decides for the mission of the last reset ([`Self::for_team_size`]);
+    /// this one before any reset.
+    fn deciding(&self) -> &PolicyStrategy {
+        match &self.context {
+            Some(context) => self.for_team_size(context.team_size),
+            None => self,
+        }
     }
 
     /// This actor's rate for one estimate θ_i, zero before `reset`.
@@ -91,6 +94,19 @@ impl PolicyStrategy {
             Some(state) => self.actions.to_rate(&self.normalised_action(&state)),
             None => FormationRate::default(),
         }
+    }
+
+    /// This actor's rates for every defender's estimate, in one forward pass (see
+    /// [`DefenderStrategy::decide_team`]); zero before `reset`.
+    fn team_rates(&self, observation: &Observation, own: &[Formation]) -> Vec<FormationRate> {
+        let (distinct, index) = distinct_estimates(own);
+        let states: Option<Vec<[f32; STATE_FEATURES]>> =
+            distinct.iter().map(|theta| self.encoded_state(observation, theta)).collect();
+        let Some(states) = states else { return vec![FormationRate::default(); own.len()] };
+        let flat: Vec<f32> = states.concat();
+        let rates: Vec<FormationRate> =
+            self.normalised_actions(&flat).iter().map(|u| self.actions.to_rate(u)).collect();
+        index.into_iter().map(|k| rates[k]).collect()
     }
 
     /// The same actor with the velocity features replaced by the fixed "without velocity
@@ -207,20 +223,14 @@ impl DefenderStrategy for PolicyStrategy {
         }
         self.context = Some(context.clone());
         if let Some(larger) = self.larger_teams.as_mut() {
-            larger.active = context.team_size >= larger.from_team_size;
-            if larger.active {
-                larger.policy.reset(context);
-            }
+            larger.policy.reset(context);
         }
     }
 
     /// The actor's rate (of the policy for larger teams, when this mission is one); before
     /// `reset` (no mission) it is zero. It does not depend on which defender asks.
     fn decide(&mut self, _defender: usize, observation: &Observation, own: &Formation) -> FormationRate {
-        match self.larger_for_this_mission() {
-            Some(larger) => larger.rate(observation, own),
-            None => self.rate(observation, own),
-        }
+        self.deciding().rate(observation, own)
     }
 
     /// Every defender's rate from one forward pass over the team's states. The state is a
@@ -228,17 +238,7 @@ impl DefenderStrategy for PolicyStrategy {
     /// (to the last bit) share one row of the pass; a row's action does not depend on the
     /// other rows ([`crate::inference`]), so the rates are those of the full batch.
     fn decide_team(&mut self, observation: &Observation, own: &[Formation]) -> Vec<FormationRate> {
-        if let Some(larger) = self.larger_for_this_mission() {
-            return larger.decide_team(observation, own);
-        }
-        let (distinct, index) = distinct_estimates(own);
-        let states: Option<Vec<[f32; STATE_FEATURES]>> =
-            distinct.iter().map(|theta| self.encoded_state(observation, theta)).collect();
-        let Some(states) = states else { return vec![FormationRate::default(); own.len()] };
-        let flat: Vec<f32> = states.concat();
-        let rates: Vec<FormationRate> =
-            self.normalised_actions(&flat).iter().map(|u| self.actions.to_rate(u)).collect();
-        index.into_iter().map(|k| rates[k]).collect()
+        self.deciding().team_rates(observation, own)
     }
 }
 
@@ -373,7 +373,7 @@ mod tests {
         assert!(std::ptr::eq(pair.for_team_size(8), &pair));
         assert!(
             pair.with_actor(ActorInference::from_actor(&Actor::new(NetworkShape::default(), 7, &device)))
-                .larger_teams()
+                .larger_teams_from()
                 .is_none()
         );
     }
