@@ -141,10 +141,10 @@ fn each_seed(
 
 /// [`run_trials`] for a scenario of any [`SwarmArrival`]: one swarm as [`run_trials`];
 /// swarms one after the other by [`MissionPlan::run_sequential`] (the summary is the whole
-/// mission's: the World of the merged swarms carries the steps and totals over); swarms at
-/// once by [`MissionPlan::run_split`] (the mission's outcome and steps; the defending steps
-/// and the first surround are the last sub-group's, the closest defenders and the
-/// crossings over every sub-group).
+/// mission's, [`SequentialWorld::summary`](herding::world::sequential::SequentialWorld::summary));
+/// swarms at once by [`MissionPlan::run_split`] (the whole team's,
+/// [`SplitWorld::summary`](herding::world::split::SplitWorld::summary)). The decision time
+/// is not measured apart in the last two (zero).
 pub fn run_trials_of_any_arrival(
     plan: &MissionPlan,
     first_seed: u64,
@@ -156,29 +156,11 @@ pub fn run_trials_of_any_arrival(
         SwarmArrival::Single => run_trials(plan, first_seed, trials, threads, progress),
         SwarmArrival::OneAfterAnother => each_seed(first_seed, trials, threads, progress, |seed| {
             let run = plan.run_sequential(seed, |_| {})?;
-            let summary = run.world.world.summary();
-            Ok(TrialResult::of(seed, run.outcome, run.start.init, &summary, run.stepping, Duration::ZERO))
+            Ok(TrialResult::of(seed, run.outcome, run.start.init, &run.world.summary(), run.stepping, Duration::ZERO))
         }),
         SwarmArrival::AtOnce => each_seed(first_seed, trials, threads, progress, |seed| {
             let run = plan.run_split(seed, |_| {})?;
-            let summaries: Vec<_> = run.world.groups.iter().map(|w| w.summary()).collect();
-            Ok(TrialResult {
-                seed,
-                outcome: run.outcome,
-                steps: run.world.step,
-                defending_steps: summaries.iter().map(|s| s.defending_steps).max().unwrap_or(0),
-                init: run.start.init,
-                first_surround_step: summaries
-                    .iter()
-                    .map(|s| s.first_surround_step)
-                    .collect::<Option<Vec<_>>>()
-                    .and_then(|v| v.into_iter().max()),
-                min_defender_distance: summaries.iter().map(|s| s.min_defender_distance).fold(f64::INFINITY, f64::min),
-                barrier_crossings: summaries.iter().map(|s| s.barrier_crossings).sum(),
-                attacker_params: run.start.attacker_params,
-                stepping: run.stepping,
-                deciding: Duration::ZERO,
-            })
+            Ok(TrialResult::of(seed, run.outcome, run.start.init, &run.world.summary(), run.stepping, Duration::ZERO))
         }),
     }
 }
@@ -331,7 +313,8 @@ impl EvaluationReport {
     }
 }
 
-/// Runs `trials` missions of `plan` from `first_seed` and reports on them.
+/// Runs `trials` missions of `plan` from `first_seed`, whatever the way its swarms come
+/// ([`run_trials_of_any_arrival`]), and reports on them.
 pub fn evaluate(
     plan: &MissionPlan,
     first_seed: u64,
@@ -340,7 +323,7 @@ pub fn evaluate(
     progress: &(dyn Fn() + Sync),
 ) -> Result<(EvaluationReport, Vec<TrialResult>), MissionError> {
     let clock = std::time::Instant::now();
-    let results = run_trials(plan, first_seed, trials, threads, progress)?;
+    let results = run_trials_of_any_arrival(plan, first_seed, trials, threads, progress)?;
     let mut report = EvaluationReport::of(plan, first_seed, &results);
     report.wall_time_s = clock.elapsed().as_secs_f64();
     Ok((report, results))

@@ -538,7 +538,7 @@ impl Constellation {
             return Err(ConstellationError::Invalid {
                 origin: origin.into(),
                 message: format!(
-                    "scenario {} {}, which runs in process only (herd experiment patterns); a constellation runs \
+                    "scenario {} {}, which runs in process only (herd sim, herd eval, herd experiment patterns); a constellation runs \
                      one team against one swarm",
                     scenario.name,
                     several_swarms(&scenario)

@@ -65,6 +65,13 @@ pub fn header(defenders: usize, attackers: usize) -> String {
 
 /// The CSV line of one step (no line end); `dt` converts steps to seconds.
 pub fn row(record: &StepRecord, dt: f64) -> String {
+    row_of(record, dt, record.attackers.len())
+}
+
+/// [`row`] with the columns of `attackers` attackers: a step whose record holds fewer (a
+/// later swarm that has not appeared yet, SPEC.md §11 pattern-seq) leaves the cells of the
+/// missing ones empty, and so do the estimates of attackers the defenders do not see yet.
+fn row_of(record: &StepRecord, dt: f64, attackers: usize) -> String {
     let mut line = String::with_capacity(2048);
     let mut put = |v: &dyn std::fmt::Display| {
         if !line.is_empty() {
@@ -84,9 +91,18 @@ pub fn row(record: &StepRecord, dt: f64) -> String {
     for v in robots(&record.attackers, &record.attacker_velocities) {
         put(&v);
     }
+    for _ in record.attackers.len()..attackers {
+        for _ in 0..4 {
+            put(&"");
+        }
+    }
     for p in &record.estimated_attackers {
         put(&p.x);
         put(&p.y);
+    }
+    for _ in record.estimated_attackers.len()..attackers {
+        put(&"");
+        put(&"");
     }
     for theta in &record.estimates {
         for v in theta.to_array() {
@@ -113,12 +129,13 @@ pub fn row(record: &StepRecord, dt: f64) -> String {
     line
 }
 
-/// The whole file of `records`: header and one row per record.
+/// The whole file of `records`: header and one row per record, each with the columns of
+/// `attackers` attackers (empty cells for those a step does not hold yet).
 pub fn render(records: &[StepRecord], defenders: usize, attackers: usize, dt: f64) -> String {
     let mut text = header(defenders, attackers);
     text.push('\n');
     for record in records {
-        text.push_str(&row(record, dt));
+        text.push_str(&row_of(record, dt, attackers));
         text.push('\n');
     }
     text
@@ -239,5 +256,25 @@ mod tests {
         assert_eq!(lines.len(), 3);
         assert!(lines[0].starts_with("step,time_s,phase,d0_x,d0_y,d0_vx,d0_vy,d1_x"));
         assert!(lines[2].starts_with("2,"));
+    }
+
+    #[test]
+    fn a_step_without_a_later_swarm_leaves_its_cells_empty() {
+        // The record holds 1 attacker of the mission's 3 (two have not appeared yet).
+        let names: Vec<String> = header(2, 3).split(',').map(String::from).collect();
+        let text = render(&[sample_record(4)], 2, 3, 0.1);
+        let line = text.lines().nth(1).expect("a row");
+        let values: Vec<&str> = line.split(',').collect();
+        assert_eq!(names.len(), values.len());
+        let value = |name: &str| values[names.iter().position(|n| n == name).unwrap_or_else(|| panic!("{name}"))];
+        assert_eq!(value("a0_y"), "11");
+        assert_eq!(value("est0_x"), "10.5");
+        for empty in ["a1_x", "a1_vy", "a2_x", "est1_x", "est2_y"] {
+            assert_eq!(value(empty), "", "{empty}");
+        }
+        assert_eq!(value("theta1_phi"), "0.25");
+        assert_eq!(value("barrier_crossings"), "3");
+        // A full record is written as `row` writes it.
+        assert_eq!(render(&[sample_record(4)], 2, 1, 0.1).lines().nth(1), Some(row(&sample_record(4), 0.1).as_str()));
     }
 }

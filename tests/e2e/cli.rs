@@ -162,6 +162,46 @@ fn sim_writes_summary_trajectory_and_figures() {
 }
 
 #[test]
+fn sim_and_eval_run_the_scenes_of_several_swarms() {
+    let _guard = shared();
+    // pattern-seq (12 + 6, the second swarm appears later) and pattern-two (16 + 6 in two
+    // sub-groups): every row of trajectory.csv has every attacker's columns, empty before
+    // the later swarm appears; summary.json counts the whole team and every attacker, and
+    // says what `herd eval` of the same seed says.
+    for (scene, defenders) in [("pattern-seq", 12), ("pattern-two", 16)] {
+        let dir = temp_dir(&format!("sim-{scene}"));
+        let output = herd(&["sim", "--scenario", scene, "--seed", "0", "--out", dir.to_str().unwrap()]);
+        let summary: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+        let delivered = summary["outcome"] == "delivered";
+        assert_eq!(output.status.code(), Some(if delivered { 0 } else { 1 }), "{scene}: {}", stderr(&output));
+        assert_eq!((summary["defenders"].as_u64(), summary["attackers"].as_u64()), (Some(defenders), Some(6)));
+        let csv = std::fs::read_to_string(dir.join("trajectory.csv")).unwrap();
+        let mut lines = csv.lines();
+        let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+        assert!(header.contains(&format!("d{}_x", defenders - 1).as_str()) && header.contains(&"a5_vy"), "{scene}");
+        let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
+        assert_eq!(rows.len() as u64, summary["steps"].as_u64().unwrap(), "{scene}: one row per step");
+        assert!(rows.iter().all(|r| r.len() == header.len()), "{scene}: every row has every column");
+        let a5 = header.iter().position(|h| *h == "a5_x").unwrap();
+        if scene == "pattern-seq" {
+            assert_eq!(rows[0][a5], "", "the second swarm has not appeared at the first step");
+            assert!(rows.iter().any(|r| !r[a5].is_empty()), "it appears");
+        } else {
+            assert!(rows.iter().all(|r| !r[a5].is_empty()), "both swarms are there from the start");
+        }
+        for file in ["trajectory.png", "metrics.png"] {
+            assert!(std::fs::metadata(dir.join(file)).map(|m| m.len()).unwrap_or(0) > 1000, "{scene}: {file}");
+        }
+        let eval = herd(&["eval", "--scenario", scene, "--trials", "1", "--seed", "0", "--json"]);
+        assert_eq!(eval.status.code(), Some(0), "{scene}: {}", stderr(&eval));
+        let report: serde_json::Value = serde_json::from_slice(&eval.stdout).unwrap();
+        assert_eq!(report["delivered"].as_u64(), Some(u64::from(delivered)), "{scene}: {report}");
+        assert_eq!(report["mean_steps"].as_f64(), summary["steps"].as_f64(), "{scene}: {report}");
+    }
+}
+
+#[test]
 fn a_failed_mission_exits_1_and_says_how_it_ended() {
     let _guard = shared();
     let dir = temp_dir("sim-timeout");

@@ -69,26 +69,19 @@ fn a_baseline_on_a_team_too_small_or_in_a_constellation_is_a_clear_error() {
 }
 
 #[test]
-fn a_split_team_outside_the_patterns_experiment_is_a_clear_error() {
+fn a_constellation_of_several_swarms_is_a_clear_error() {
     let _guard = shared();
     let out = out_dir("split-errors");
-    // pattern-two's two sub-groups run through `herd experiment patterns`, not as one team.
-    let sim = herd_cli(&["sim", "--scenario", "pattern-two", "--out", &out.display().to_string()]);
+    // A constellation runs one team against one swarm: pattern-two's split team and
+    // pattern-seq's later swarm run in process only, and the error says where.
+    for scene in ["pattern-two", "pattern-seq"] {
+        let run = herd(&["--scenario", scene, "--out", &out.display().to_string()]);
+        assert_eq!(run.status.code(), Some(2), "{scene}");
+        let stderr = String::from_utf8_lossy(&run.stderr);
+        assert!(stderr.contains("in process only") && stderr.contains("herd sim"), "{scene}: {stderr}");
+    }
+    // A baseline forms its own groups: it does not run a split team.
+    let sim = herd_cli(&["sim", "--scenario", "pattern-two", "--strategy", "mpc", "--out", &out.display().to_string()]);
     assert_eq!(sim.status.code(), Some(2));
-    let stderr = String::from_utf8_lossy(&sim.stderr);
-    assert!(
-        stderr.contains("splits its team over 2 swarms") && stderr.contains("herd experiment patterns"),
-        "{stderr}"
-    );
-    let run = herd(&["--scenario", "pattern-two", "--out", &out.display().to_string()]);
-    assert_eq!(run.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&run.stderr).contains("in process only"));
-    // pattern-seq's swarms come one after the other: the same, said so.
-    let sim = herd_cli(&["sim", "--scenario", "pattern-seq", "--out", &out.display().to_string()]);
-    assert_eq!(sim.status.code(), Some(2));
-    let stderr = String::from_utf8_lossy(&sim.stderr);
-    assert!(
-        stderr.contains("meets 2 swarms one after the other") && stderr.contains("--scenes pattern-seq"),
-        "{stderr}"
-    );
+    assert!(String::from_utf8_lossy(&sim.stderr).contains("does not run the split team"));
 }

@@ -10,6 +10,7 @@ mod command;
 mod experiment;
 use herding_tools::figures;
 mod mission;
+mod several_swarms;
 
 use std::process::ExitCode;
 

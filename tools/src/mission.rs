@@ -6,6 +6,7 @@ use std::path::Path;
 
 use anyhow::{Context, Result};
 use herding::scenario::Scenario;
+use herding::scenario::sample::deciding_team_sizes;
 use herding::world::without_negotiation;
 use herding_policy::checkpoint::SHIPPED_MODEL_NAME;
 use herding_policy::choice::{Strategy, StrategyKind};
@@ -47,10 +48,18 @@ pub fn plan_of(args: &MissionArgs) -> Result<MissionPlan> {
 }
 
 /// Prints, on stderr, what the strategy's team note says (a policy on a team it was not
-/// trained on; see [`Strategy::team_note`]).
+/// trained on; see [`Strategy::team_note`]) for every team that decides apart: the
+/// sub-groups of a split team, else the whole team.
 pub fn print_team_note(strategy: &Strategy, scenario: &Scenario) {
-    if let Some(note) = strategy.team_note(scenario.defender_count, &scenario.model) {
-        eprintln!("note: {note}");
+    let mut sizes = deciding_team_sizes(scenario);
+    sizes.sort_unstable();
+    sizes.dedup();
+    let split = sizes.len() > 1 || scenario.defender_count != sizes[0];
+    for size in sizes {
+        if let Some(note) = strategy.team_note(size, &scenario.model) {
+            let whose = if split { format!("sub-group of {size} defenders: ") } else { String::new() };
+            eprintln!("note: {whose}{note}");
+        }
     }
 }
 

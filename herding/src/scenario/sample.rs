@@ -228,6 +228,17 @@ fn later_swarms(blocks: &[usize]) -> Vec<Vec<usize>> {
         .collect()
 }
 
+/// The sizes of the teams that decide apart in a mission of `s`: one per sub-group when
+/// its swarms come at once (in proportion to the swarms, the sizes the start splits it into), else the
+/// whole team (swarms one after the other meet one team).
+pub fn deciding_team_sizes(s: &Scenario) -> Vec<usize> {
+    if s.start.arrival() == SwarmArrival::AtOnce {
+        proportional_sizes(s.defender_count, &even_blocks(s.attacker_count, s.start.swarms))
+    } else {
+        vec![s.defender_count]
+    }
+}
+
 /// `total` split into `parts` consecutive blocks as even as can be, the first ones larger.
 fn even_blocks(total: usize, parts: usize) -> Vec<usize> {
     (0..parts).map(|k| total / parts + usize::from(k < total % parts)).collect()
@@ -675,6 +686,19 @@ mod tests {
         assert_eq!(proportional_sizes(12, &[4, 2]), vec![8, 4]);
         assert_eq!(proportional_sizes(9, &[4, 1]), vec![6, 3], "at least 3 each");
         assert_eq!(even_blocks(7, 2), vec![4, 3]);
+    }
+
+    #[test]
+    fn the_teams_that_decide_apart_are_the_sub_groups_of_a_split_start() {
+        let two = scenario("pattern-two");
+        let mut rng = ChaCha8Rng::seed_from_u64(3);
+        let start = two.sample_start(&mut rng, None, None);
+        let drawn: Vec<usize> = start.groups.iter().map(|g| g.defenders.len()).collect();
+        assert_eq!(deciding_team_sizes(&two), drawn);
+        assert_eq!(deciding_team_sizes(&two), vec![8, 8]);
+        // Swarms one after the other meet the whole team; one swarm too.
+        assert_eq!(deciding_team_sizes(&scenario("pattern-seq")), vec![12]);
+        assert_eq!(deciding_team_sizes(&scenario("scale-30v15")), vec![30]);
     }
 
     #[test]

@@ -28,7 +28,7 @@ use crate::plant::Headings;
 use crate::scenario::{InitKind, InitialState, Scenario, barrier_can_block};
 
 use super::stages::{self, DefenderStrategy, LinkDelivery, MissionContext, Reopening};
-use super::{Outcome, Phase, StepRecord, World, WorldOptions};
+use super::{MissionSummary, Outcome, Phase, StepRecord, World, WorldOptions};
 
 /// The gap the loop re-opens to toward a swarm that appeared (paper §V-F: π/3).
 pub const REOPENED_GAP: Real = PI / 3.0;
@@ -188,7 +188,8 @@ impl SequentialWorld {
     /// One step: the next swarm appears when its time has come, the loop re-opens toward
     /// a swarm that appeared while the team guides, the team and every swarm move, and a
     /// swarm within the loop's reach merges (`strategy` is reset for the merged mission). The step's
-    /// record is [`combined_record`](Self::combined_record) (None on the step of a merge).
+    /// record is [`combined_record`](Self::combined_record) (on the step of a merge, the
+    /// step as it was: the held swarm's record and the swarm met after it).
     pub fn step(&mut self, strategy: &mut dyn DefenderStrategy, links: &mut dyn LinkDelivery) {
         debug_assert!(self.outcome.is_none(), "stepping a finished mission");
         let due = self.surrounded_at.is_some_and(|at| self.world.step >= at.saturating_add(self.delay_steps));
@@ -292,6 +293,8 @@ impl SequentialWorld {
     /// estimates, each θ_i now facing the merged swarm) against both, defending, its step,
     /// defending steps and totals carried over.
     fn merge(&mut self, strategy: &mut dyn DefenderStrategy) {
+        // The step of the merge as it was: the held swarm's World and the swarm met.
+        let merge_step = self.combined_record();
         let arriving = self.arriving.take().expect("a swarm to merge");
         let old = &self.world;
         let mut attackers = old.attackers.clone();
@@ -323,6 +326,7 @@ impl SequentialWorld {
         merged.totals = old.totals;
         merged.sensing.tracker.defending_steps = old.tracker().defending_steps;
         merged.sensing.tracker.reopen_count = old.tracker().reopen_count;
+        merged.last = merge_step;
         self.world = merged;
         self.surrounded_at = None;
         strategy.reset(&self.world.context);
@@ -337,6 +341,17 @@ impl SequentialWorld {
             record.attacker_velocities.extend(arriving.attackers.iter().map(|a| a.velocity));
         }
         Some(record)
+    }
+
+    /// The mission's summary: the World of the team and the swarms it holds (it carries
+    /// the steps and totals over every merge), with the mission's outcome and every
+    /// attacker of the scenario, those still to come included.
+    pub fn summary(&self) -> MissionSummary {
+        MissionSummary {
+            outcome: self.outcome.map_or("running", Outcome::name).to_string(),
+            attackers: self.scenario.attacker_count,
+            ..self.world.summary()
+        }
     }
 
     /// The safe area the mission delivers into.

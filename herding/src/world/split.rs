@@ -18,7 +18,7 @@ use crate::math::Vec2;
 use crate::scenario::{InitialState, Scenario};
 use crate::strings::Strings;
 
-use super::{DefenderStrategy, LinkDelivery, Outcome, StepRecord, TeamDecisions, World, WorldOptions};
+use super::{DefenderStrategy, LinkDelivery, MissionSummary, Outcome, StepRecord, TeamDecisions, World, WorldOptions};
 
 /// One mission of a team split into sub-groups.
 pub struct SplitWorld {
@@ -140,6 +140,34 @@ impl SplitWorld {
             super::Phase::Defending
         };
         Some(all)
+    }
+
+    /// The whole team's summary: the mission's outcome and steps; the defending steps and
+    /// the first surround of the sub-group that took longest (the team is surrounded once
+    /// every sub-group is; never while one is not); the closest defenders of any sub-group;
+    /// the crossings, penetrations and re-openings of all; the least connected fraction;
+    /// N and M of the whole team. The hidden parameters are sub-group 0's swarm's.
+    pub fn summary(&self) -> MissionSummary {
+        let groups: Vec<MissionSummary> = self.groups.iter().map(World::summary).collect();
+        let first = groups.first().expect("a split mission has a sub-group");
+        MissionSummary {
+            outcome: self.outcome.map_or("running", Outcome::name).to_string(),
+            steps: self.step,
+            defending_steps: groups.iter().map(|g| g.defending_steps).max().unwrap_or(0),
+            first_surround_step: groups
+                .iter()
+                .map(|g| g.first_surround_step)
+                .collect::<Option<Vec<u32>>>()
+                .and_then(|steps| steps.into_iter().max()),
+            reopen_count: groups.iter().map(|g| g.reopen_count).sum(),
+            min_defender_distance: groups.iter().map(|g| g.min_defender_distance).fold(f64::INFINITY, f64::min),
+            barrier_crossings: groups.iter().map(|g| g.barrier_crossings).sum(),
+            obstacle_penetrations: groups.iter().map(|g| g.obstacle_penetrations).sum(),
+            connected_fraction: groups.iter().map(|g| g.connected_fraction).fold(1.0, f64::min),
+            defenders: groups.iter().map(|g| g.defenders).sum(),
+            attackers: groups.iter().map(|g| g.attackers).sum(),
+            attacker_params: first.attacker_params,
+        }
     }
 
     /// The start as the combined records order the robots: every sub-group's defenders

@@ -10,16 +10,15 @@ use std::path::{Path, PathBuf};
 
 use anyhow::Result;
 use herding::scenario::SwarmArrival;
-use herding::world::StepRecord;
-use herding::world::split::SplitWorld;
 use herding_policy::choice::Strategy;
 use herding_policy::evaluation::{OutcomeCounts, run_trials_of_any_arrival};
 use herding_policy::mission::MissionPlan;
 use serde::Serialize;
 
 use super::{draw_shown_run, progress_bar, write};
-use crate::figures::{self, metrics::MetricsFigure, trajectory::TrajectoryFigure};
+use crate::figures;
 use crate::mission::load_scenario;
+use crate::several_swarms;
 
 /// The scenes, in the paper's order: the attack patterns, then the lab scenes.
 pub const PATTERN_SCENES: [&str; 5] = ["pattern-v", "pattern-two", "pattern-seq", "lab-6v2", "lab-7v3"];
@@ -88,95 +87,22 @@ pub fn run(plan: &PatternsPlan<'_>, dir: &Path) -> Result<(Vec<PatternRow>, Vec<
         });
         // Fig. 10 for a pattern, Fig. 11 (in the lab's metres and seconds) for a lab scene.
         written.extend(match missions.scenario.start.arrival() {
-            SwarmArrival::OneAfterAnother => draw_sequential_run(&missions, name, plan.shown_seed, dir)?,
-            SwarmArrival::AtOnce => draw_split_run(&missions, name, plan.shown_seed, dir)?,
             SwarmArrival::Single => draw_shown_run(&missions, name, plan.shown_seed, dir)?,
+            SwarmArrival::OneAfterAnother | SwarmArrival::AtOnce => {
+                draw_several_swarms_run(&missions, name, plan.shown_seed, dir)?
+            }
         });
     }
     bar.finish_and_clear();
     Ok((rows, written))
 }
 
-/// The figures of a split team's mission (Fig. 10 (b)): every sub-group's ring and its
-/// safe area in one trajectory, the whole team's metrics (D_P the least, D_S the largest).
-fn draw_split_run(missions: &MissionPlan, name: &str, seed: u64, dir: &Path) -> Result<Vec<PathBuf>> {
-    let mut records: Vec<StepRecord> = Vec::new();
-    let run = missions.run_split(seed, |world| records.extend(world.combined_record()))?;
-    let scenario = &missions.scenario;
-    let dt = scenario.model.dt;
-    let start = SplitWorld::combined_start(&run.start);
-    let sizes: Vec<String> = run.start.groups.iter().map(|g| g.defenders.len().to_string()).collect();
-    let title = format!(
-        "{name} ({} + {}, sub-groups {}, seed {seed}): {} after {:.1} s",
-        scenario.defender_count,
-        scenario.attacker_count,
-        sizes.join(" + "),
-        run.outcome.name(),
-        f64::from(run.world.step) * dt
-    );
-    let mut trajectory = TrajectoryFigure::of(
-        title.clone(),
-        scenario.protected,
-        &start,
-        &records,
-        dt,
-        scenario.model.effective_barrier(),
-    );
-    trajectory.rings = run.start.groups.iter().map(|g| g.defenders.len()).collect();
-    trajectory.safe = run.start.groups[0].safe;
-    trajectory.more_safe = run.start.groups[1..].iter().map(|g| g.safe).collect();
-    trajectory.strings[0] = start_strings(&run.start, scenario.model.effective_barrier());
-    let mut written = figures::save(&trajectory, dir, &format!("{name}-trajectory"))?;
-    written.extend(figures::save(&MetricsFigure::of(title, &records, dt), dir, &format!("{name}-metrics"))?);
+/// The figures of the shown run of a scene of several swarms (Fig. 10 (b) and (c)).
+fn draw_several_swarms_run(missions: &MissionPlan, name: &str, seed: u64, dir: &Path) -> Result<Vec<PathBuf>> {
+    let run = several_swarms::run(missions, seed)?;
+    let mut written = figures::save(&run.trajectory, dir, &format!("{name}-trajectory"))?;
+    written.extend(figures::save(&run.metrics, dir, &format!("{name}-metrics"))?);
     Ok(written)
-}
-
-/// The figures of a mission of sequential swarms (Fig. 10 (c)): the later swarm's trail
-/// from where it appeared, the team's metrics against the swarm it holds.
-fn draw_sequential_run(missions: &MissionPlan, name: &str, seed: u64, dir: &Path) -> Result<Vec<PathBuf>> {
-    let mut records: Vec<StepRecord> = Vec::new();
-    // The steps the first later swarm appeared and merged, for the title.
-    let (mut appeared, mut merged) = (None, None);
-    let run = missions.run_sequential(seed, |world| {
-        records.extend(world.combined_record());
-        appeared = appeared.or(world.arriving.as_ref().map(|a| a.appeared_at));
-        merged = merged.or((world.merges > 0).then(|| world.step_count()));
-    })?;
-    let scenario = &missions.scenario;
-    let dt = scenario.model.dt;
-    let at = |step: Option<u32>| step.map_or("never".to_string(), |k| format!("at {:.1} s", f64::from(k) * dt));
-    let title = format!(
-        "{name} ({} + {}, seed {seed}): swarm 2 appears {}, merges {}; {} after {:.1} s",
-        scenario.defender_count,
-        scenario.attacker_count,
-        at(appeared),
-        at(merged),
-        run.outcome.name(),
-        f64::from(run.world.step_count()) * dt
-    );
-    let trajectory = TrajectoryFigure::of(
-        title.clone(),
-        scenario.protected,
-        &run.start,
-        &records,
-        dt,
-        scenario.model.effective_barrier(),
-    );
-    let mut written = figures::save(&trajectory, dir, &format!("{name}-trajectory"))?;
-    written.extend(figures::save(&MetricsFigure::of(title, &records, dt), dir, &format!("{name}-metrics"))?);
-    Ok(written)
-}
-
-/// The strings of every sub-group at the start, in the combined order.
-fn start_strings(start: &herding::InitialState, barrier: f64) -> Vec<bool> {
-    start
-        .groups
-        .iter()
-        .flat_map(|g| {
-            let ring: Vec<herding::Vec2> = g.defenders.iter().map(|&i| start.defenders[i].position).collect();
-            herding::strings::Strings::of(&ring, barrier).present
-        })
-        .collect()
 }
 
 /// The Markdown table.

@@ -95,6 +95,9 @@ fn a_later_swarm_appears_after_the_delay_is_met_by_the_reopened_loop_and_merges(
             assert_eq!(world.world.attackers.len(), 6, "one World against both swarms");
             assert_eq!(world.world.tracker().phase, Phase::Defending, "the strategy decides for the merged swarm");
             assert!(world.arriving.is_none() && world.waiting.is_empty());
+            // The step of the merge keeps its record: both swarms, the step it was.
+            let record = world.combined_record().expect("the merge step's record");
+            assert_eq!((record.step, record.attackers.len()), (world.step_count(), 6));
         }
     }
     assert!(appeared.is_some(), "the second swarm appeared");
