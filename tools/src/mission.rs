@@ -5,8 +5,8 @@
 use std::path::Path;
 
 use anyhow::{Context, Result};
-use herding::scenario::Scenario;
 use herding::scenario::sample::deciding_team_sizes;
+use herding::scenario::{Scenario, SwarmArrival};
 use herding::world::without_negotiation;
 use herding_policy::checkpoint::SHIPPED_MODEL_NAME;
 use herding_policy::choice::{Strategy, StrategyKind};
@@ -54,7 +54,7 @@ pub fn print_team_note(strategy: &Strategy, scenario: &Scenario) {
     let mut sizes = deciding_team_sizes(scenario);
     sizes.sort_unstable();
     sizes.dedup();
-    let split = sizes.len() > 1 || scenario.defender_count != sizes[0];
+    let split = scenario.start.arrival() == SwarmArrival::AtOnce;
     for size in sizes {
         if let Some(note) = strategy.team_note(size, &scenario.model) {
             let whose = if split { format!("sub-group of {size} defenders: ") } else { String::new() };
