@@ -3,8 +3,8 @@
 //! its drawn place or, where the team could not stop it from there, pushed out along its
 //! bearing until it passes SPEC.md §11's kinematic check ([`place_to_pass_check`]). The
 //! team's guiding loop then re-opens toward it with a gap of π/3 ([`Reopening`]) and is
-//! guided, carrying the swarm it holds, to where it can be on the new swarm's way first
-//! ([`meeting_point`]); once the swarm met is within the loop's reach ([`MERGE_STANDOFF`])
+//! guided, carrying the swarm it holds, onto the new swarm's bearing in front of p_p
+//! ([`intercept_point`]); once the swarm met is within the loop's reach ([`MERGE_STANDOFF`])
 //! the two are one swarm, and the team's strategy decides again, for the merged swarm (a
 //! World of the team and every swarm so far, rebuilt from the robots' states and the
 //! defenders' estimates). Any number of later swarms, one after the other.
@@ -35,20 +35,24 @@ pub const REOPENED_GAP: Real = PI / 3.0;
 
 /// The swarm met merges with the held one when its centre comes within the ring's radius
 /// (the defenders' mean distance from their centre) plus this, m **(choice: the paper says
-/// "once the two swarms merge")**: 5.6 m is the largest distance at which an attacker
-/// comes to rest against the formation (SPEC.md §3: 2.6-5.6 m), so the swarm met is then
-/// held off by the loop as the held one is held in by it. It does not come nearer: an
-/// attacker keeps that distance from every defender and string, and the gap of π/3 is
-/// about one ring radius wide (3.5 m for 12 defenders), narrower than twice it.
-pub const MERGE_STANDOFF: Real = 5.6;
+/// "once the two swarms merge")**. The swarm met is then still on its way in: it comes to
+/// rest against the formation 2.6-5.6 m out (SPEC.md §3), and a merge there leaves the
+/// strategy no time before both swarms press on the loop near p_p. Chosen by the sweep of
+/// RESULTS.md §10 (2026-12-25: 3, 5.6, 8, 10, 11, 12, 13, 15 and 20 m; 11-13 m deliver
+/// alike, 15 m and more merge while the loop is still on its way).
+pub const MERGE_STANDOFF: Real = 12.0;
+
+/// The loop goes to meet a later swarm on that swarm's bearing from p_p, this far from p_p,
+/// m ([`intercept_point`]; choice, RESULTS.md §10: 4-6 m deliver alike, 8 m and more fewer).
+/// The protected disk, inflated by the loop's radius, keeps the loop's centre clear of
+/// p_p on the way ([`crate::guiding::guiding_velocity`]).
+pub const INTERCEPT_DISTANCE: Real = 6.0;
 
 /// A later swarm whose drawn place fails the kinematic check from where the team is when
 /// it appears is moved out along its bearing from p_p by this much at a time, m.
 pub const PUSH_OUT_STEP: Real = 0.5;
 /// At most this many such moves (200 m).
 pub const PUSH_OUT_MAX: usize = 400;
-/// The meeting point is searched along the swarm's way in steps of this length, m.
-pub const MEETING_STEP: Real = 0.25;
 
 /// Where a later swarm appears (SPEC.md §11: every start passes the kinematic check, and a
 /// later swarm's start is the moment it appears): at its drawn place if, from the team's
@@ -71,33 +75,24 @@ pub fn place_to_pass_check(attackers: &mut [Robot], team: Vec2, ctx: &MissionCon
     }
 }
 
-/// Where the loop is guided to meet a swarm that appeared (choice: the paper says only
-/// "guide the first swarm toward the newly appearing swarm"; the swarm is faster than
-/// the loop, so guiding toward where it is now would trail it): the first point of its
-/// way to p_p (a straight line from `swarm`, its centre, to ρ_p) that the loop, centred
-/// at `team` and reaching `reach` around it, covers at `team_speed` no later than the
-/// swarm gets there at `swarm_speed`; the end of the way (in front of p_p) if none.
+/// Where the loop is guided to meet a swarm centred at `swarm` (choice: the paper says only
+/// "guide the first swarm toward the newly appearing swarm"): on its bearing from p_p,
+/// `distance` from p_p, between p_p and the swarm.
 ///
 /// ```text
-/// x(s) = swarm + s·unit(p_p − swarm),  s in [0, |p_p − swarm| − ρ_p]
-/// meet = x(s*),  s* = min { s : max(|x(s) − team| − reach, 0) / team_speed <= s / swarm_speed }
+/// meet = p_p + distance · unit(swarm − p_p)
 /// ```
-pub fn meeting_point(
-    swarm: Vec2,
-    protected: &Disk,
-    team: Vec2,
-    reach: Real,
-    team_speed: Real,
-    swarm_speed: Real,
-) -> Vec2 {
-    let to_goal = protected.centre - swarm;
-    let way = (to_goal.norm() - protected.radius).max(0.0);
-    let along = unit(to_goal);
-    let tries = (way / MEETING_STEP).ceil() as usize;
-    (0..=tries)
-        .map(|k| (k as Real * MEETING_STEP).min(way))
-        .find(|&s| ((swarm + along * s - team).norm() - reach).max(0.0) / team_speed <= s / swarm_speed)
-        .map_or(swarm + along * way, |s| swarm + along * s)
+///
+/// The swarm is faster than the loop and goes straight for p_p until the formation is
+/// within its reach, and it appears where the team can only just block it (its place
+/// passes SPEC.md §11's kinematic check with no margin, [`place_to_pass_check`]), so the
+/// place where the loop can be on its way first is in front of p_p. The loop that waits
+/// there has the swarm and p_p on either side: the swarm met comes to rest against its
+/// far side and the swarm it holds against its near side. The first point of the swarm's
+/// way that the loop could reach first (the rule until 2026-12-25) was reached late or off
+/// the line, and the swarm went round the loop (0 of 50 delivered).
+pub fn intercept_point(swarm: Vec2, protected: &Disk, distance: Real) -> Vec2 {
+    protected.centre + unit(swarm - protected.centre) * distance
 }
 
 /// A swarm that appeared and has not merged with the one the team holds.
@@ -264,13 +259,15 @@ impl SequentialWorld {
         }
     }
 
-    /// The loop re-opened toward a swarm centred at `toward`, guided to meet it.
+    /// The loop re-opened toward a swarm centred at `toward`, guided to meet it at the
+    /// slower side's full speed min(v_a, v_d) **(choice: the team races the swarm to its
+    /// way, and the swarm's place leaves no margin; RESULTS.md §10: at SPEC.md §12's
+    /// guiding speed factor of 0.75 the loop arrives late, 1 of 50 delivered)**.
     fn reopening_toward(&self, toward: Vec2) -> Reopening {
         let ctx = &self.world.context;
-        let (team, reach) = self.merge_reach();
-        let speed = ctx.model.guiding.speed_factor * ctx.attacker_limits.v_max.min(ctx.defender_limits.v_max);
-        let meet = meeting_point(toward, &ctx.protected, team, reach, speed, ctx.attacker_limits.v_max);
-        Reopening { toward, meet, gap: REOPENED_GAP }
+        let meet = intercept_point(toward, &ctx.protected, INTERCEPT_DISTANCE);
+        let speed = ctx.attacker_limits.v_max.min(ctx.defender_limits.v_max);
+        Reopening { toward, meet, gap: REOPENED_GAP, speed }
     }
 
     /// Where a swarm merges with the held one: within the returned distance of the

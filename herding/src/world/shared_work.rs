@@ -101,7 +101,7 @@ impl SharedWork {
         let deployment = inputs.deployment(ctx);
         let rate = guiding_phase.then(|| {
             let destination = stages::guiding_destination(guiding, ctx);
-            stages::guiding_rate(theta, &deployment, &observation.swarm, &destination, ctx)
+            stages::guiding_rate(theta, &deployment, &observation.swarm, destination, ctx)
         });
         self.before = Some(Remembered { inputs: bits, value: (deployment, rate) });
         (deployment, rate)

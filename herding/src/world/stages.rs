@@ -207,8 +207,8 @@ impl GuidingShape {
 /// paper §V-F: "the formation opening is therefore adjusted to π/3, allowing the defenders
 /// to guide the first swarm toward the newly appearing swarm while preventing it from
 /// escaping"): the chain keeps the swarm it holds and leaves a gap of `gap` facing
-/// `toward`, and the loop is guided to `meet` (where it can be on the swarm's way before
-/// the swarm is, [`crate::world::sequential::meeting_point`]) instead of the safe area.
+/// `toward`, and the loop is guided at `speed` to `meet` (on the swarm's bearing in front
+/// of p_p, [`crate::world::sequential::intercept_point`]) instead of the safe area.
 ///
 /// **The paper's π/3 is the gap, not the chain's central angle β of SPEC.md §5**: a chain
 /// of central angle π/3 spans a sixth of a circle and lets the swarm it held go
@@ -222,6 +222,8 @@ pub struct Reopening {
     pub meet: Vec2,
     /// The gap of the chain facing it, rad (π/3).
     pub gap: Real,
+    /// The loop's guiding speed while it goes to meet the swarm, m/s.
+    pub speed: Real,
 }
 
 impl Reopening {
@@ -263,35 +265,35 @@ pub fn deployment_of(
     }
 }
 
-/// Where the guiding loop is guided: the safe area, or while re-opened toward a later
-/// swarm ([`Reopening`]) a disk of the safe area's radius at the meeting point.
-pub fn guiding_destination(guiding: Option<&GuidingShape>, ctx: &MissionContext) -> Disk {
+/// Where the guiding loop is guided and how fast: the safe area at v_g = speed_factor ·
+/// min(v_a, v_d) (SPEC.md §9), or while re-opened toward a later swarm ([`Reopening`]) a
+/// disk of the safe area's radius at the meeting point, at the re-opening's speed.
+pub fn guiding_destination(guiding: Option<&GuidingShape>, ctx: &MissionContext) -> (Disk, Real) {
     match guiding.and_then(|g| g.reopened) {
-        Some(reopening) => Disk { centre: reopening.meet, radius: ctx.safe.radius },
-        None => ctx.safe,
+        Some(reopening) => (Disk { centre: reopening.meet, radius: ctx.safe.radius }, reopening.speed),
+        None => (ctx.safe, ctx.model.guiding.speed_factor * ctx.attacker_limits.v_max.min(ctx.defender_limits.v_max)),
     }
 }
 
 /// The guiding-phase rate of defender i (SPEC.md §9): π_i = (R(−φ_i) v_VO, 0, 0, 0), the
-/// loop guided toward `destination` (the safe area; a later swarm's centre while
-/// re-opened toward it, [`Reopening`]).
+/// loop guided toward `destination` at `speed` (the safe area at v_g; a later swarm's
+/// meeting point while re-opened toward it, [`Reopening`]; [`guiding_destination`]).
 pub fn guiding_rate(
     own: &Formation,
     deployment: &Deployment,
     swarm: &SwarmEstimate,
-    destination: &Disk,
+    (destination, speed): (Disk, Real),
     ctx: &MissionContext,
 ) -> FormationRate {
     let n = ctx.team_size;
     let model = &ctx.model;
     let offset = layer_offset(deployment.chord, deployment.opening, n, model.slot_spacing);
     let radius = loop_radius(deployment.chord, offset, n, model.guiding.loop_margin);
-    let speed = model.guiding.speed_factor * ctx.attacker_limits.v_max.min(ctx.defender_limits.v_max);
     let v = guiding_velocity(
         own.centroid,
         radius,
         swarm.centre,
-        destination,
+        &destination,
         &ctx.protected,
         &ctx.obstacles,
         speed,

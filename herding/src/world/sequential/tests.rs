@@ -22,7 +22,7 @@ fn a_gap_of_a_third_of_pi_keeps_the_swarm_a_chain_of_a_third_of_pi_lets_it_go() 
     // the widest way out is the gap, facing the swarm met.
     let (n, spacing) = (12, 0.0);
     let toward = Vec2::new(20.0, 0.0);
-    let gap = Reopening { toward, meet: toward, gap: REOPENED_GAP };
+    let gap = Reopening { toward, meet: toward, gap: REOPENED_GAP, speed: 2.0 };
     let deployment = |opening: Real| Deployment { centroid: Vec2::zeros(), heading: 0.0, chord: 1.5, opening };
     let as_gap = slots(&deployment(gap.chain_angle()), n, spacing);
     let as_chain = slots(&deployment(PI / 3.0), n, spacing);
@@ -44,7 +44,7 @@ fn a_reopened_guiding_deployment_faces_the_swarm_met_with_the_gap() {
     let toward = Vec2::new(21.0, 2.0);
     let frozen = stages::GuidingShape {
         swarm_radius: 1.0,
-        reopened: Some(Reopening { toward, meet: toward, gap: REOPENED_GAP }),
+        reopened: Some(Reopening { toward, meet: toward, gap: REOPENED_GAP, speed: 2.0 }),
     };
     let d = stages::deployment_of(&theta, 1.0, Some(&frozen), 12, &scenario.model);
     assert!((d.opening - (2.0 * PI - PI / 3.0)).abs() < 1e-12);
@@ -66,10 +66,9 @@ fn pattern_seq_starts_the_team_against_the_first_swarm_only() {
 
 #[test]
 fn a_later_swarm_appears_after_the_delay_is_met_by_the_reopened_loop_and_merges() {
-    // The second swarm on the first's bearing, 5 s after the surround: it comes into the
-    // re-opened loop's reach (with pattern-seq's own placement it does not, RESULTS.md §10).
-    let overrides = ["start.swarm_separation_deg=[0.0, 0.0]".to_string(), "start.swarm_delay_s=5.0".to_string()];
-    let scenario = Scenario::builtin_with("pattern-seq", &overrides).unwrap();
+    // pattern-seq as shipped: the second swarm appears when the first is delivered (before
+    // the delay is up), pushed out to pass the kinematic check, and the loop meets it.
+    let scenario = Scenario::builtin("pattern-seq").unwrap();
     let delay_steps = (scenario.start.swarm_delay.unwrap() / scenario.model.dt).round() as u32;
     let seed = 23;
     let start = scenario.sample_start(&mut mission_rng(seed, START_STREAM), None, None);
@@ -109,23 +108,27 @@ fn a_later_swarm_appears_after_the_delay_is_met_by_the_reopened_loop_and_merges(
 }
 
 #[test]
-fn the_meeting_point_is_the_first_place_on_the_swarms_way_the_loop_reaches_first() {
-    let protected = Disk { centre: Vec2::zeros(), radius: 2.0 };
-    let (reach, team_speed, swarm_speed) = (3.0, 1.5, 2.5);
-    let swarm = Vec2::new(30.0, 0.0);
-    let team = Vec2::new(10.0, 12.0);
-    let meet = meeting_point(swarm, &protected, team, reach, team_speed, swarm_speed);
-    let loop_time = |p: Vec2| ((p - team).norm() - reach).max(0.0) / team_speed;
-    let swarm_time = |p: Vec2| (p - swarm).norm() / swarm_speed;
-    assert!(meet.y.abs() < 1e-12 && meet.x < swarm.x && meet.x > protected.radius, "on the way: {meet:?}");
-    assert!(loop_time(meet) <= swarm_time(meet), "the loop is there first");
-    let earlier = meet + Vec2::new(MEETING_STEP, 0.0);
-    assert!(loop_time(earlier) > swarm_time(earlier), "and not a step earlier on the way");
-    // A loop that already covers the swarm meets it where it is.
-    assert_eq!(meeting_point(swarm, &protected, swarm + Vec2::new(1.0, 0.0), reach, team_speed, swarm_speed), swarm);
-    // One that cannot be anywhere on the way first is sent in front of p_p.
-    let far = meeting_point(swarm, &protected, Vec2::new(-200.0, 0.0), reach, team_speed, swarm_speed);
-    assert!((far - Vec2::new(protected.radius, 0.0)).norm() < 1e-12, "{far:?}");
+fn the_loop_meets_a_later_swarm_on_its_bearing_in_front_of_p_p_at_full_speed() {
+    let protected = Disk { centre: Vec2::new(1.0, -2.0), radius: 2.0 };
+    let swarm = Vec2::new(31.0, 38.0);
+    let meet = intercept_point(swarm, &protected, INTERCEPT_DISTANCE);
+    assert!(((meet - protected.centre).norm() - INTERCEPT_DISTANCE).abs() < 1e-12, "{meet:?}");
+    assert!((bearing(meet - protected.centre) - bearing(swarm - protected.centre)).abs() < 1e-12, "on its bearing");
+    // The guiding loop goes there, while it is re-opened toward the swarm, at the slower
+    // side's full speed; otherwise to the safe area at v_g.
+    let scenario = Scenario::builtin("pattern-seq").unwrap();
+    let start = scenario.sample_start(&mut mission_rng(0, START_STREAM), None, None);
+    let world = SequentialWorld::new(&scenario, &start, 0, WorldOptions::default());
+    let reopening = world.reopening_toward(swarm);
+    let ctx = &world.world.context;
+    assert_eq!(reopening.meet, intercept_point(swarm, &ctx.protected, INTERCEPT_DISTANCE));
+    let full = ctx.attacker_limits.v_max.min(ctx.defender_limits.v_max);
+    let shape = |reopened| stages::GuidingShape { swarm_radius: 1.0, reopened };
+    let (to, speed) = stages::guiding_destination(Some(&shape(Some(reopening))), ctx);
+    assert_eq!((to.centre, speed), (reopening.meet, full));
+    let (to, speed) = stages::guiding_destination(Some(&shape(None)), ctx);
+    assert_eq!((to.centre, speed), (ctx.safe.centre, ctx.model.guiding.speed_factor * full));
+    assert!(speed < full, "SPEC.md §12's v_g is slower: {speed}");
 }
 
 #[test]
