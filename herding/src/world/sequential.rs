@@ -33,6 +33,13 @@ use super::{MissionSummary, Outcome, Phase, StepRecord, World, WorldOptions};
 /// The gap the loop re-opens to toward a swarm that appeared (paper §V-F: π/3).
 pub const REOPENED_GAP: Real = PI / 3.0;
 
+/// The re-opened chain's chord is at least this, m **(choice, RESULTS.md §10)**: the loop
+/// races the later swarm at the defenders' full speed, the defenders lag their slots, and
+/// the ring they form shrinks (in seed 39 from a mean radius of 3.5 m to 1.9 m within 2 s
+/// of the re-opening, and the swarm it held got out). The guiding loop of 12 has a chord of
+/// about 1.9 m; at least 2.2 m gives it room (2.2-2.6 m deliver alike, 3 m fewer).
+pub const REOPENED_MIN_CHORD: Real = 2.2;
+
 /// The swarm met merges with the held one when its centre comes within the ring's radius
 /// (the defenders' mean distance from their centre) plus this, m **(choice: the paper says
 /// "once the two swarms merge")**. The swarm met is then still on its way in: it comes to
@@ -267,7 +274,7 @@ impl SequentialWorld {
         let ctx = &self.world.context;
         let meet = intercept_point(toward, &ctx.protected, INTERCEPT_DISTANCE);
         let speed = ctx.attacker_limits.v_max.min(ctx.defender_limits.v_max);
-        Reopening { toward, meet, gap: REOPENED_GAP, speed }
+        Reopening { toward, meet, gap: REOPENED_GAP, speed, min_chord: REOPENED_MIN_CHORD }
     }
 
     /// Where a swarm merges with the held one: within the returned distance of the

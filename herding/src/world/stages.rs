@@ -224,6 +224,8 @@ pub struct Reopening {
     pub gap: Real,
     /// The loop's guiding speed while it goes to meet the swarm, m/s.
     pub speed: Real,
+    /// The chain's chord is at least this while re-opened, m.
+    pub min_chord: Real,
 }
 
 impl Reopening {
@@ -236,7 +238,8 @@ impl Reopening {
 /// The deployment of θ_i: the transfer of SPEC.md §9, and in the guiding phase the
 /// swarm radius frozen at the switch, β' never below the closed value and the chord at
 /// most λ_str r_str minus `[model.guiding] chord_slack` (when that is set); re-opened
-/// ([`Reopening`]), the chain of β' = 2π − gap with its gap facing the swarm met.
+/// ([`Reopening`]), the chain of β' = 2π − gap with its gap facing the swarm met and its
+/// chord at least the re-opening's (and at most λ_str r_str).
 pub fn deployment_of(
     theta: &Formation,
     swarm_radius: Real,
@@ -256,6 +259,7 @@ pub fn deployment_of(
             match shape.reopened {
                 None => d.opening = d.opening.max(closed_opening(team_size)),
                 Some(reopening) => {
+                    d.chord = d.chord.max(reopening.min_chord.min(effective_threshold(&ctx)));
                     d.opening = reopening.chain_angle();
                     d.heading = bearing(reopening.toward - d.centroid);
                 }

@@ -22,7 +22,7 @@ fn a_gap_of_a_third_of_pi_keeps_the_swarm_a_chain_of_a_third_of_pi_lets_it_go() 
     // the widest way out is the gap, facing the swarm met.
     let (n, spacing) = (12, 0.0);
     let toward = Vec2::new(20.0, 0.0);
-    let gap = Reopening { toward, meet: toward, gap: REOPENED_GAP, speed: 2.0 };
+    let gap = Reopening { toward, meet: toward, gap: REOPENED_GAP, speed: 2.0, min_chord: 0.0 };
     let deployment = |opening: Real| Deployment { centroid: Vec2::zeros(), heading: 0.0, chord: 1.5, opening };
     let as_gap = slots(&deployment(gap.chain_angle()), n, spacing);
     let as_chain = slots(&deployment(PI / 3.0), n, spacing);
@@ -44,13 +44,30 @@ fn a_reopened_guiding_deployment_faces_the_swarm_met_with_the_gap() {
     let toward = Vec2::new(21.0, 2.0);
     let frozen = stages::GuidingShape {
         swarm_radius: 1.0,
-        reopened: Some(Reopening { toward, meet: toward, gap: REOPENED_GAP, speed: 2.0 }),
+        reopened: Some(Reopening { toward, meet: toward, gap: REOPENED_GAP, speed: 2.0, min_chord: 0.0 }),
     };
     let d = stages::deployment_of(&theta, 1.0, Some(&frozen), 12, &scenario.model);
     assert!((d.opening - (2.0 * PI - PI / 3.0)).abs() < 1e-12);
     assert!(d.heading.abs() < 1e-12, "φ points at the swarm met: {}", d.heading);
     let closed = stages::deployment_of(&theta, 1.0, Some(&stages::GuidingShape::frozen(1.0)), 12, &scenario.model);
     assert!((closed.heading - 2.5).abs() < 1e-12, "no re-opening: θ's own heading");
+    // The re-opened chain's chord is raised to the re-opening's floor, never above the
+    // barrier threshold; the floor does not act on a closed guiding loop.
+    assert!(closed.chord < REOPENED_MIN_CHORD, "{}", closed.chord);
+    let with_floor = |min_chord: Real| {
+        let reopened = Some(Reopening { toward, meet: toward, gap: REOPENED_GAP, speed: 2.0, min_chord });
+        stages::deployment_of(
+            &theta,
+            1.0,
+            Some(&stages::GuidingShape { swarm_radius: 1.0, reopened }),
+            12,
+            &scenario.model,
+        )
+    };
+    assert_eq!(with_floor(REOPENED_MIN_CHORD).chord, REOPENED_MIN_CHORD);
+    assert_eq!(with_floor(0.0).chord, closed.chord);
+    let threshold = scenario.model.barrier_coefficient * scenario.model.barrier_threshold;
+    assert_eq!(with_floor(10.0).chord, threshold, "at most λ_str r_str");
 }
 
 #[test]
