@@ -266,6 +266,7 @@ mod tests {
             defender_limits: Limits { v_max: 2.0, u_max: 15.0 },
             attacker_limits: Limits { v_max: 2.5, u_max: 20.0 },
             plant: herding::plant::PlantModel::DoubleIntegrator,
+            chain_start: 0,
         }
     }
 

@@ -144,6 +144,8 @@ pub struct SlotFrame {
     /// D_r (0: one layer) and the mean of the alternating offsets.
     offset: Real,
     offset_mean: Vec2,
+    /// The defender on the chain's first slot ([`with_chain_start`](Self::with_chain_start)).
+    chain_start: usize,
 }
 
 impl SlotFrame {
@@ -177,7 +179,23 @@ impl SlotFrame {
             lateral_axis: heading_vector(d.heading + PI / 2.0),
             offset,
             offset_mean,
+            chain_start: 0,
         }
+    }
+
+    /// The same frame with defender `first` on the chain's first slot: defender i takes
+    /// chain slot (i − first) mod N, so the chain runs first, first + 1, …, N − 1, 0, …,
+    /// first − 1, and its two ends (the gap of an open chain) are defenders first − 1 and
+    /// first. 0 is SPEC.md §5's chain (defender i on slot i); a team renumbers its chain
+    /// to re-open a closed loop where two defenders already stand apart, instead of
+    /// turning the whole loop ([`crate::world::MissionContext::chain_start`]).
+    pub fn with_chain_start(self, first: usize) -> Self {
+        Self { chain_start: if self.n == 0 { 0 } else { first % self.n }, ..self }
+    }
+
+    /// The defender on the chain's first slot.
+    pub fn chain_start(&self) -> usize {
+        self.chain_start
     }
 
     /// The deployment the frame was made for.
@@ -192,6 +210,7 @@ impl SlotFrame {
         if n < 2 {
             return d.centroid;
         }
+        let i = (i + n - self.chain_start) % n;
         let nf = n as Real;
         let u = i as Real - (nf - 1.0) / 2.0;
         let (along, lateral) = if x < STRAIGHT_HALF_ANGLE {
@@ -328,6 +347,23 @@ mod tests {
             assert!((s - expected).norm() < 1e-12, "{s:?}");
             assert!((slot(&d, 4, k, 1.0) - expected).norm() < 1e-12);
         }
+    }
+
+    #[test]
+    fn a_chain_started_at_another_defender_gives_each_the_slot_that_many_places_back() {
+        // 12 defenders on an open chain (a gap of π/3): with defender 5 first, defender i
+        // stands on chain slot (i − 5) mod 12, and the chain's ends (the gap) are 4 and 5.
+        let (n, first) = (12, 5);
+        let d = deployment(1.9, 2.0 * PI - PI / 3.0);
+        let chain = slots(&d, n, 1.0);
+        let frame = SlotFrame::of(&d, n, 1.0).with_chain_start(first);
+        let near = |a: Vec2, b: Vec2| (a - b).norm() < 1e-12;
+        for i in 0..n {
+            assert!(near(frame.slot(i), chain[(i + n - first) % n]), "defender {i}");
+        }
+        assert!(near(frame.slot(first), chain[0]) && near(frame.slot(first - 1), chain[n - 1]), "the chain's ends");
+        assert_eq!(SlotFrame::of(&d, n, 1.0).with_chain_start(n + first).chain_start(), first, "mod N");
+        assert!(near(SlotFrame::of(&d, n, 1.0).slot(3), chain[3]), "SPEC.md §5's chain by default");
     }
 
     #[test]

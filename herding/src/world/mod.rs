@@ -604,6 +604,7 @@ impl MissionContext {
             defender_limits: scenario.defender_limits,
             attacker_limits: scenario.attacker_limits,
             plant: scenario.plant,
+            chain_start: 0,
         }
     }
 }

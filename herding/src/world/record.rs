@@ -115,10 +115,13 @@ impl StepRecord {
             0.0
         } else {
             let deployment: Deployment = deployment_of(&mean, true_swarm.radius, None, n, &ctx.model);
+            // In chain order: its ends are the chain's first and last defenders.
+            let mut chain = defenders.clone();
+            chain.rotate_left(ctx.chain_start % n);
             non_escape_angle(&NonEscapeInputs {
                 swarm_centre: true_swarm.centre,
                 swarm_radius: true_swarm.radius,
-                defenders: &defenders,
+                defenders: &chain,
                 deployment: &crate::formation::slots::realised(&deployment, n, ctx.model.slot_spacing),
                 barrier_threshold: ctx.model.barrier_threshold,
             })

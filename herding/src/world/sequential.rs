@@ -27,8 +27,9 @@ use crate::outcome::breached;
 use crate::plant::Headings;
 use crate::scenario::{InitKind, InitialState, Scenario, barrier_can_block};
 
-use super::stages::{self, DefenderStrategy, LinkDelivery, MissionContext, Reopening};
+use super::stages::{self, DefenderStrategy, GuidingShape, LinkDelivery, MissionContext, Reopening};
 use super::{MissionSummary, Outcome, Phase, StepRecord, World, WorldOptions};
+use crate::formation::slots::SlotFrame;
 
 /// The gap the loop re-opens to toward a swarm that appeared (paper §V-F: π/3).
 pub const REOPENED_GAP: Real = PI / 3.0;
@@ -111,6 +112,8 @@ pub struct ArrivingSwarm {
     headings: Headings,
     /// The step it appeared.
     pub appeared_at: u32,
+    /// Whether the team has renumbered its chain for the loop re-opened toward it.
+    renumbered: bool,
 }
 
 impl ArrivingSwarm {
@@ -200,10 +203,15 @@ impl SequentialWorld {
             place_to_pass_check(&mut attackers, centre_of(&self.world.defenders), &self.world.context);
             let plant = &self.world.context.plant;
             let headings = Headings::at_start(plant, 0, 0.0, &attackers, self.world.context.protected.centre);
-            self.arriving = Some(ArrivingSwarm { attackers, headings, appeared_at: self.world.step });
+            self.arriving =
+                Some(ArrivingSwarm { attackers, headings, appeared_at: self.world.step, renumbered: false });
         }
         let reopening = self.arriving.as_ref().map(|a| self.reopening_toward(a.centre()));
-        if reopening.is_some() && self.world.tracker().phase == Phase::Guiding {
+        if let Some(r) = reopening.filter(|_| self.world.tracker().phase == Phase::Guiding) {
+            if self.arriving.as_ref().is_some_and(|a| !a.renumbered) {
+                self.world.context.chain_start = self.chain_start_for(&r);
+                self.arriving.as_mut().expect("a swarm met").renumbered = true;
+            }
             self.world.reopen(reopening);
         }
         let observation = self.world.observe();
@@ -277,6 +285,32 @@ impl SequentialWorld {
         Reopening { toward, meet, gap: REOPENED_GAP, speed, min_chord: REOPENED_MIN_CHORD }
     }
 
+    /// The chain start for the loop re-opened by `reopening` ([`MissionContext::chain_start`]):
+    /// of the N ways to number the chain, the one whose re-opened slots are nearest the
+    /// defenders where they stand (the least sum of squared distances; the first of
+    /// equals) **(choice)**. The gap faces the swarm met, and the chain that keeps SPEC.md
+    /// §5's numbering must turn the whole loop to put it there: a turn of up to π at once,
+    /// on which defenders cross the ring to their new slots, the ring shrinks, and the
+    /// swarm it holds gets out (seed 5: from a mean radius of 3.8 m to 2.1 m, 124° turned).
+    /// Renumbered, each defender keeps about its place, and the gap opens between the two
+    /// that face the swarm met.
+    fn chain_start_for(&self, reopening: &Reopening) -> usize {
+        let w = &self.world;
+        let n = w.defenders.len();
+        let Some(shape) = w.defender_stages.first().and_then(|s| s.guiding.map(|g| (s.theta, g))) else {
+            return w.context.chain_start;
+        };
+        let (theta, frozen) = shape;
+        let reopened = GuidingShape { reopened: Some(*reopening), ..frozen };
+        let deployment = stages::deployment_of(&theta, frozen.swarm_radius, Some(&reopened), n, &w.context.model);
+        let frame = SlotFrame::of(&deployment, n, w.context.model.slot_spacing);
+        let cost = |first: usize| {
+            let frame = frame.with_chain_start(first);
+            w.defenders.iter().enumerate().map(|(i, d)| (frame.slot(i) - d.position).norm_squared()).sum::<Real>()
+        };
+        (0..n).min_by(|&a, &b| cost(a).total_cmp(&cost(b))).unwrap_or(0)
+    }
+
     /// Where a swarm merges with the held one: within the returned distance of the
     /// defenders' centre (the first value), their mean distance from it plus
     /// [`MERGE_STANDOFF`].
@@ -326,6 +360,7 @@ impl SequentialWorld {
         for (stage, theta) in merged.defender_stages.iter_mut().zip(estimates) {
             stage.theta = theta;
         }
+        merged.context.chain_start = old.context.chain_start;
         merged.step = old.step;
         merged.totals = old.totals;
         merged.sensing.tracker.defending_steps = old.tracker().defending_steps;

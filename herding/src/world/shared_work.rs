@@ -142,11 +142,14 @@ impl SharedWork {
 
     /// The slot frame of `deployment`, made once for the latest two deployments asked.
     fn frame(&mut self, deployment: &Deployment, ctx: &MissionContext) -> SlotFrame {
-        let same = |f: &SlotFrame| same_bits(&deployment_bits(f.deployment()), &deployment_bits(deployment));
+        let same = |f: &SlotFrame| {
+            f.chain_start() == ctx.chain_start
+                && same_bits(&deployment_bits(f.deployment()), &deployment_bits(deployment))
+        };
         if let Some(frame) = self.frames.iter().flatten().find(|f| same(f)) {
             return *frame;
         }
-        let frame = SlotFrame::of(deployment, ctx.team_size, ctx.model.slot_spacing);
+        let frame = SlotFrame::of(deployment, ctx.team_size, ctx.model.slot_spacing).with_chain_start(ctx.chain_start);
         self.frames[self.oldest_frame] = Some(frame);
         self.oldest_frame = 1 - self.oldest_frame;
         frame

@@ -81,6 +81,10 @@ pub struct MissionContext {
     pub attacker_limits: Limits,
     /// How the robots move: the double integrator, or unicycles (SPEC.md §10).
     pub plant: PlantModel,
+    /// The defender on the formation chain's first slot: 0 (SPEC.md §5: defender i on
+    /// slot i) unless the team renumbered its chain to re-open its loop toward a later
+    /// swarm ([`crate::world::sequential`], [`SlotFrame::with_chain_start`]).
+    pub chain_start: usize,
 }
 
 /// What the defenders decide: per defender, from the shared observation and its own
@@ -329,7 +333,8 @@ pub fn next_estimate(
 pub fn slot_target(i: usize, before: &Deployment, after: &Deployment, ctx: &MissionContext) -> (Vec2, Vec2) {
     let n = ctx.team_size;
     let spacing = ctx.model.slot_spacing;
-    slot_target_in(i, &SlotFrame::of(before, n, spacing), &SlotFrame::of(after, n, spacing), ctx)
+    let frame = |d: &Deployment| SlotFrame::of(d, n, spacing).with_chain_start(ctx.chain_start);
+    slot_target_in(i, &frame(before), &frame(after), ctx)
 }
 
 /// [`slot_target`] with the two deployments' slot frames already made (a team whose

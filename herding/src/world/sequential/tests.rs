@@ -149,6 +149,43 @@ fn the_loop_meets_a_later_swarm_on_its_bearing_in_front_of_p_p_at_full_speed() {
 }
 
 #[test]
+fn the_team_renumbers_its_chain_to_reopen_toward_a_later_swarm_where_it_stands() {
+    // pattern-seq, the policy's stand-in: run until the loop re-opens toward the second
+    // swarm. The renumbered chain's re-opened slots are near the defenders (none crosses
+    // the ring), while SPEC.md §5's numbering would turn the loop to face the gap.
+    let scenario = Scenario::builtin("pattern-seq").unwrap();
+    let seed = 5;
+    let start = scenario.sample_start(&mut mission_rng(seed, START_STREAM), None, None);
+    let mut world = SequentialWorld::new(&scenario, &start, seed, WorldOptions::default());
+    let mut strategy = ScriptedStrategy::default();
+    strategy.reset(&world.world.context);
+    while world.outcome.is_none() && !world.world.tracker().held && world.step_count() < 3000 {
+        world.step(&mut strategy, &mut PerfectLinks);
+    }
+    assert!(world.world.tracker().held, "the loop re-opened (outcome {:?})", world.outcome);
+    let w = &world.world;
+    let n = w.defenders.len();
+    let stage = &w.defender_stages[0];
+    let shape = stage.guiding.expect("guiding");
+    let deployment = stages::deployment_of(&stage.theta, shape.swarm_radius, Some(&shape), n, &w.context.model);
+    let displacement = |first: usize| {
+        let frame = SlotFrame::of(&deployment, n, w.context.model.slot_spacing).with_chain_start(first);
+        w.defenders.iter().enumerate().map(|(i, d)| (frame.slot(i) - d.position).norm()).fold(0.0, Real::max)
+    };
+    let radius = w.defenders.iter().map(|d| (d.position - centre_of(&w.defenders)).norm()).sum::<Real>() / n as Real;
+    let chosen = w.context.chain_start;
+    assert!(displacement(chosen) < radius, "renumbered: {} against the ring's radius {radius}", displacement(chosen));
+    for first in 0..n {
+        assert!(displacement(chosen) <= displacement(first) + 1e-9, "{first} is nearer");
+    }
+    // The gap (between the chain's ends, defenders chosen − 1 and chosen) faces the swarm met.
+    let ends = (w.defenders[(chosen + n - 1) % n].position + w.defenders[chosen].position) / 2.0;
+    let toward = world.arriving.as_ref().expect("not merged yet").centre();
+    let off = wrap_angle(bearing(ends - centre_of(&w.defenders)) - bearing(toward - centre_of(&w.defenders)));
+    assert!(off.abs() < PI / 4.0, "the gap is {off} rad off the swarm met");
+}
+
+#[test]
 fn a_later_swarm_that_fails_the_kinematic_check_appears_at_the_nearest_place_that_passes() {
     let scenario = Scenario::builtin("pattern-seq").unwrap();
     let start = scenario.sample_start(&mut mission_rng(3, START_STREAM), None, None);
