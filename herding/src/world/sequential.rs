@@ -36,25 +36,28 @@ pub const REOPENED_GAP: Real = PI / 3.0;
 
 /// The re-opened chain's chord is at least this, m **(choice, RESULTS.md §10)**: the loop
 /// races the later swarm at the defenders' full speed, the defenders lag their slots, and
-/// the ring they form shrinks (in seed 39 from a mean radius of 3.5 m to 1.9 m within 2 s
-/// of the re-opening, and the swarm it held got out). The guiding loop of 12 has a chord of
-/// about 1.9 m; at least 2.2 m gives it room (2.2-2.6 m deliver alike, 3 m fewer).
+/// the ring they form shrinks. The guiding loop of 12 has a chord of about 1.9 m; at least
+/// 2.2 m gives it room. Before the team renumbered its chain ([`MissionContext::chain_start`])
+/// this gained 4 points (495 against 460 of 800 missions); since, 1.7 (1187 against 1163 of
+/// 1400), within two spreads of that many missions.
 pub const REOPENED_MIN_CHORD: Real = 2.2;
 
 /// The swarm met merges with the held one when its centre comes within the ring's radius
 /// (the defenders' mean distance from their centre) plus this, m **(choice: the paper says
 /// "once the two swarms merge")**. The swarm met is then still on its way in: it comes to
 /// rest against the formation 2.6-5.6 m out (SPEC.md §3), and a merge there leaves the
-/// strategy no time before both swarms press on the loop near p_p. Chosen by the sweep of
-/// RESULTS.md §10 (2026-12-25: 3, 5.6, 8, 10, 11, 12, 13, 15 and 20 m; 11-13 m deliver
-/// alike, 15 m and more merge while the loop is still on its way).
-pub const MERGE_STANDOFF: Real = 12.0;
+/// strategy no time before both swarms press on the loop near p_p; a merge much farther
+/// out hands the strategy a loop that is still on its way. Chosen by the sweep of
+/// RESULTS.md §10, 800 missions a value: with the loop 7.5 m out, 9.5-10.5 m deliver
+/// 83-86 %; with it 6 m out, 10-11 m 83-84 %, 9.5 and 12 m 79 %, 8 m 65 %, 5.6 m 42 %
+/// and 14 m 37 %.
+pub const MERGE_STANDOFF: Real = 10.0;
 
 /// The loop goes to meet a later swarm on that swarm's bearing from p_p, this far from p_p,
-/// m ([`intercept_point`]; choice, RESULTS.md §10: 4-6 m deliver alike, 8 m and more fewer).
-/// The protected disk, inflated by the loop's radius, keeps the loop's centre clear of
-/// p_p on the way ([`crate::guiding::guiding_velocity`]).
-pub const INTERCEPT_DISTANCE: Real = 6.0;
+/// m ([`intercept_point`]; choice, RESULTS.md §10, merging 10 m out: 7-8 m deliver 83-86 %
+/// of 800 missions, 6 m 83 %, 9 m 80 % and 10 m 65 %). The protected disk, inflated by the loop's radius, keeps the
+/// loop's centre clear of p_p on the way ([`crate::guiding::guiding_velocity`]).
+pub const INTERCEPT_DISTANCE: Real = 7.5;
 
 /// A later swarm whose drawn place fails the kinematic check from where the team is when
 /// it appears is moved out along its bearing from p_p by this much at a time, m.
