@@ -55,8 +55,9 @@ pub const MERGE_STANDOFF: Real = 10.0;
 
 /// The loop goes to meet a later swarm on that swarm's bearing from p_p, this far from p_p,
 /// m ([`intercept_point`]; choice, RESULTS.md §10, merging 10 m out: 7-8 m deliver 83-86 %
-/// of 800 missions, 6 m 83 %, 9 m 80 % and 10 m 65 %). The protected disk, inflated by the loop's radius, keeps the
-/// loop's centre clear of p_p on the way ([`crate::guiding::guiding_velocity`]).
+/// of 800 missions, 6 m 83 %, 9 m 80 % and 10 m 65 %). The protected disk, inflated by the
+/// loop's radius, keeps the loop's centre clear of p_p on the way
+/// ([`crate::guiding::guiding_velocity`]).
 pub const INTERCEPT_DISTANCE: Real = 7.5;
 
 /// A later swarm whose drawn place fails the kinematic check from where the team is when
