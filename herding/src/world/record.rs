@@ -5,6 +5,8 @@
 //! both the same way, from the same inputs, so that `trajectory.csv` and `summary.json`
 //! of a simulation and of a run have one schema and, in lockstep, the same values.
 
+use std::borrow::Cow;
+
 use serde::{Deserialize, Serialize};
 
 use crate::attackers::AttackerParams;
@@ -116,8 +118,10 @@ impl StepRecord {
         } else {
             let deployment: Deployment = deployment_of(&mean, true_swarm.radius, None, n, &ctx.model);
             // In chain order: its ends are the chain's first and last defenders.
-            let mut chain = defenders.clone();
-            chain.rotate_left(ctx.chain_start % n);
+            let chain: Cow<'_, [Vec2]> = match ctx.chain_start % n {
+                0 => Cow::Borrowed(&defenders),
+                first => Cow::Owned([&defenders[first..], &defenders[..first]].concat()),
+            };
             non_escape_angle(&NonEscapeInputs {
                 swarm_centre: true_swarm.centre,
                 swarm_radius: true_swarm.radius,

@@ -301,10 +301,9 @@ impl SequentialWorld {
     fn chain_start_for(&self, reopening: &Reopening) -> usize {
         let w = &self.world;
         let n = w.defenders.len();
-        let Some(shape) = w.defender_stages.first().and_then(|s| s.guiding.map(|g| (s.theta, g))) else {
+        let Some((theta, frozen)) = w.defender_stages.first().and_then(|s| s.guiding.map(|g| (s.theta, g))) else {
             return w.context.chain_start;
         };
-        let (theta, frozen) = shape;
         let reopened = GuidingShape { reopened: Some(*reopening), ..frozen };
         let deployment = stages::deployment_of(&theta, frozen.swarm_radius, Some(&reopened), n, &w.context.model);
         let frame = SlotFrame::of(&deployment, n, w.context.model.slot_spacing);

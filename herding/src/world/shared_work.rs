@@ -83,7 +83,7 @@ pub struct SharedWork {
 impl SharedWork {
     /// The deployment of θ_i(k) ([`stages::deployment_of`] with the observed swarm
     /// radius) and, in the guiding phase, the guiding rate for it ([`stages::guiding_rate`]
-    /// toward [`stages::guiding_destination`]).
+    /// toward [`stages::guiding_target`]).
     pub fn before(
         &mut self,
         theta: &Formation,
@@ -100,8 +100,7 @@ impl SharedWork {
         }
         let deployment = inputs.deployment(ctx);
         let rate = guiding_phase.then(|| {
-            let destination = stages::guiding_destination(guiding, ctx);
-            stages::guiding_rate(theta, &deployment, &observation.swarm, destination, ctx)
+            stages::guiding_rate(theta, &deployment, &observation.swarm, stages::guiding_target(guiding, ctx), ctx)
         });
         self.before = Some(Remembered { inputs: bits, value: (deployment, rate) });
         (deployment, rate)
@@ -149,7 +148,7 @@ impl SharedWork {
         if let Some(frame) = self.frames.iter().flatten().find(|f| same(f)) {
             return *frame;
         }
-        let frame = SlotFrame::of(deployment, ctx.team_size, ctx.model.slot_spacing).with_chain_start(ctx.chain_start);
+        let frame = stages::slot_frame(deployment, ctx);
         self.frames[self.oldest_frame] = Some(frame);
         self.oldest_frame = 1 - self.oldest_frame;
         frame

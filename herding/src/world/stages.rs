@@ -276,7 +276,7 @@ pub fn deployment_of(
 /// Where the guiding loop is guided and how fast: the safe area at v_g = speed_factor ·
 /// min(v_a, v_d) (SPEC.md §9), or while re-opened toward a later swarm ([`Reopening`]) a
 /// disk of the safe area's radius at the meeting point, at the re-opening's speed.
-pub fn guiding_destination(guiding: Option<&GuidingShape>, ctx: &MissionContext) -> (Disk, Real) {
+pub fn guiding_target(guiding: Option<&GuidingShape>, ctx: &MissionContext) -> (Disk, Real) {
     match guiding.and_then(|g| g.reopened) {
         Some(reopening) => (Disk { centre: reopening.meet, radius: ctx.safe.radius }, reopening.speed),
         None => (ctx.safe, ctx.model.guiding.speed_factor * ctx.attacker_limits.v_max.min(ctx.defender_limits.v_max)),
@@ -285,7 +285,7 @@ pub fn guiding_destination(guiding: Option<&GuidingShape>, ctx: &MissionContext)
 
 /// The guiding-phase rate of defender i (SPEC.md §9): π_i = (R(−φ_i) v_VO, 0, 0, 0), the
 /// loop guided toward `destination` at `speed` (the safe area at v_g; a later swarm's
-/// meeting point while re-opened toward it, [`Reopening`]; [`guiding_destination`]).
+/// meeting point while re-opened toward it, [`Reopening`]; [`guiding_target`]).
 pub fn guiding_rate(
     own: &Formation,
     deployment: &Deployment,
@@ -331,10 +331,13 @@ pub fn next_estimate(
 /// Defender i's slot p_i*(k+1) and slot velocity v_i* = (p_i*(k+1) − p_i*(k))/dt,
 /// norm-clipped to v_d (SPEC.md §9), both from its own estimates.
 pub fn slot_target(i: usize, before: &Deployment, after: &Deployment, ctx: &MissionContext) -> (Vec2, Vec2) {
-    let n = ctx.team_size;
-    let spacing = ctx.model.slot_spacing;
-    let frame = |d: &Deployment| SlotFrame::of(d, n, spacing).with_chain_start(ctx.chain_start);
-    slot_target_in(i, &frame(before), &frame(after), ctx)
+    slot_target_in(i, &slot_frame(before, ctx), &slot_frame(after, ctx), ctx)
+}
+
+/// The team's slot frame of deployment `d`: its N slots, r_d1 and the team's chain start
+/// ([`MissionContext::chain_start`]).
+pub fn slot_frame(d: &Deployment, ctx: &MissionContext) -> SlotFrame {
+    SlotFrame::of(d, ctx.team_size, ctx.model.slot_spacing).with_chain_start(ctx.chain_start)
 }
 
 /// [`slot_target`] with the two deployments' slot frames already made (a team whose

@@ -141,9 +141,9 @@ fn the_loop_meets_a_later_swarm_on_its_bearing_in_front_of_p_p_at_full_speed() {
     assert_eq!(reopening.meet, intercept_point(swarm, &ctx.protected, INTERCEPT_DISTANCE));
     let full = ctx.attacker_limits.v_max.min(ctx.defender_limits.v_max);
     let shape = |reopened| stages::GuidingShape { swarm_radius: 1.0, reopened };
-    let (to, speed) = stages::guiding_destination(Some(&shape(Some(reopening))), ctx);
+    let (to, speed) = stages::guiding_target(Some(&shape(Some(reopening))), ctx);
     assert_eq!((to.centre, speed), (reopening.meet, full));
-    let (to, speed) = stages::guiding_destination(Some(&shape(None)), ctx);
+    let (to, speed) = stages::guiding_target(Some(&shape(None)), ctx);
     assert_eq!((to.centre, speed), (ctx.safe.centre, ctx.model.guiding.speed_factor * full));
     assert!(speed < full, "SPEC.md §12's v_g is slower: {speed}");
 }
