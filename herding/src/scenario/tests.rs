@@ -5,6 +5,7 @@ use rand_chacha::ChaCha8Rng;
 
 use super::*;
 use crate::control::ControlGains;
+use crate::formation::bounds::ActionBounds;
 use crate::guiding::GuidingConfig;
 use crate::math::vec2;
 
@@ -58,9 +59,12 @@ fn every_builtin_parses_and_validates() {
             let seconds = |steps: u32, dt: Real| f64::from(steps) * dt;
             assert!((seconds(m.defending_limit, m.dt) - seconds(d.defending_limit, d.dt)).abs() < 1e-3, "{name}");
             assert!((seconds(m.mission_limit, m.dt) - seconds(d.mission_limit, d.dt)).abs() < 1e-3, "{name}");
-            // The unicycles' loop is guided slower, with slack in its strings, and their
-            // damping is softer (the files say why).
-            assert_eq!(m.guiding.speed_factor, 0.5, "{name}");
+            // The unicycles' formation spreads slower, their loop is guided slower, with
+            // slack in its strings, and their damping is softer (the files say why). The
+            // centroid's bound stays, so the starts' kinematic check is SPEC.md's.
+            let bounds = ActionBounds { chord_rate: 0.2, opening_rate: 0.6, ..d.action_bounds };
+            assert_eq!(m.action_bounds, bounds, "{name}");
+            assert_eq!(m.guiding.speed_factor, 0.4, "{name}");
             assert_eq!(m.guiding.chord_slack, 0.8, "{name}");
             assert_eq!(m.control.k_v, 1.5, "{name}");
             let rest = ModelParams {
@@ -73,6 +77,7 @@ fn every_builtin_parses_and_validates() {
                     ..m.guiding
                 },
                 control: ControlGains { k_v: d.control.k_v, ..m.control },
+                action_bounds: d.action_bounds,
                 ..m.clone()
             };
             assert_eq!(rest, d, "{name}: the other constants at their defaults");
