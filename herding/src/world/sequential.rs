@@ -60,6 +60,17 @@ pub const MERGE_STANDOFF: Real = 10.0;
 /// ([`crate::guiding::guiding_velocity`]).
 pub const INTERCEPT_DISTANCE: Real = 7.5;
 
+/// After a merge the formation's chord changes at most this fast, m/s, or the scene's own
+/// bound where that is lower **(choice, RESULTS.md §10)**. The policy meets the merged swarm
+/// of two clusters, which it was never trained on, by opening the loop at its β bound and
+/// shrinking its chord at SPEC.md §5's 0.4 m/s (seed 50: 3.0 to 2.24 m in 3 s, and an
+/// attacker got out; 2.45 m with this bound, and the mission was delivered). Bounded from
+/// the merge on, pattern-seq delivers 1,592 of 1,800 missions against 1,525. The 200 from
+/// each of seeds 0, 1000, 2000, 3000 and 5000 chose it (0.15-0.35 m/s deliver 875-895 of
+/// those 1,000, no bound 854); held out, the 200 from each of seeds 6000-9000 in steps of
+/// 1000 give 697 against 671 of 800.
+pub const MERGED_CHORD_RATE: Real = 0.25;
+
 /// A later swarm whose drawn place fails the kinematic check from where the team is when
 /// it appears is moved out along its bearing from p_p by this much at a time, m.
 pub const PUSH_OUT_STEP: Real = 0.5;
@@ -358,7 +369,9 @@ impl SequentialWorld {
             waves: Vec::new(),
         };
         self.merges += 1;
-        let scenario = one_swarm(&self.scenario, start.attackers.len());
+        let mut scenario = one_swarm(&self.scenario, start.attackers.len());
+        let bounds = &mut scenario.model.action_bounds;
+        bounds.chord_rate = bounds.chord_rate.min(MERGED_CHORD_RATE);
         let mut merged = World::new(&scenario, start, merge_seed(self.seed, self.merges), old.options);
         for (stage, theta) in merged.defender_stages.iter_mut().zip(estimates) {
             stage.theta = theta;

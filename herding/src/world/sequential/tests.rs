@@ -102,6 +102,8 @@ fn a_later_swarm_appears_after_the_delay_is_met_by_the_reopened_loop_and_merges(
                 assert_eq!(Some(a.appeared_at), surrounded.map(|s| s + delay_steps), "delay after surround");
             } else {
                 assert_eq!(world.world.attackers.len(), 3, "the second swarm is not there before it appears");
+                let bounds = world.world.context.model.action_bounds;
+                assert_eq!(bounds, scenario.model.action_bounds, "the scene's bounds before a merge");
                 surrounded = world.surrounded_at;
             }
         }
@@ -110,6 +112,11 @@ fn a_later_swarm_appears_after_the_delay_is_met_by_the_reopened_loop_and_merges(
             merged = Some(world.step_count());
             assert_eq!(world.world.attackers.len(), 6, "one World against both swarms");
             assert_eq!(world.world.tracker().phase, Phase::Defending, "the strategy decides for the merged swarm");
+            let (bounds, scene) = (world.world.context.model.action_bounds, scenario.model.action_bounds);
+            assert_eq!(bounds.chord_rate, MERGED_CHORD_RATE, "the merged formation's chord changes slower");
+            assert!(MERGED_CHORD_RATE < scene.chord_rate);
+            assert_eq!((bounds.centroid_speed, bounds.heading_rate), (scene.centroid_speed, scene.heading_rate));
+            assert_eq!(bounds.opening_rate, scene.opening_rate);
             assert!(world.arriving.is_none() && world.waiting.is_empty());
             // The step of the merge keeps its record: both swarms, the step it was.
             let record = world.combined_record().expect("the merge step's record");
