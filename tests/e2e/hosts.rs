@@ -329,13 +329,17 @@ fn a_lossy_link_loses_its_share_and_a_peer_without_credentials_is_refused() {
     // the other tests on 2 cores, with the link at 20 %). They may also lose less: a
     // session that lacks its UDP link carries its messages over TCP, which retransmits
     // (7.2 % of the decisions once in a clean-clone run of .ci/run, with the link at
-    // 20.2 %). Over a lossless link nothing is lost (in lockstep the plant's host writes
-    // the in-process trajectory, above), so a few per cent still say the loss reaches them.
+    // 20.2 %, and 0 % once, with 83 % of the observations lost). So one direction may lose
+    // nothing; the loss must still reach the messages of the other. Over a lossless link
+    // nothing is lost (in lockstep the plant's host writes the in-process trajectory,
+    // above), so a few per cent still say the loss reaches them.
     let link = hosts.dropped_datagram_share().unwrap();
     eprintln!("the link dropped {:.1} % of the datagrams", 100.0 * link);
     assert!((0.12..0.30).contains(&link), "the link dropped {link} of the datagrams, not 20 %");
-    assert!(decisions >= 0.02, "decisions lost: {decisions}");
-    assert!(observations >= 0.02, "observations lost: {observations}");
+    assert!(
+        decisions.max(observations) >= 0.02,
+        "the link's loss reached no messages: {decisions} of the decisions, {observations} of the observations lost"
+    );
     let summary: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(base_out.join("summary.json")).unwrap()).unwrap();
     assert_eq!(summary["outcome"].as_str(), r.outcome.as_deref(), "{summary}\n{r:?}");
