@@ -14,6 +14,13 @@
 //!              r = reward_terms(true post-step state, φ_nea of the StepRecord, θ_0)
 //! terminal   = breach or surround; truncated = the World's time-out or the step cap
 //! ```
+//!
+//! A scenario whose swarms come one after the other (`herding::world::sequential`,
+//! pattern-seq) trains the decision the team makes once they merge: its episode is the
+//! mission of its seed run by the teacher up to its first merge ([`HerdingEnv`]'s teacher
+//! decides before it; a start that ends before a merge is drawn again from a derived
+//! seed), then the merged swarm's World from there, ended on its surround like any other.
+//!
 //! The stored transition is defender 0's. The next state is read without disturbing the
 //! mission: the sensing stage is cloned and asked for the next observation, which is
 //! exactly the one the next `World::step` will make (same generator state).
@@ -25,8 +32,9 @@
 
 use herding::Outcome;
 use herding::formation::{Formation, FormationRate};
-use herding::scenario::{HiddenSource, InitKind, InitialState, Scenario};
+use herding::scenario::{HiddenSource, InitKind, InitialState, Scenario, SwarmArrival};
 use herding::scripted::ScriptedStrategy;
+use herding::world::sequential::SequentialWorld;
 use herding::world::{
     DefenderStrategy, MissionContext, Observation, PerfectLinks, START_STREAM, World, WorldOptions, mission_rng,
 };
@@ -48,6 +56,10 @@ pub const FIXED_HIDDEN_EPISODES: usize = 2000;
 pub const VARIANT_STREAM: u64 = 7;
 /// The training step cap (100 s; truncated, bootstrapped): shorter episodes, more starts.
 pub const TRAINING_STEP_CAP: u32 = 1000;
+/// A sequential scenario's start that ends before its first merge is drawn again, from a
+/// seed derived from the episode's, at most this many times (then the episode is the
+/// finished mission, over at its first step).
+pub const MERGE_START_ATTEMPTS: u64 = 16;
 
 /// What the defenders other than defender 0 execute on a learner step.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -256,6 +268,8 @@ pub struct HerdingEnv {
     start: InitKind,
     hidden_drawn: bool,
     initial: Option<InitialState>,
+    /// The World's step when the episode began (past 0 where it began at a merge).
+    first_step: u32,
 }
 
 /// What one multi-agent step ([`HerdingEnv::step_defenders`]) returns: one state and one
@@ -299,16 +313,25 @@ impl HerdingEnv {
             start: InitKind::Front,
             hidden_drawn: false,
             initial: None,
+            first_step: 0,
         }
     }
 
     /// An environment whose every episode draws its scenario from `variants` by its seed
     /// (`mission_rng(seed, VARIANT_STREAM)`): a curriculum over, e.g., sensing noise or team
     /// size. The variants must share the action box (the policy's action scale) and dt; the
-    /// first is the one reported before any episode. Says which differs otherwise.
+    /// first is the one reported before any episode. Says which differs otherwise, and
+    /// refuses a scenario that splits its team over swarms that come at once.
     pub fn with_variants(variants: Vec<Scenario>, config: HerdingEnvConfig) -> Result<Self, String> {
         let Some(first) = variants.first() else { return Err("no scenario variants given".into()) };
         for (k, variant) in variants.iter().enumerate() {
+            if variant.start.arrival() == SwarmArrival::AtOnce {
+                return Err(format!(
+                    "variant {k} (scenario {}) splits its team over {} swarms at once, which a training episode \
+                     does not run: train its sub-groups' team against one swarm instead",
+                    variant.name, variant.start.swarms
+                ));
+            }
             if variant.model.action_bounds != first.model.action_bounds {
                 return Err(format!("variant {k} has another action box than variant 0"));
             }
@@ -378,15 +401,57 @@ impl HerdingEnv {
             let pick = mission_rng(seed, VARIANT_STREAM).random_range(0..self.variants.len());
             self.scenario = self.variants[pick].clone();
         }
-        let start = self.scenario.sample_start(&mut mission_rng(seed, START_STREAM), self.config.init, Some(hidden));
+        let (start, world) = match self.scenario.start.arrival() {
+            SwarmArrival::OneAfterAnother => self.first_merge(seed, hidden),
+            SwarmArrival::Single | SwarmArrival::AtOnce => {
+                let start = self.sample_start(seed, hidden);
+                let world = World::new(&self.scenario, start.clone(), seed, self.config.options);
+                (start, world)
+            }
+        };
         self.start = start.init;
         self.hidden_drawn = hidden == HiddenSource::Drawn;
-        self.initial = Some(start.clone());
-        let world = World::new(&self.scenario, start, seed, self.config.options);
+        self.initial = Some(start);
+        self.first_step = world.step;
         self.team.reset(&world.context);
+        // The actions are normalised by the scenario's box, the policy's scale, also where
+        // the World's own box is tighter (a merge's chord bound): the World clips, as
+        // where the policy is deployed.
+        self.team.actions = ActionMap::new(self.scenario.model.action_bounds);
         self.world = Some(world);
         self.state = self.peek_state();
         self.state.to_vec()
+    }
+
+    fn sample_start(&self, seed: u64, hidden: HiddenSource) -> InitialState {
+        self.scenario.sample_start(&mut mission_rng(seed, START_STREAM), self.config.init, Some(hidden))
+    }
+
+    /// The start of a sequential scenario's episode `seed` and its World at the first merge:
+    /// the mission run by the teacher until the swarm met joins the held one (the first
+    /// surround does not end it). A start that ends before (a breach or a time-out) is
+    /// drawn again from a derived seed, at most [`MERGE_START_ATTEMPTS`] times.
+    fn first_merge(&mut self, seed: u64, hidden: HiddenSource) -> (InitialState, World) {
+        let options = WorldOptions { end_on_surround: false, ..self.config.options };
+        let mut last = None;
+        for attempt in 0..MERGE_START_ATTEMPTS {
+            let seed = seed.wrapping_add(attempt.wrapping_mul(0x9E37_79B9_7F4A_7C15));
+            let start = self.sample_start(seed, hidden);
+            let mut mission = SequentialWorld::new(&self.scenario, &start, seed, options);
+            let teacher = self.team.teacher.strategy();
+            teacher.reset(&mission.world.context);
+            while mission.outcome.is_none() && mission.merges == 0 {
+                mission.step(teacher, &mut PerfectLinks);
+            }
+            let mut world = mission.world;
+            world.options.end_on_surround = self.config.options.end_on_surround;
+            if mission.outcome.is_none() {
+                return (start, world);
+            }
+            world.outcome = mission.outcome;
+            last = Some((start, world));
+        }
+        last.expect("at least one attempt")
     }
 
     /// The running mission, if any.
@@ -446,14 +511,16 @@ impl HerdingEnv {
     fn advance(&mut self) -> StepOutcome<HerdingStepInfo> {
         let (start, hidden_drawn, reward, cap) =
             (self.start, self.hidden_drawn, self.config.reward, self.config.step_cap);
-        let Some(world) = self.world.as_mut() else {
-            let info = HerdingStepInfo { outcome: None, terms: RewardTerms::default(), step: 0, start, hidden_drawn };
+        let Some(world) = self.world.as_mut().filter(|w| w.outcome.is_none()) else {
+            // No mission, or one that ended before its episode began (MERGE_START_ATTEMPTS).
+            let outcome = self.world.as_ref().and_then(|w| w.outcome);
+            let info = HerdingStepInfo { outcome, terms: RewardTerms::default(), step: 0, start, hidden_drawn };
             return StepOutcome { state: self.state.to_vec(), reward: 0.0, terminal: true, truncated: false, info };
         };
         world.step(&mut self.team, &mut PerfectLinks);
         let terms = step_reward(world, &world.defender_stages[0].theta, reward);
         let outcome = world.outcome;
-        let step = world.step;
+        let step = world.step - self.first_step;
         let (terminal, truncated) = episode_end(outcome, step, cap);
         self.state = self.peek_state();
         let info = HerdingStepInfo { outcome, terms, step, start, hidden_drawn };
@@ -598,6 +665,36 @@ mod tests {
         assert!(steps[..steps.len() - 1].iter().all(|s| !s.outcome.terminal && !s.outcome.truncated));
         assert!(steps[..steps.len() - 1].iter().all(|s| s.outcome.reward <= 0.0), "shaping is a cost");
         assert_eq!(last.outcome.info.step as usize, steps.len());
+    }
+
+    #[test]
+    fn a_sequential_scenario_starts_its_episode_at_the_first_merge() {
+        let scenario = Scenario::builtin("pattern-seq").expect("the builtin pattern-seq scenario");
+        let mut env = HerdingEnv::new(scenario, HerdingEnvConfig::default());
+        env.reset(1);
+        let world = env.world().expect("a mission");
+        assert_eq!(world.attackers.len(), 6, "the World of the merged swarm: both swarms of 3");
+        assert!(world.outcome.is_none() && world.options.end_on_surround);
+        assert_eq!(world.tracker().phase, herding::world::Phase::Defending);
+        let (first, defenders) = (world.step, world.defenders.clone());
+        assert!(first > 0, "the held swarm was surrounded and guided before the merge");
+        let steps = scripted_episode(&mut env, 1);
+        let last = steps.last().unwrap();
+        assert!(last.outcome.terminal || last.outcome.truncated);
+        assert_eq!(last.outcome.info.step as usize, steps.len(), "the episode's steps count from the merge");
+        assert_eq!(env.world().unwrap().step, first + steps.len() as u32);
+        env.reset(1);
+        let again = env.world().unwrap();
+        assert_eq!((again.step, &again.defenders), (first, &defenders), "the same seed, the same merge");
+    }
+
+    #[test]
+    fn a_team_split_over_swarms_at_once_is_refused() {
+        let scenario = Scenario::builtin("pattern-two").expect("the builtin pattern-two scenario");
+        let Err(message) = HerdingEnv::with_variants(vec![scenario], HerdingEnvConfig::default()) else {
+            panic!("pattern-two trained")
+        };
+        assert!(message.contains("pattern-two") && message.contains("2 swarms at once"), "{message}");
     }
 
     #[test]

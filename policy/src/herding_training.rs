@@ -20,7 +20,7 @@ use std::collections::VecDeque;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use herding::scenario::{HiddenSource, InitKind, Scenario};
+use herding::scenario::{HiddenSource, InitKind, Scenario, SwarmArrival};
 use herding::world::WorldOptions;
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
@@ -80,8 +80,8 @@ pub enum TrainingError {
     /// An evaluation mission failed.
     #[error(transparent)]
     Mission(#[from] MissionError),
-    /// The scenario variants cannot be trained on together.
-    #[error("the training scenario variants do not fit together: {0}")]
+    /// The scenario variants cannot be trained on (together).
+    #[error("the training scenarios cannot be trained on: {0}")]
     Variants(String),
 }
 
@@ -491,7 +491,9 @@ impl Trainer<'_> {
     }
 
     /// `episodes` missions per start of `strategy` from `first_seed`, ended at the first
-    /// true surround (training's success), attackers drawn.
+    /// true surround (training's success), attackers drawn. A scenario whose swarms come
+    /// one after the other runs its missions whole, to delivery: its first surround comes
+    /// before the merge its episodes train ([`HerdingEnv`]).
     fn evaluate(
         &self,
         strategy: Strategy,
@@ -500,7 +502,8 @@ impl Trainer<'_> {
     ) -> Result<(EvaluationReport, EvaluationReport), TrainingError> {
         let mut plan = MissionPlan::new(self.plan.scenario.clone(), strategy);
         plan.hidden = Some(HiddenSource::Drawn);
-        plan.options = WorldOptions { end_on_surround: true, ..WorldOptions::default() };
+        let sequential = self.plan.scenario.start.arrival() == SwarmArrival::OneAfterAnother;
+        plan.options = WorldOptions { end_on_surround: !sequential, ..WorldOptions::default() };
         let mut at = |init| -> Result<EvaluationReport, TrainingError> {
             plan.init = Some(init);
             Ok(evaluate(&plan, first_seed, episodes, self.plan.threads, &|| {})?.0)
