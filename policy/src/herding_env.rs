@@ -36,7 +36,8 @@ use herding::scenario::{HiddenSource, InitKind, InitialState, Scenario, SwarmArr
 use herding::scripted::ScriptedStrategy;
 use herding::world::sequential::SequentialWorld;
 use herding::world::{
-    DefenderStrategy, MissionContext, Observation, PerfectLinks, START_STREAM, World, WorldOptions, mission_rng,
+    DefenderStrategy, MissionContext, Observation, PerfectLinks, START_STREAM, World, WorldOptions, derived_seed,
+    mission_rng,
 };
 use rand::Rng;
 
@@ -208,10 +209,10 @@ impl TeamDecider {
 }
 
 impl DefenderStrategy for TeamDecider {
+    /// The action map stays the scenario's ([`HerdingEnv`] sets it with each start).
     fn reset(&mut self, context: &MissionContext) {
         self.policy.reset(context);
         self.teacher.strategy().reset(context);
-        self.actions = ActionMap::new(context.model.action_bounds);
     }
 
     fn decide(&mut self, defender: usize, observation: &Observation, own: &Formation) -> FormationRate {
@@ -435,7 +436,7 @@ impl HerdingEnv {
         let options = WorldOptions { end_on_surround: false, ..self.config.options };
         let mut last = None;
         for attempt in 0..MERGE_START_ATTEMPTS {
-            let seed = seed.wrapping_add(attempt.wrapping_mul(0x9E37_79B9_7F4A_7C15));
+            let seed = derived_seed(seed, attempt);
             let start = self.sample_start(seed, hidden);
             let mut mission = SequentialWorld::new(&self.scenario, &start, seed, options);
             let teacher = self.team.teacher.strategy();

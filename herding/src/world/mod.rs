@@ -127,6 +127,13 @@ pub fn mission_rng(seed: u64, stream: u64) -> ChaCha8Rng {
     rng
 }
 
+/// The `k`-th seed derived from a mission's `seed`: `seed` itself for k = 0, distinct
+/// ones for the others (a split mission's sub-group k senses with it; a training start
+/// that must be drawn again is drawn from it).
+pub fn derived_seed(seed: u64, k: u64) -> u64 {
+    seed.wrapping_add(k.wrapping_mul(0x9E37_79B9_7F4A_7C15))
+}
+
 /// One mission in one process. All fields are public so that tools and tests can look in.
 pub struct World {
     /// The fixed facts of the mission.

@@ -18,7 +18,10 @@ use crate::math::Vec2;
 use crate::scenario::{InitialState, Scenario};
 use crate::strings::Strings;
 
-use super::{DefenderStrategy, LinkDelivery, MissionSummary, Outcome, StepRecord, TeamDecisions, World, WorldOptions};
+use super::{
+    DefenderStrategy, LinkDelivery, MissionSummary, Outcome, StepRecord, TeamDecisions, World, WorldOptions,
+    derived_seed,
+};
 
 /// One mission of a team split into sub-groups.
 pub struct SplitWorld {
@@ -28,12 +31,6 @@ pub struct SplitWorld {
     pub step: u32,
     /// How the mission ended (None while it runs).
     pub outcome: Option<Outcome>,
-}
-
-/// The seed of sub-group `k`'s sensing noise: the mission's for the first, distinct
-/// streams for the others.
-fn group_seed(seed: u64, k: usize) -> u64 {
-    seed.wrapping_add((k as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15))
 }
 
 impl SplitWorld {
@@ -58,7 +55,7 @@ impl SplitWorld {
                     waves: Vec::new(),
                     ..start.clone()
                 };
-                World::new(&sub, part, group_seed(seed, k), options)
+                World::new(&sub, part, derived_seed(seed, k as u64), options)
             })
             .collect();
         Self { groups, step: 0, outcome: None }
